@@ -1,0 +1,12 @@
+"""attachplan: task planning with semantic attachments.
+
+The public Python API for check modules (SPEC §3) is :func:`check`,
+:class:`World` and :class:`State`; :func:`load_task` parses and checks a
+domain and problem.
+"""
+
+from attachplan.attachments import CheckFunction, KnowledgeBase, State, World, check
+from attachplan.checker import load_domain, load_task
+
+__all__ = ["check", "CheckFunction", "World", "State", "KnowledgeBase", "load_task", "load_domain"]
+__version__ = "0.1.0"

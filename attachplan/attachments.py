@@ -1,0 +1,375 @@
+"""Semantic attachments: the ``@check`` API, binding, and the knowledge base K.
+
+A check module registers functions with :func:`check`; a domain names them in
+``:python "MODULE:FUNCTION"``.  :func:`bind_checks` imports each module by the
+search order of SPEC §2 and refuses functions that were not registered.
+:class:`KnowledgeBase` is K of DESIGN §2: every level evaluates check
+instances through it, so each instance is computed once per run, and it keeps
+the per-check counters of the statistics (distinct, calls, false, time).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import sys
+import time
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+from attachplan import model as m
+from attachplan.errors import AttachmentFailure, BindingError, Span
+from attachplan.task import Task
+
+BUNDLED_DOMAINS = Path(__file__).resolve().parent.parent / "domains"
+"""The project's bundled ``domains/`` directory (check modules of the paper's domains)."""
+
+
+# ---------------------------------------------------------------- the decorator
+
+
+class CheckFunction:
+    """A Python function registered as a check, with an optional batch form."""
+
+    def __init__(self, func: Callable[..., Any]):
+        self.func = func
+        self.batch_func: Callable[..., Any] | None = None
+        self.render_func: Callable[..., Any] | None = None
+        self.__name__ = func.__name__
+        self.__doc__ = func.__doc__
+        self.__module__ = func.__module__
+        self.__wrapped__ = func
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        return self.func(*args, **kwargs)
+
+    def batch(self, func: Callable[..., Any]) -> Callable[..., Any]:
+        """Register ``func(world, args: list[tuple]) -> list[bool]`` for precomputation."""
+        self.batch_func = func
+        return func
+
+    def __repr__(self) -> str:
+        return f"<check {self.__module__}:{self.__name__}>"
+
+
+def check(func: Callable[..., Any]) -> CheckFunction:
+    """Mark ``func`` as callable from a domain's ``:python`` option.
+
+    ``func(world, *args)`` for a pure check; ``func(world, *args, state=...)``
+    for one with ``:reads``.  It must return a bool and be deterministic.
+    """
+    return CheckFunction(func)
+
+
+# ---------------------------------------------------------------- World and State
+
+
+class World:
+    """The static side of a problem, as check functions see it."""
+
+    def __init__(self, task: Task):
+        self._task = task
+        self._static = task.static_facts
+        self.problem_path = Path(task.problem_path) if task.problem_path else None
+        self.domain_path = Path(task.domain.file) if task.domain.file else None
+
+    def objects(self, type_name: str = m.OBJECT) -> tuple[str, ...]:
+        """Objects of a type (with subtypes), in declaration order."""
+        return self._task.objects(type_name)
+
+    def type_of(self, obj: str) -> tuple[str, ...]:
+        return self._task.object_types[obj]
+
+    def holds(self, predicate: str, *args: str) -> bool:
+        """Whether a static fact is true (initial state of a static predicate)."""
+        return (predicate, *args) in self._static
+
+    def facts(self, predicate: str) -> frozenset[tuple[str, ...]]:
+        """Argument tuples of the static facts of ``predicate``."""
+        return frozenset(a[1:] for a in self._static if a[0] == predicate)
+
+    def value(self, function: str, *args: str) -> float:
+        """A static numeric value from ``(= (f args) v)`` in :init; KeyError if absent."""
+        try:
+            return self._task.values[(function, *args)]
+        except KeyError:
+            raise KeyError(f"no value for ({' '.join((function, *args))}) in the problem's :init") from None
+
+    def has_value(self, function: str, *args: str) -> bool:
+        return (function, *args) in self._task.values
+
+
+@dataclass(frozen=True)
+class State:
+    """The true atoms of a check's ``:reads`` predicates in one state."""
+
+    atoms_: frozenset[m.GroundAtom]
+
+    def atoms(self, predicate: str) -> frozenset[tuple[str, ...]]:
+        return frozenset(a[1:] for a in self.atoms_ if a[0] == predicate)
+
+    def __contains__(self, atom: object) -> bool:
+        return atom in self.atoms_
+
+    def __iter__(self) -> Iterator[m.GroundAtom]:
+        return iter(sorted(self.atoms_))
+
+    def __len__(self) -> int:
+        return len(self.atoms_)
+
+    @staticmethod
+    def restrict(atoms: Iterable[m.GroundAtom], reads: Iterable[str]) -> State:
+        keep = frozenset(reads)
+        return State(frozenset(a for a in atoms if a[0] in keep))
+
+
+# ---------------------------------------------------------------- binding
+
+
+def search_path(domain_file: str, extra: Iterable[str] = ()) -> list[Path]:
+    """Directories searched for check modules, in SPEC §2 order (before sys.path)."""
+    dirs = [Path(d) for d in extra]
+    env = os.environ.get("ATTACHPLAN_PATH", "")
+    dirs += [Path(d) for d in env.split(os.pathsep) if d]
+    if domain_file:
+        dirs.append(Path(domain_file).resolve().parent)
+    dirs.append(BUNDLED_DOMAINS)
+    return dirs
+
+
+def _find_module(name: str, dirs: list[Path]) -> ModuleType | None:
+    """Import dotted module ``name`` from the first directory holding it, else sys.path."""
+    rel = Path(*name.split("."))
+    for d in dirs:
+        for candidate in (d / rel.with_suffix(".py"), d / rel / "__init__.py"):
+            if candidate.is_file():
+                return _load_from_file(name, candidate, d)
+    spec = importlib.util.find_spec(name) if _importable(name) else None
+    if spec is None:
+        return None
+    return importlib.import_module(name)
+
+
+def _importable(name: str) -> bool:
+    try:
+        return importlib.util.find_spec(name.split(".")[0]) is not None
+    except (ImportError, ValueError):
+        return False
+
+
+_LOADED: dict[Path, ModuleType] = {}
+
+
+def _load_from_file(name: str, path: Path, root: Path) -> ModuleType:
+    path = path.resolve()
+    if path in _LOADED:
+        return _LOADED[path]
+    # A unique module name keeps two directories' "legged" modules apart; the
+    # root goes on sys.path so the module's own sibling imports work.
+    unique = f"attachplan_checks_{len(_LOADED)}_{name.replace('.', '_')}"
+    spec = importlib.util.spec_from_file_location(unique, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    if str(root) not in sys.path:
+        sys.path.append(str(root))
+    sys.modules[unique] = module
+    spec.loader.exec_module(module)
+    _LOADED[path] = module
+    return module
+
+
+def bind_check(decl: m.CheckDecl, domain_file: str, extra_dirs: Iterable[str] = ()) -> CheckFunction:
+    """The registered function for one check declaration, or a BindingError."""
+    dirs = search_path(domain_file, extra_dirs)
+    where = "searched: " + ", ".join(str(d) for d in dirs) + ", then sys.path"
+    span = decl.python_span if decl.python_span.line else decl.span
+    try:
+        module = _find_module(decl.module, dirs)
+    except Exception as exc:  # noqa: BLE001 - the user's module failed to import
+        raise BindingError(
+            f"check '{decl.name}': importing module '{decl.module}' failed: {type(exc).__name__}: {exc}", span
+        ) from None
+    if module is None:
+        raise BindingError(
+            f"check '{decl.name}': module '{decl.module}' not found (function '{decl.function}'); {where}", span
+        )
+    func = getattr(module, decl.function, None)
+    if func is None:
+        raise BindingError(
+            f"check '{decl.name}': module '{decl.module}' ({getattr(module, '__file__', '?')}) has no "
+            f"function '{decl.function}'; {where}",
+            span,
+        )
+    if not isinstance(func, CheckFunction):
+        raise BindingError(
+            f"check '{decl.name}': '{decl.module}:{decl.function}' is not registered with @attachplan.check; "
+            "only functions written as checks may be called from a domain",
+            span,
+        )
+    return func
+
+
+def bind_checks(task_or_domain: Any, extra_dirs: Iterable[str] = ()) -> dict[str, CheckFunction]:
+    """Bind every check of a task (or DomainInfo) to its function."""
+    info = getattr(task_or_domain, "info", task_or_domain)
+    return {name: bind_check(decl, info.domain.file, extra_dirs) for name, decl in info.checks.items()}
+
+
+# ---------------------------------------------------------------- the knowledge base
+
+
+CheckKey = tuple[Any, ...]
+"""A check instance: ``(name, args)`` for pure checks, ``(name, args, State)`` otherwise."""
+
+
+@dataclass
+class CheckStats:
+    distinct: int = 0
+    calls: int = 0
+    false: int = 0
+    time_s: float = 0.0
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"distinct": self.distinct, "calls": self.calls, "false": self.false, "time_s": round(self.time_s, 6)}
+
+
+@dataclass
+class KnowledgeBase:
+    """K: the results of evaluated check instances, shared by every level.
+
+    ``evaluate`` is the only way a check function is called during planning;
+    it counts a *call* per lookup and a *distinct* evaluation per cache miss.
+    """
+
+    task: Task
+    functions: Mapping[str, CheckFunction]
+    world: World = field(init=False)
+    results: dict[CheckKey, bool] = field(default_factory=dict)
+    stats: dict[str, CheckStats] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.world = World(self.task)
+        for name in self.task.checks:
+            self.stats.setdefault(name, CheckStats())
+
+    def decl(self, name: str) -> m.CheckDecl:
+        return self.task.checks[name]
+
+    def key(self, name: str, args: tuple[str, ...], atoms: Iterable[m.GroundAtom] | None = None) -> CheckKey:
+        """The instance key; for a state-dependent check, ``atoms`` is the state."""
+        decl = self.task.checks[name]
+        if decl.reads is None:
+            return (name, args)
+        assert atoms is not None, f"state-dependent check {name} needs a state"
+        return (name, args, State.restrict(atoms, decl.reads))
+
+    def known(self, key: CheckKey) -> bool | None:
+        """The cached value of an instance, or None; does not evaluate or count."""
+        return self.results.get(key)
+
+    def evaluate(self, key: CheckKey) -> bool:
+        """The value of a check instance, computing and caching it on a miss."""
+        name = key[0]
+        st = self.stats[name]
+        st.calls += 1
+        cached = self.results.get(key)
+        if cached is not None:
+            return cached
+        value = self._call(key)
+        self._store(key, value)
+        return value
+
+    def holds(self, name: str, args: tuple[str, ...], atoms: Iterable[m.GroundAtom] | None = None) -> bool:
+        return self.evaluate(self.key(name, args, atoms))
+
+    def evaluate_many(self, keys: list[CheckKey]) -> list[bool]:
+        """Evaluate pure instances of possibly several checks, batching misses.
+
+        Used by precomputation: misses of a check whose function has a
+        ``.batch`` form go through it in one call.
+        """
+        misses: dict[str, list[CheckKey]] = {}
+        for k in keys:
+            self.stats[k[0]].calls += 1
+            if k not in self.results:
+                misses.setdefault(k[0], []).append(k)
+        for name, todo in misses.items():
+            todo = list(dict.fromkeys(todo))
+            fn = self.functions[name]
+            if fn.batch_func is None or self.task.checks[name].reads is not None:
+                for k in todo:
+                    self._store(k, self._call(k))
+                continue
+            start = time.perf_counter()
+            try:
+                values = fn.batch_func(self.world, [k[1] for k in todo])
+            except Exception as exc:  # noqa: BLE001 - user code
+                raise AttachmentFailure(
+                    f"check '{name}' (batch of {len(todo)}, first {_fmt(todo[0])}) raised {type(exc).__name__}: {exc}",
+                    self._span(name),
+                ) from None
+            elapsed = time.perf_counter() - start
+            values = list(values) if not isinstance(values, list) else values
+            if len(values) != len(todo):
+                raise AttachmentFailure(
+                    f"check '{name}': batch returned {len(values)} results for {len(todo)} instances",
+                    self._span(name),
+                )
+            self.stats[name].time_s += elapsed
+            for k, v in zip(todo, values):
+                self._store(k, self._validate(k, v))
+        return [self.results[k] for k in keys]
+
+    def _span(self, name: str) -> Span:
+        return self.task.checks[name].span
+
+    def _call(self, key: CheckKey) -> bool:
+        name, args = key[0], key[1]
+        fn = self.functions[name]
+        start = time.perf_counter()
+        try:
+            if len(key) == 3:
+                value = fn.func(self.world, *args, state=key[2])
+            else:
+                value = fn.func(self.world, *args)
+        except Exception as exc:  # noqa: BLE001 - user code
+            raise AttachmentFailure(
+                f"check {_fmt(key)} raised {type(exc).__name__}: {exc}", self._span(name)
+            ) from None
+        finally:
+            self.stats[name].time_s += time.perf_counter() - start
+        return self._validate(key, value)
+
+    def _validate(self, key: CheckKey, value: Any) -> bool:
+        if isinstance(value, bool):
+            return value
+        try:
+            import numpy as np
+
+            if isinstance(value, np.bool_):
+                return bool(value)
+        except ImportError:  # pragma: no cover - numpy is a dependency
+            pass
+        raise AttachmentFailure(
+            f"check {_fmt(key)} returned {type(value).__name__} {value!r}, not a bool", self._span(key[0])
+        )
+
+    def _store(self, key: CheckKey, value: bool) -> None:
+        self.results[key] = value
+        st = self.stats[key[0]]
+        st.distinct += 1
+        if not value:
+            st.false += 1
+
+    def stats_dict(self) -> dict[str, dict[str, Any]]:
+        return {name: st.as_dict() for name, st in self.stats.items()}
+
+
+def _fmt(key: CheckKey) -> str:
+    text = "(" + " ".join((key[0], *key[1])) + ")"
+    if len(key) == 3:
+        text += " in state {" + " ".join("(" + " ".join(a) + ")" for a in key[2]) + "}"
+    return text

@@ -1,0 +1,381 @@
+"""Semantic checks: from parsed model objects to a :class:`~attachplan.task.Task`.
+
+The checker reports the first error it finds as a
+:class:`~attachplan.errors.PDDLSemanticError` with the span of the offending
+name: undeclared types, predicates, functions, checks, objects and
+variables; wrong arities; name clashes; ``:reads`` naming a non-fluent;
+check atoms in effects or in ``:init``.  Missing or unknown requirement flags
+are warnings (SPEC §1).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+from attachplan import model as m
+from attachplan.errors import PDDLSemanticError, Span
+from attachplan.syntax import read_domain, read_problem
+from attachplan.task import DomainInfo, Task, Warning_, effect_conditions, iter_effects, iter_subformulas
+
+KNOWN_REQUIREMENTS = frozenset(
+    ":strips :typing :negative-preconditions :disjunctive-preconditions :equality "
+    ":existential-preconditions :universal-preconditions :quantified-preconditions "
+    ":conditional-effects :adl :action-costs :constants :attachments :numeric-fluents "
+    ":fluents :object-fluents :durative-actions :derived-predicates :timed-initial-literals "
+    ":preferences :constraints :domain-axioms :safety-constraints :expression-evaluation "
+    ":open-world :true-negation :ucpop :action-expansions :foreach-expansions :dag-expansions "
+    ":subgoal-through-axioms :duration-inequalities :continuous-effects :time".split()
+)
+
+
+def load_task(domain_path: str | Path, problem_path: str | Path) -> Task:
+    """Parse and check a domain and a problem file."""
+    info = check_domain(read_domain(domain_path))
+    return check_problem(info, read_problem(problem_path))
+
+
+def load_domain(domain_path: str | Path) -> DomainInfo:
+    return check_domain(read_domain(domain_path))
+
+
+def _text(span: Span) -> str | None:
+    try:
+        return Path(span.file).read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return None
+
+
+def _error(message: str, span: Span) -> PDDLSemanticError:
+    return PDDLSemanticError(message, span, _text(span))
+
+
+# ---------------------------------------------------------------- domain
+
+
+def check_domain(domain: m.Domain) -> DomainInfo:
+    """Validate a domain's declarations and bodies; see the module docstring."""
+    warnings: list[Warning_] = []
+    _check_requirements(domain.requirements, domain.span, warnings)
+    ancestors = _type_closure(domain.types)
+    kinds: dict[str, str] = {}  # name -> kind, to refuse clashes
+
+    def declare(name: str, kind: str, span: Span) -> None:
+        if name in kinds:
+            raise _error(f"{kind} '{name}' clashes with the {kinds[name]} of the same name", span)
+        kinds[name] = kind
+
+    predicates: dict[str, m.PredicateDecl] = {}
+    for p in domain.predicates:
+        declare(p.name, "predicate", p.span)
+        _check_params(p.params, ancestors, f"predicate '{p.name}'", unique=False)
+        predicates[p.name] = p
+    functions: dict[str, m.FunctionDecl] = {}
+    for f in domain.functions:
+        declare(f.name, "function", f.span)
+        _check_params(f.params, ancestors, f"function '{f.name}'", unique=False)
+        functions[f.name] = f
+    actions: dict[str, m.Action] = {}
+    for a in domain.actions:
+        if a.name in actions:
+            raise _error(f"action '{a.name}' is declared twice", a.span)
+        actions[a.name] = a
+    fluents = frozenset(
+        e.atom.pred
+        for a in domain.actions
+        for e in iter_effects(a.effects)
+        if isinstance(e, m.Literal) and e.atom.pred in predicates
+    )
+    checks: dict[str, m.CheckDecl] = {}
+    for c in domain.checks:
+        declare(c.name, "check", c.span)
+        _check_params(c.params, ancestors, f"check '{c.name}'", unique=False)
+        for r in c.reads or ():
+            if r not in predicates:
+                raise _error(f"check '{c.name}' :reads '{r}', which is not a declared predicate", c.span)
+            if r not in fluents:
+                raise _error(
+                    f"check '{c.name}' :reads '{r}', a static predicate (no action changes it); "
+                    "static data is available through World, list only fluent predicates",
+                    c.span,
+                )
+        checks[c.name] = c
+
+    constants = _check_objects(domain.constants, ancestors, {}, "constant")
+    scope = _Scope(predicates, functions, checks, constants, ancestors)
+    scope.free_objects = []
+    occurrences: dict[str, list[str]] = {c: [] for c in checks}
+    for a in domain.actions:
+        _check_params(a.params, ancestors, f"action '{a.name}'")
+        variables = _bind({}, a.params, f"action '{a.name}'")
+        scope.formula(a.precondition, variables)
+        _note_checks(a.precondition, checks, occurrences, f"action {a.name}")
+        scope.effects(a.effects, variables)
+        for cond in effect_conditions(a.effects):
+            _note_checks(cond, checks, occurrences, f"action {a.name}")
+    for f in domain.constraints:
+        scope.formula(f, {})
+        _note_checks(f, checks, occurrences, "constraint")
+    return DomainInfo(
+        domain=domain,
+        ancestors=ancestors,
+        predicates=predicates,
+        functions=functions,
+        checks=checks,
+        actions=actions,
+        fluent_predicates=fluents,
+        check_occurrences={c: tuple(dict.fromkeys(v)) for c, v in occurrences.items()},
+        free_objects=tuple(scope.free_objects),
+        warnings=tuple(warnings)
+        + tuple(
+            Warning_(f"'{o.name}' is not a declared constant; every problem must declare it as an object", o.span)
+            for o in {o.name: o for o in scope.free_objects}.values()
+        ),
+    )
+
+
+def _check_requirements(reqs: tuple[str, ...], span: Span, warnings: list[Warning_]) -> None:
+    for r in reqs:
+        if r not in KNOWN_REQUIREMENTS:
+            warnings.append(Warning_(f"unknown requirement flag '{r}' (ignored)", span))
+
+
+def _type_closure(types: tuple[m.TypeDecl, ...]) -> dict[str, frozenset[str]]:
+    parents: dict[str, set[str]] = {m.OBJECT: set()}
+    spans: dict[str, Span] = {}
+    for t in types:
+        if t.name == m.OBJECT:
+            continue
+        parents.setdefault(t.name, set()).update(p for p in t.parents if p != t.name)
+        spans.setdefault(t.name, t.span)
+    for t in types:
+        for p in t.parents:
+            if p not in parents:
+                # PDDL practice: a supertype used only after '-' is implicitly declared
+                parents[p] = {m.OBJECT}
+    closure: dict[str, frozenset[str]] = {}
+
+    def visit(t: str, path: tuple[str, ...]) -> frozenset[str]:
+        if t in closure:
+            return closure[t]
+        if t in path:
+            raise _error(f"type '{t}' is its own supertype (cycle {' < '.join(path + (t,))})", spans[t])
+        result = {t, m.OBJECT}
+        for p in parents[t]:
+            result |= visit(p, path + (t,))
+        closure[t] = frozenset(result)
+        return closure[t]
+
+    for t in list(parents):
+        visit(t, ())
+    return closure
+
+
+def _check_type(types: tuple[str, ...], ancestors: Mapping[str, frozenset[str]], span: Span, what: str) -> None:
+    for t in types:
+        if t not in ancestors:
+            raise _error(f"undeclared type '{t}' in {what}", span)
+
+
+def _check_params(
+    params: tuple[m.Typed, ...], ancestors: Mapping[str, frozenset[str]], what: str, unique: bool = True
+) -> None:
+    seen: set[str] = set()
+    for p in params:
+        _check_type(p.types, ancestors, p.span, what)
+        if unique and p.name in seen:
+            raise _error(f"parameter '{p.name}' appears twice in {what}", p.span)
+        seen.add(p.name)
+
+
+def _check_objects(
+    objs: tuple[m.Typed, ...],
+    ancestors: Mapping[str, frozenset[str]],
+    known: Mapping[str, tuple[str, ...]],
+    kind: str,
+) -> dict[str, tuple[str, ...]]:
+    out = dict(known)
+    for o in objs:
+        _check_type(o.types, ancestors, o.span, f"{kind} '{o.name}'")
+        if o.name in out and kind == "constant":
+            raise _error(f"constant '{o.name}' is declared twice", o.span)
+        if o.name in out and out[o.name] != o.types:
+            # IPC problems often repeat domain constants among the objects;
+            # that is harmless when the type agrees.
+            raise _error(f"object '{o.name}' is declared twice with different types", o.span)
+        out[o.name] = o.types
+    return out
+
+
+def _bind(variables: Mapping[str, tuple[str, ...]], params: tuple[m.Typed, ...], what: str) -> dict[str, tuple[str, ...]]:
+    out = dict(variables)
+    for p in params:
+        out[p.name] = p.types
+    return out
+
+
+def _note_checks(f: m.Formula, checks: Mapping[str, m.CheckDecl], occ: dict[str, list[str]], where: str) -> None:
+    for g in iter_subformulas(f):
+        if isinstance(g, m.Atom) and g.pred in checks:
+            occ[g.pred].append(where)
+
+
+class _Scope:
+    """Name resolution for formulas and effects of one domain (and problem)."""
+
+    def __init__(
+        self,
+        predicates: Mapping[str, m.PredicateDecl],
+        functions: Mapping[str, m.FunctionDecl],
+        checks: Mapping[str, m.CheckDecl],
+        objects: Mapping[str, tuple[str, ...]],
+        ancestors: Mapping[str, frozenset[str]],
+    ):
+        self.predicates, self.functions, self.checks = predicates, functions, checks
+        self.objects, self.ancestors = objects, ancestors
+        self.free_objects: list[m.Obj] | None = None
+        """In a domain: names that are not constants, to be resolved by the problem."""
+
+    def term(self, t: m.Term, variables: Mapping[str, tuple[str, ...]]) -> None:
+        if isinstance(t, m.Var):
+            if t.name not in variables:
+                raise _error(f"unbound variable '{t.name}'", t.span)
+        elif t.name not in self.objects:
+            if self.free_objects is None:
+                raise _error(f"undeclared object or constant '{t.name}'", t.span)
+            # Fast Downward accepts domain bodies that name problem objects
+            # (IPC tyreworld does); the problem must then declare them.
+            self.free_objects.append(t)
+
+    def atom(self, a: m.Atom, variables: Mapping[str, tuple[str, ...]], allow_checks: bool) -> None:
+        decl: m.PredicateDecl | m.CheckDecl
+        if a.pred in self.predicates:
+            decl = self.predicates[a.pred]
+        elif a.pred in self.checks:
+            if not allow_checks:
+                raise _error(f"check atom '{a.pred}' in an effect: checks are never changed by actions", a.span)
+            decl = self.checks[a.pred]
+        elif a.pred in self.functions:
+            raise _error(f"'{a.pred}' is a function, not a predicate", a.span)
+        else:
+            raise _error(f"undeclared predicate or check '{a.pred}'", a.span)
+        if len(a.args) != len(decl.params):
+            kind = "check" if a.pred in self.checks else "predicate"
+            raise _error(
+                f"{kind} '{a.pred}' takes {len(decl.params)} argument(s), got {len(a.args)}", a.span
+            )
+        for t in a.args:
+            self.term(t, variables)
+
+    def formula(self, f: m.Formula, variables: Mapping[str, tuple[str, ...]]) -> None:
+        if isinstance(f, m.Atom):
+            self.atom(f, variables, allow_checks=True)
+        elif isinstance(f, m.Equals):
+            self.term(f.left, variables)
+            self.term(f.right, variables)
+        elif isinstance(f, m.Not):
+            self.formula(f.arg, variables)
+        elif isinstance(f, (m.And, m.Or)):
+            for g in f.args:
+                self.formula(g, variables)
+        elif isinstance(f, m.Imply):
+            self.formula(f.left, variables)
+            self.formula(f.right, variables)
+        elif isinstance(f, (m.Exists, m.Forall)):
+            _check_params(f.params, self.ancestors, "a quantifier")
+            self.formula(f.body, _bind(variables, f.params, "a quantifier"))
+
+    def num(self, e: m.NumExpr, variables: Mapping[str, tuple[str, ...]]) -> None:
+        if isinstance(e, m.Number):
+            if e.value < 0:
+                raise _error(f"negative action cost {e.value:g}", e.span)
+            return
+        if e.name not in self.functions:
+            raise _error(f"undeclared function '{e.name}'", e.span)
+        decl = self.functions[e.name]
+        if len(e.args) != len(decl.params):
+            raise _error(f"function '{e.name}' takes {len(decl.params)} argument(s), got {len(e.args)}", e.span)
+        for t in e.args:
+            self.term(t, variables)
+
+    def effects(self, effects: tuple[m.Effect, ...], variables: Mapping[str, tuple[str, ...]]) -> None:
+        for e in effects:
+            if isinstance(e, m.Literal):
+                self.atom(e.atom, variables, allow_checks=False)
+            elif isinstance(e, m.When):
+                self.formula(e.condition, variables)
+                self.effects(e.effects, variables)
+            elif isinstance(e, m.ForallEffect):
+                _check_params(e.params, self.ancestors, "a forall effect")
+                self.effects(e.effects, _bind(variables, e.params, "a forall effect"))
+            elif isinstance(e, m.Increase):
+                self.num(e.amount, variables)
+
+
+# ---------------------------------------------------------------- problem
+
+
+def check_problem(info: DomainInfo, problem: m.Problem) -> Task:
+    """Validate a problem against a checked domain and derive the task."""
+    domain = info.domain
+    warnings = list(info.warnings)
+    if problem.domain_name != domain.name:
+        warnings.append(
+            Warning_(f"problem is for domain '{problem.domain_name}', but the domain is '{domain.name}'", problem.span)
+        )
+    _check_requirements(problem.requirements, problem.span, warnings)
+    constants = {c.name: c.types for c in domain.constants}
+    objects = _check_objects(problem.objects, info.ancestors, constants, "object")
+    for o in problem.objects:
+        for kind, table in (("predicate", info.predicates), ("check", info.checks), ("function", info.functions)):
+            if o.name in table:
+                # legal PDDL (names live in separate namespaces), but worth knowing
+                warnings.append(Warning_(f"object '{o.name}' has the name of a {kind}", o.span))
+    for o in info.free_objects:
+        if o.name not in objects:
+            raise _error(f"undeclared object or constant '{o.name}' (neither a domain constant nor a problem object)", o.span)
+    warnings = [w for w in warnings if not w.message.endswith("declare it as an object")]
+    scope = _Scope(info.predicates, info.functions, info.checks, objects, info.ancestors)
+    init: set[m.GroundAtom] = set()
+    for a in problem.init:
+        if a.pred in info.checks:
+            raise _error(f"check atom '{a.pred}' in :init: check values come from their Python function", a.span)
+        scope.atom(a, {}, allow_checks=False)
+        _check_arg_types(a, info, objects)
+        init.add((a.pred, *(t.name for t in a.args)))
+    values: dict[tuple[str, ...], float] = {}
+    for fv in problem.init_values:
+        scope.num(fv.term, {})
+        values[(fv.term.name, *(t.name for t in fv.term.args))] = fv.value
+    scope.formula(problem.goal, {})
+    occurrences = {c: list(v) for c, v in info.check_occurrences.items()}
+    _note_checks(problem.goal, info.checks, occurrences, "goal")
+    objects_of_type: dict[str, list[str]] = {t: [] for t in info.ancestors}
+    for name, types in objects.items():
+        supers: set[str] = set()
+        for t in types:
+            supers |= info.ancestors[t]
+        for t in supers:
+            objects_of_type[t].append(name)
+    return Task(
+        info=info,
+        problem=problem,
+        object_types=objects,
+        objects_of_type={t: tuple(v) for t, v in objects_of_type.items()},
+        init=frozenset(init),
+        values=values,
+        check_occurrences={c: tuple(dict.fromkeys(v)) for c, v in occurrences.items()},
+        warnings=tuple(warnings),
+        problem_path=problem.span.file,
+    )
+
+
+def _check_arg_types(a: m.Atom, info: DomainInfo, objects: Mapping[str, tuple[str, ...]]) -> None:
+    decl = info.predicates[a.pred]
+    for t, p in zip(a.args, decl.params):
+        if not any(info.is_subtype(ot, p.types) for ot in objects[t.name]):
+            raise _error(
+                f"object '{t.name}' of type {'/'.join(objects[t.name])} does not fit parameter "
+                f"{p.name} - {'/'.join(p.types)} of '{a.pred}'",
+                t.span,
+            )

@@ -1,0 +1,100 @@
+"""Source spans and the errors attachplan reports to users.
+
+Every user-facing error carries a :class:`Span` and renders as
+
+    FILE:LINE:COL: error: MESSAGE
+        <the offending source line>
+        ^
+
+which is the format of GCC, Fast Downward's translator and VAL.  The exit
+codes are those of SPEC.md §5.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+EXIT_OK = 0
+EXIT_INFEASIBLE = 1
+EXIT_BAD_INPUT = 2
+EXIT_ATTACHMENT = 3
+EXIT_UNSOLVABLE = 10
+EXIT_LIMIT = 11
+
+
+@dataclass(frozen=True)
+class Span:
+    """A position in a source file (1-based line and column)."""
+
+    file: str
+    line: int
+    column: int
+    end_line: int = 0
+    end_column: int = 0
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}"
+
+
+NO_SPAN = Span("<generated>", 0, 0)
+
+
+def excerpt(span: Span, text: str | None = None) -> str:
+    """The source line of ``span`` with a caret under its column ('' if unknown)."""
+    if span.line <= 0:
+        return ""
+    if text is None:
+        try:
+            text = Path(span.file).read_text(encoding="utf-8", errors="replace")
+        except OSError:
+            return ""
+    lines = text.splitlines()
+    if span.line > len(lines):
+        return ""
+    line = lines[span.line - 1].expandtabs(1)
+    caret = " " * max(span.column - 1, 0) + "^"
+    return f"    {line}\n    {caret}"
+
+
+class AttachplanError(Exception):
+    """Base of all errors shown to the user; ``exit_code`` is SPEC §5's."""
+
+    exit_code = EXIT_BAD_INPUT
+
+    def __init__(self, message: str, span: Span | None = None, text: str | None = None):
+        super().__init__(message)
+        self.message = message
+        self.span = span
+        self.text = text
+
+    def render(self) -> str:
+        """The full message: location, message and source excerpt."""
+        if self.span is None or self.span.line <= 0:
+            where = f"{self.span.file}: " if self.span is not None else ""
+            return f"{where}error: {self.message}"
+        head = f"{self.span}: error: {self.message}"
+        ex = excerpt(self.span, self.text)
+        return f"{head}\n{ex}" if ex else head
+
+
+class PDDLSyntaxError(AttachplanError):
+    """The text is not in the grammar."""
+
+
+class PDDLSemanticError(AttachplanError):
+    """The text parses but violates typing, arity, naming or support rules."""
+
+
+class BindingError(AttachplanError):
+    """A check's ``:python`` target cannot be bound to a registered function."""
+
+
+class AttachmentFailure(AttachplanError):
+    """A check raised or returned a non-bool at run time (exit 3)."""
+
+    exit_code = EXIT_ATTACHMENT
+
+
+class UsageError(AttachplanError):
+    """Wrong command-line use, e.g. ``pre`` on a state-dependent check."""

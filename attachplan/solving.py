@@ -1,0 +1,260 @@
+"""What every backend shares: integration levels, options, results, statistics.
+
+A backend is a function ``solve(task, kb, options, progress) -> SolveResult``
+listed in :data:`BACKENDS` (an explicit registry, imported on demand so that
+the asp backend never pays for unified-planning's import and vice versa).
+
+Statistics follow SPEC §6; :meth:`SolveResult.stats_json` fills the fields
+every backend shares (checks, versions, memory) so backends only set the
+figures they measure.
+"""
+
+from __future__ import annotations
+
+import importlib
+import platform
+import resource
+import sys
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from enum import Enum
+from importlib import metadata
+from typing import Any, Protocol
+
+from attachplan import model as m
+from attachplan.attachments import KnowledgeBase
+from attachplan.errors import UsageError
+from attachplan.task import Task
+
+
+class Level(str, Enum):
+    """The integration levels of SPEC §4."""
+
+    PRE = "pre"
+    INT = "int"
+    FILT = "filt"
+    REPL = "repl"
+    AUTO = "auto"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+POST_LEVELS = (Level.FILT, Level.REPL)
+
+
+def resolve_auto(task: Task, check: str) -> Level:
+    """The documented ``auto`` rule: ``pre`` for pure checks, ``int`` otherwise.
+
+    Pure checks have a bounded instance set that grounding enumerates, and
+    precomputation through ``.batch`` is the cheapest way to evaluate it;
+    state-dependent checks cannot be precomputed, and ``int`` prunes earliest.
+    """
+    return Level.INT if task.checks[check].state_dependent else Level.PRE
+
+
+def parse_modes(specs: list[str], task: Task) -> dict[str, Level]:
+    """``--mode LEVEL`` / ``--mode CHECK=LEVEL`` (later wins) -> level per check.
+
+    Raises UsageError for unknown checks or levels, ``pre`` on a
+    state-dependent check, and ``filt`` mixed with ``repl``.
+    """
+    levels = {c: Level.INT for c in task.checks}
+    for spec in specs:
+        name, _, value = spec.rpartition("=")
+        try:
+            level = Level(value.strip().lower())
+        except ValueError:
+            raise UsageError(f"unknown level '{value}' in --mode {spec} (choose pre, int, filt, repl or auto)") from None
+        if not name:
+            levels = {c: level for c in task.checks}
+            continue
+        name = name.strip().lower()
+        if name not in task.checks:
+            known = ", ".join(sorted(task.checks)) or "none"
+            raise UsageError(f"--mode {spec}: the domain has no check '{name}' (checks: {known})")
+        levels[name] = level
+    out = {c: (resolve_auto(task, c) if lv is Level.AUTO else lv) for c, lv in levels.items()}
+    for c, lv in out.items():
+        if lv is Level.PRE and task.checks[c].state_dependent:
+            raise UsageError(
+                f"check '{c}' is state-dependent (:reads {' '.join(task.checks[c].reads or ())}) and cannot be "
+                f"precomputed; use --mode {c}=int or --mode {c}=repl"
+            )
+    posts = {lv for lv in out.values() if lv in POST_LEVELS}
+    if len(posts) > 1:
+        raise UsageError("filt and repl cannot be mixed in one run: choose one post-checking level")
+    return out
+
+
+@dataclass(frozen=True)
+class SolveOptions:
+    """The options of ``attachplan solve`` (SPEC §5) that backends see."""
+
+    modes: Mapping[str, Level] = field(default_factory=dict)
+    plans: int | None = 1
+    """Number of feasible plans wanted; None means all (of length H*)."""
+    max_plans: int = 10000
+    horizon: int | None = None
+    max_horizon: int = 100
+    parallel: bool = False
+    timeout: float | None = None
+    engine: str = "fast-downward"
+    pre_scope: str = "needed"
+    """``needed`` (reachable instances) or ``all`` (the full cartesian product)."""
+    restart: bool = False
+    optimal: bool = False
+
+    def levels(self, level: Level) -> list[str]:
+        """The checks integrated at ``level``."""
+        return sorted(c for c, lv in self.modes.items() if lv is level)
+
+    @property
+    def post_level(self) -> Level | None:
+        posts = {lv for lv in self.modes.values() if lv in POST_LEVELS}
+        return posts.pop() if posts else None
+
+    @property
+    def plan_cap(self) -> int:
+        """How many plans to return at most."""
+        return self.max_plans if self.plans is None else min(self.plans, self.max_plans)
+
+
+class Status(str, Enum):
+    SOLVED = "solved"
+    UNSOLVABLE = "unsolvable"
+    LIMIT = "limit"
+    ERROR = "error"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass
+class SolveResult:
+    """Plans found and the figures of SPEC §6 that the backend measured."""
+
+    status: Status
+    plans: list[m.Plan] = field(default_factory=list)
+    costs: list[float] = field(default_factory=list)
+    horizon: int | None = None
+    time_first_s: float | None = None
+    time_all_s: float | None = None
+    time_precompute_s: float | None = None
+    candidates_first: int | None = None
+    candidates_all: int | None = None
+    infeasible_first: int | None = None
+    infeasible_all: int | None = None
+    learned_constraints: int | None = None
+    solver_restarts: int | None = None
+    message: str = ""
+    """A one-line explanation for status limit/unsolvable, printed on stderr."""
+    extra: dict[str, Any] = field(default_factory=dict)
+    """Backend-specific figures (solver calls, expansions...), kept under ``extra``."""
+
+    def stats_json(self, task: Task, kb: KnowledgeBase, options: SolveOptions, backend: str, total_s: float) -> dict[str, Any]:
+        feasible_pct: float | None = None
+        if self.candidates_all:
+            feasible_pct = round(100.0 * len(self.plans) / self.candidates_all, 3)
+        elif self.candidates_first and self.plans and options.plans == 1:
+            feasible_pct = round(100.0 * len(self.plans) / self.candidates_first, 3)
+        return {
+            "instance": task.problem.name,
+            "domain": task.domain.name,
+            "backend": backend,
+            "modes": {c: str(lv) for c, lv in sorted(options.modes.items())},
+            "status": str(self.status),
+            "time_first_s": _r(self.time_first_s),
+            "time_all_s": _r(self.time_all_s),
+            "time_precompute_s": _r(self.time_precompute_s),
+            "time_total_s": _r(total_s),
+            "horizon": self.horizon,
+            "plans_found": len(self.plans),
+            "candidates_first": self.candidates_first,
+            "candidates_all": self.candidates_all,
+            "infeasible_first": self.infeasible_first,
+            "infeasible_all": self.infeasible_all,
+            "feasible_pct": feasible_pct,
+            "checks": kb.stats_dict(),
+            "learned_constraints": self.learned_constraints,
+            "solver_restarts": self.solver_restarts,
+            "peak_rss_mb": peak_rss_mb(),
+            "versions": versions(),
+            **({"extra": self.extra} if self.extra else {}),
+        }
+
+
+def _r(x: float | None) -> float | None:
+    return None if x is None else round(x, 6)
+
+
+def peak_rss_mb() -> float:
+    """Peak resident memory of this process (and waited-for children), in MB."""
+    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    children = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    scale = 1 / 1024 if sys.platform != "darwin" else 1 / (1024 * 1024)
+    return round(max(own, children) * scale, 1)
+
+
+def versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for pkg in ("attachplan", "clingo", "unified-planning", "up-fast-downward", "up-symk", "lark", "shapely", "python-fcl"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            pass
+    return out
+
+
+class Deadline:
+    """A wall-clock limit for the whole run (``--timeout``)."""
+
+    def __init__(self, seconds: float | None):
+        self.start = time.monotonic()
+        self.seconds = seconds
+
+    def elapsed(self) -> float:
+        return time.monotonic() - self.start
+
+    def remaining(self) -> float | None:
+        if self.seconds is None:
+            return None
+        return max(0.0, self.seconds - self.elapsed())
+
+    def expired(self) -> bool:
+        return self.seconds is not None and self.elapsed() >= self.seconds
+
+
+class Progress(Protocol):
+    def __call__(self, message: str) -> None: ...
+
+
+def quiet(message: str) -> None:
+    """A progress sink that drops everything."""
+
+
+Backend = Callable[[Task, KnowledgeBase, SolveOptions, Progress, Deadline], SolveResult]
+
+BACKENDS: dict[str, str] = {
+    "asp": "attachplan.asp.backend:solve",
+    "search": "attachplan.search.backend:solve",
+}
+"""Backend name -> ``module:function``; the function has the :data:`Backend` signature."""
+
+
+class BackendMissing(Exception):
+    """The backend's module is not (yet) available."""
+
+
+def load_backend(name: str) -> Backend:
+    target = BACKENDS[name]
+    module_name, _, func = target.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        if exc.name and (exc.name == module_name or module_name.startswith(exc.name + ".")):
+            raise BackendMissing(f"backend '{name}' is not available ({module_name} is missing)") from None
+        raise
+    fn: Backend = getattr(module, func)
+    return fn

@@ -1,0 +1,475 @@
+"""Parsing PDDL text into the model (:mod:`attachplan.model`).
+
+One lark grammar (``pddl.lark``), LALR with the contextual lexer, and one
+transformer that builds frozen model objects bottom-up, each with its span.
+Syntax errors become :class:`PDDLSyntaxError` with the position of the
+offending token; constructs we recognise but do not support (durative
+actions, derived predicates, numeric fluents, preferences) become
+:class:`PDDLSemanticError` at their position.  This module only checks form;
+names, types and arities are the checker's business.
+"""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+from typing import Any, Iterable
+
+import lark
+from lark import Lark, Token, Transformer, v_args
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
+
+from attachplan import model as m
+from attachplan.errors import AttachplanError, PDDLSemanticError, PDDLSyntaxError, Span
+
+GRAMMAR = Path(__file__).with_name("pddl.lark")
+
+
+@functools.cache
+def _parser(start: str) -> Lark:
+    return Lark(
+        GRAMMAR.read_text(encoding="utf-8"),
+        parser="lalr",
+        lexer="contextual",
+        start=start,
+        propagate_positions=True,
+        maybe_placeholders=False,
+    )
+
+
+# ---------------------------------------------------------------- public API
+
+
+def parse_domain(text: str, file: str = "<domain>") -> m.Domain:
+    """Parse domain text; ``file`` is used in spans and messages."""
+    result = _parse(text, file, "domain")
+    assert isinstance(result, m.Domain)
+    return result
+
+
+def parse_problem(text: str, file: str = "<problem>") -> m.Problem:
+    """Parse problem text; ``file`` is used in spans and messages."""
+    result = _parse(text, file, "problem")
+    assert isinstance(result, m.Problem)
+    return result
+
+
+def read_domain(path: str | Path) -> m.Domain:
+    return parse_domain(_read(path), str(path))
+
+
+def read_problem(path: str | Path) -> m.Problem:
+    return parse_problem(_read(path), str(path))
+
+
+def _read(path: str | Path) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8", errors="replace")
+    except OSError as exc:
+        raise AttachplanError(f"cannot read file: {exc.strerror}", Span(str(path), 0, 0)) from None
+
+
+def _parse(text: str, file: str, start: str) -> m.Domain | m.Problem:
+    try:
+        tree = _parser(start).parse(text)
+    except UnexpectedInput as exc:
+        raise _syntax_error(exc, text, file, start) from None
+    try:
+        result = _Builder(file, text).transform(tree)
+    except VisitError as exc:
+        if isinstance(exc.orig_exc, AttachplanError):
+            raise exc.orig_exc from None
+        raise
+    assert isinstance(result, (m.Domain, m.Problem))
+    return result
+
+
+# ---------------------------------------------------------------- syntax errors
+
+_TOKEN_NAMES = {
+    "NAME": "a name",
+    "VARIABLE": "a variable",
+    "NUMBER": "a number",
+    "STRING": "a string",
+    "REQUIREMENT": "a requirement flag",
+    "$END": "end of file",
+}
+
+
+def _describe_expected(names: Iterable[str], start: str) -> str:
+    parser = _parser(start)
+    patterns = {t.name: t.pattern for t in parser.terminals}
+    out: set[str] = set()
+    for name in names:
+        if name in _TOKEN_NAMES:
+            out.add(_TOKEN_NAMES[name])
+        elif name in patterns and isinstance(patterns[name], lark.lexer.PatternStr):
+            out.add(f"'{patterns[name].value}'")
+        else:
+            out.add(name.lower())
+    listed = sorted(out)
+    if len(listed) > 8:
+        listed = listed[:8] + ["..."]
+    return ", ".join(listed)
+
+
+def _syntax_error(exc: UnexpectedInput, text: str, file: str, start: str) -> PDDLSyntaxError:
+    if isinstance(exc, UnexpectedEOF) or (isinstance(exc, UnexpectedToken) and exc.token.type == "$END"):
+        lines = text.splitlines() or [""]
+        span = Span(file, len(lines), len(lines[-1]) + 1)
+        return PDDLSyntaxError(f"unexpected end of file (a ')' missing?) in {start}", span, text)
+    span = Span(file, exc.line if exc.line > 0 else 1, exc.column if exc.column > 0 else 1)
+    if isinstance(exc, UnexpectedToken):
+        expected = _describe_expected(exc.expected, start)
+        msg = f"unexpected '{exc.token}'"
+        if expected:
+            msg += f", expected {expected}"
+        return PDDLSyntaxError(msg, span, text)
+    if isinstance(exc, UnexpectedCharacters):
+        ch = text[exc.pos_in_stream] if exc.pos_in_stream < len(text) else "?"
+        expected = _describe_expected(exc.allowed or (), start)
+        msg = f"unexpected character '{ch}'"
+        if expected:
+            msg += f", expected {expected}"
+        return PDDLSyntaxError(msg, span, text)
+    return PDDLSyntaxError(str(exc).splitlines()[0], span, text)
+
+
+# ---------------------------------------------------------------- the builder
+
+
+class _Marker:
+    """Intermediate values that are not model nodes."""
+
+    def __init__(self, kind: str, value: Any, span: Span):
+        self.kind, self.value, self.span = kind, value, span
+
+
+_EMPTY = "empty"
+
+
+@v_args(meta=True)
+class _Builder(Transformer[Token, Any]):
+    """Bottom-up construction of model objects from the parse tree."""
+
+    def __init__(self, file: str, text: str):
+        super().__init__(visit_tokens=True)
+        self.file = file
+        self.text = text
+
+    # -- helpers
+    def _span(self, meta: Any) -> Span:
+        if getattr(meta, "empty", True):
+            return Span(self.file, 0, 0)
+        return Span(self.file, meta.line, meta.column, meta.end_line, meta.end_column)
+
+    def _tspan(self, tok: Token) -> Span:
+        return Span(self.file, tok.line or 0, tok.column or 0, tok.end_line or 0, tok.end_column or 0)
+
+    def _error(self, msg: str, span: Span) -> PDDLSemanticError:
+        return PDDLSemanticError(msg, span, self.text)
+
+    # -- tokens
+    def VARIABLE(self, tok: Token) -> m.Var:  # noqa: N802 - lark naming
+        return m.Var(str(tok).lower(), self._tspan(tok))
+
+    def name(self, meta: Any, children: list[Token]) -> m.Obj:
+        tok = children[0]
+        return m.Obj(str(tok).lower(), self._tspan(tok))
+
+    # -- typed lists
+    def either(self, meta: Any, children: list[m.Obj]) -> _Marker:
+        return _Marker("types", tuple(c.name for c in children), self._span(meta))
+
+    def type_marker(self, meta: Any, children: list[Any]) -> _Marker:
+        spec = children[0]
+        types = spec.value if isinstance(spec, _Marker) else (spec.name,)
+        return _Marker("types", types, self._span(meta))
+
+    def _typed(self, children: list[Any]) -> tuple[m.Typed, ...]:
+        out: list[m.Typed] = []
+        pending: list[m.Obj | m.Var] = []
+        for child in children:
+            if isinstance(child, _Marker):
+                if not pending:
+                    raise self._error("a type marker '-' without names before it", child.span)
+                out.extend(m.Typed(p.name, child.value, p.span) for p in pending)
+                pending = []
+            else:
+                pending.append(child)
+        out.extend(m.Typed(p.name, (m.OBJECT,), p.span) for p in pending)
+        return tuple(out)
+
+    def typed_names(self, meta: Any, children: list[Any]) -> tuple[m.Typed, ...]:
+        return self._typed(children)
+
+    def typed_vars(self, meta: Any, children: list[Any]) -> tuple[m.Typed, ...]:
+        return self._typed(children)
+
+    # -- domain sections (tagged tuples, assembled by `domain`)
+    def requirements(self, meta: Any, children: list[Token]) -> tuple[str, Any]:
+        return ("requirements", tuple(str(c).lower() for c in children))
+
+    def types(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        return ("types", tuple(m.TypeDecl(t.name, t.types, t.span) for t in children[0]))
+
+    def constants(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        return ("constants", children[0])
+
+    def atom_decl(self, meta: Any, children: list[Any]) -> tuple[m.Obj, tuple[m.Typed, ...]]:
+        return (children[0], children[1])
+
+    def predicates(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        return ("predicates", tuple(m.PredicateDecl(n.name, ps, n.span) for n, ps in children))
+
+    def function_type(self, meta: Any, children: list[m.Obj]) -> _Marker:
+        return _Marker("function_type", children[0].name, children[0].span)
+
+    def function_decl(self, meta: Any, children: list[Any]) -> m.FunctionDecl:
+        (name, params) = children[0]
+        if len(children) > 1 and children[1].value not in ("number",):
+            raise self._error(f"function type '{children[1].value}' is not supported (only 'number')", children[1].span)
+        return m.FunctionDecl(name.name, params, name.span)
+
+    def functions(self, meta: Any, children: list[m.FunctionDecl]) -> tuple[str, Any]:
+        return ("functions", tuple(children))
+
+    def python_option(self, meta: Any, children: list[Token]) -> _Marker:
+        return _Marker("python", str(children[0])[1:-1], self._tspan(children[0]))
+
+    def reads_option(self, meta: Any, children: list[m.Obj]) -> _Marker:
+        return _Marker("reads", tuple(c.name for c in children), self._span(meta))
+
+    def check_decl(self, meta: Any, children: list[Any]) -> m.CheckDecl:
+        (name, params), options = children[0], children[1:]
+        span = name.span
+        python: _Marker | None = None
+        reads: _Marker | None = None
+        for opt in options:
+            if opt.kind == "python":
+                if python is not None:
+                    raise self._error(f"check '{name.name}' has two :python options", opt.span)
+                python = opt
+            else:
+                if reads is not None:
+                    raise self._error(f"check '{name.name}' has two :reads options", opt.span)
+                reads = opt
+        if python is None:
+            raise self._error(f"check '{name.name}' needs a :python \"MODULE:FUNCTION\" option", span)
+        target = python.value
+        mod, colon, func = target.rpartition(":")
+        if not colon or not mod or not func or "/" in mod or "\\" in mod or mod.endswith(".py"):
+            raise self._error(
+                f"check '{name.name}': :python must be \"MODULE:FUNCTION\" with a dotted module name, got \"{target}\"",
+                python.span,
+            )
+        return m.CheckDecl(
+            name.name, params, target, reads.value if reads is not None else None, span, python.span
+        )
+
+    def attachments(self, meta: Any, children: list[m.CheckDecl]) -> tuple[str, Any]:
+        return ("checks", tuple(children))
+
+    def always(self, meta: Any, children: list[Any]) -> tuple[m.Formula, ...]:
+        return (children[0],)
+
+    def con_conj(self, meta: Any, children: list[tuple[m.Formula, ...]]) -> tuple[m.Formula, ...]:
+        return tuple(f for group in children for f in group)
+
+    def constraints(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        return ("constraints", children[0])
+
+    def parameters(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        return ("parameters", children[0])
+
+    def precondition(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        gd = children[0]
+        return ("precondition", m.And((), self._span(meta)) if gd == _EMPTY else gd)
+
+    def effect(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        eff = children[0]
+        return ("effect", () if eff == _EMPTY else eff)
+
+    def action(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        name, parts = children[0], children[1:]
+        fields: dict[str, Any] = {}
+        for key, value in parts:
+            if key in fields:
+                raise self._error(f"action '{name.name}' has two :{key} sections", name.span)
+            fields[key] = value
+        action = m.Action(
+            name.name,
+            fields.get("parameters", ()),
+            fields.get("precondition", m.TRUE),
+            fields.get("effect", ()),
+            name.span,
+        )
+        return ("actions", (action,))
+
+    def unsupported_item(self, meta: Any, children: list[Any]) -> None:
+        tok = children[0]
+        what = {
+            ":durative-action": "durative actions",
+            ":derived": "derived predicates",
+            ":timeless": "timeless facts",
+        }.get(str(tok).lower(), str(tok))
+        raise self._error(f"{what} ({str(tok).lower()}) are not supported", self._tspan(tok))
+
+    def domain(self, meta: Any, children: list[Any]) -> m.Domain:
+        name, sections = children[0], children[1:]
+        fields = _merge_sections(sections)
+        return m.Domain(name=name.name, span=Span(self.file, *_start(meta)), **fields)
+
+    # -- formulas
+    def atomic(self, meta: Any, children: list[Any]) -> m.Atom:
+        pred, args = children[0], tuple(children[1:])
+        return m.Atom(pred.name, args, pred.span)
+
+    def equality(self, meta: Any, children: list[Any]) -> m.Equals:
+        return m.Equals(children[1], children[2], self._tspan(children[0]))
+
+    def neg(self, meta: Any, children: list[Any]) -> m.Not:
+        return m.Not(children[0], self._span(meta))
+
+    def conj(self, meta: Any, children: list[Any]) -> m.And:
+        return m.And(tuple(children), self._span(meta))
+
+    def disj(self, meta: Any, children: list[Any]) -> m.Or:
+        return m.Or(tuple(children), self._span(meta))
+
+    def imply(self, meta: Any, children: list[Any]) -> m.Imply:
+        return m.Imply(children[0], children[1], self._span(meta))
+
+    def exists(self, meta: Any, children: list[Any]) -> m.Exists:
+        return m.Exists(children[0], children[1], self._span(meta))
+
+    def forall(self, meta: Any, children: list[Any]) -> m.Forall:
+        return m.Forall(children[0], children[1], self._span(meta))
+
+    def preference(self, meta: Any, children: list[Any]) -> None:
+        raise self._error("preferences (PDDL3) are not supported", self._span(meta))
+
+    def comparison(self, meta: Any, children: list[Any]) -> None:
+        raise self._error(
+            f"numeric comparison '{children[0]}' is not supported (numeric fluents are not supported)",
+            self._tspan(children[0]),
+        )
+
+    def empty(self, meta: Any, children: list[Any]) -> str:
+        return _EMPTY
+
+    # -- effects: each returns a tuple of effects
+    def eff_conj(self, meta: Any, children: list[tuple[m.Effect, ...]]) -> tuple[m.Effect, ...]:
+        return tuple(e for group in children for e in group)
+
+    def eff_add(self, meta: Any, children: list[m.Atom]) -> tuple[m.Effect, ...]:
+        return (m.Literal(children[0], True, children[0].span),)
+
+    def eff_del(self, meta: Any, children: list[m.Atom]) -> tuple[m.Effect, ...]:
+        return (m.Literal(children[0], False, self._span(meta)),)
+
+    def eff_when(self, meta: Any, children: list[Any]) -> tuple[m.Effect, ...]:
+        return (m.When(children[0], children[1], self._span(meta)),)
+
+    def eff_forall(self, meta: Any, children: list[Any]) -> tuple[m.Effect, ...]:
+        return (m.ForallEffect(children[0], children[1], self._span(meta)),)
+
+    def eff_increase(self, meta: Any, children: list[Any]) -> tuple[m.Effect, ...]:
+        head, amount = children
+        if head.name != m.TOTAL_COST or head.args:
+            raise self._error(
+                f"an action changes function '{head.name}': only (increase (total-cost) N) is supported; "
+                "numeric fluents that actions change are not supported",
+                head.span,
+            )
+        return (m.Increase(amount, self._span(meta)),)
+
+    def eff_numeric(self, meta: Any, children: list[Any]) -> None:
+        op = children[0]
+        raise self._error(
+            f"numeric effect '{str(op).lower()}' is not supported (numeric fluents that actions change)",
+            self._tspan(op),
+        )
+
+    def f_head(self, meta: Any, children: list[Any]) -> m.FuncTerm:
+        return m.FuncTerm(children[0].name, tuple(children[1:]), children[0].span)
+
+    def number(self, meta: Any, children: list[Token]) -> m.Number:
+        return m.Number(float(children[0]), self._tspan(children[0]))
+
+    def f_arith(self, meta: Any, children: list[Any]) -> None:
+        raise self._error(f"arithmetic expression '{children[0]}' is not supported", self._tspan(children[0]))
+
+    # -- problem
+    def problem_domain(self, meta: Any, children: list[m.Obj]) -> tuple[str, Any]:
+        return ("domain_name", children[0].name)
+
+    def objects(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        return ("objects", children[0])
+
+    def ground_atom(self, meta: Any, children: list[m.Obj]) -> m.Atom:
+        return m.Atom(children[0].name, tuple(children[1:]), children[0].span)
+
+    def init_value(self, meta: Any, children: list[Any]) -> m.FunctionValue:
+        _, head, number = children
+        return m.FunctionValue(head, float(number), head.span)
+
+    def init_neg(self, meta: Any, children: list[Any]) -> None:
+        return None  # closed-world assumption: (not p) in :init says nothing
+
+    def init(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        atoms = tuple(c for c in children if isinstance(c, m.Atom))
+        values = tuple(c for c in children if isinstance(c, m.FunctionValue))
+        return ("init", (atoms, values))
+
+    def goal(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        gd = children[0]
+        return ("goal", m.And((), self._span(meta)) if gd == _EMPTY else gd)
+
+    def metric(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
+        direction, expr = str(children[0]).lower(), children[1]
+        if direction != "minimize" or not isinstance(expr, m.FuncTerm) or expr.name != m.TOTAL_COST:
+            raise self._error("only (:metric minimize (total-cost)) is supported", self._tspan(children[0]))
+        return ("metric", m.Metric(direction, self._tspan(children[0])))
+
+    def problem(self, meta: Any, children: list[Any]) -> m.Problem:
+        name, sections = children[0], children[1:]
+        fields: dict[str, Any] = {}
+        for key, value in sections:
+            if key == "init":
+                atoms, values = value
+                fields["init"] = fields.get("init", ()) + atoms
+                fields["init_values"] = fields.get("init_values", ()) + values
+            elif key in ("objects", "requirements"):
+                fields[key] = fields.get(key, ()) + value
+            else:
+                if key in fields:
+                    raise self._error(f"problem '{name.name}' has two :{key.split('_')[0]} sections", name.span)
+                fields[key] = value
+        if "domain_name" not in fields:
+            raise self._error(f"problem '{name.name}' has no (:domain NAME)", name.span)
+        return m.Problem(name=name.name, span=Span(self.file, *_start(meta)), **fields)
+
+    # -- generic s-expressions (only inside rejected constructs)
+    def sexp_list(self, meta: Any, children: list[Any]) -> None:
+        return None
+
+    def sexp_sym(self, meta: Any, children: list[Any]) -> None:
+        return None
+
+    def start(self, meta: Any, children: list[Any]) -> Any:
+        return children[0]
+
+
+def _start(meta: Any) -> tuple[int, int]:
+    if getattr(meta, "empty", True):
+        return (1, 1)
+    return (meta.line, meta.column)
+
+
+def _merge_sections(sections: list[tuple[str, Any]]) -> dict[str, Any]:
+    """Concatenate repeated sections (several :predicates are legal in practice)."""
+    fields: dict[str, Any] = {}
+    for key, value in sections:
+        fields[key] = fields.get(key, ()) + value
+    return fields

@@ -1,0 +1,5 @@
+(define (problem hop-1) (:domain hop)
+  (:objects c0 c1 c2 c3 - cell)
+  (:init (at c0) (next c0 c1) (next c1 c2) (next c2 c3)
+         (= (pos c0) 0) (= (pos c1) 1) (= (pos c2) 2) (= (pos c3) 3))
+  (:goal (at c3)))
