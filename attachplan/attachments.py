@@ -336,9 +336,7 @@ class KnowledgeBase:
             else:
                 value = fn.func(self.world, *args)
         except Exception as exc:  # noqa: BLE001 - user code
-            raise AttachmentFailure(
-                f"check {_fmt(key)} raised {type(exc).__name__}: {exc}", self._span(name)
-            ) from None
+            raise AttachmentFailure(f"check {_fmt(key)} raised {type(exc).__name__}: {exc}", self._span(name)) from None
         finally:
             self.stats[name].time_s += time.perf_counter() - start
         return self._validate(key, value)

@@ -113,9 +113,9 @@ def check_domain(domain: m.Domain) -> DomainInfo:
         scope.effects(a.effects, variables)
         for cond in effect_conditions(a.effects):
             _note_checks(cond, checks, occurrences, f"action {a.name}")
-    for f in domain.constraints:
-        scope.formula(f, {})
-        _note_checks(f, checks, occurrences, "constraint")
+    for constraint in domain.constraints:
+        scope.formula(constraint, {})
+        _note_checks(constraint, checks, occurrences, "constraint")
     return DomainInfo(
         domain=domain,
         ancestors=ancestors,
@@ -166,8 +166,8 @@ def _type_closure(types: tuple[m.TypeDecl, ...]) -> dict[str, frozenset[str]]:
         closure[t] = frozenset(result)
         return closure[t]
 
-    for t in list(parents):
-        visit(t, ())
+    for name in list(parents):
+        visit(name, ())
     return closure
 
 
@@ -207,7 +207,9 @@ def _check_objects(
     return out
 
 
-def _bind(variables: Mapping[str, tuple[str, ...]], params: tuple[m.Typed, ...], what: str) -> dict[str, tuple[str, ...]]:
+def _bind(
+    variables: Mapping[str, tuple[str, ...]], params: tuple[m.Typed, ...], what: str
+) -> dict[str, tuple[str, ...]]:
     out = dict(variables)
     for p in params:
         out[p.name] = p.types
@@ -261,9 +263,7 @@ class _Scope:
             raise _error(f"undeclared predicate or check '{a.pred}'", a.span)
         if len(a.args) != len(decl.params):
             kind = "check" if a.pred in self.checks else "predicate"
-            raise _error(
-                f"{kind} '{a.pred}' takes {len(decl.params)} argument(s), got {len(a.args)}", a.span
-            )
+            raise _error(f"{kind} '{a.pred}' takes {len(decl.params)} argument(s), got {len(a.args)}", a.span)
         for t in a.args:
             self.term(t, variables)
 
@@ -331,9 +331,12 @@ def check_problem(info: DomainInfo, problem: m.Problem) -> Task:
             if o.name in table:
                 # legal PDDL (names live in separate namespaces), but worth knowing
                 warnings.append(Warning_(f"object '{o.name}' has the name of a {kind}", o.span))
-    for o in info.free_objects:
-        if o.name not in objects:
-            raise _error(f"undeclared object or constant '{o.name}' (neither a domain constant nor a problem object)", o.span)
+    for free in info.free_objects:
+        if free.name not in objects:
+            raise _error(
+                f"undeclared object or constant '{free.name}' (neither a domain constant nor a problem object)",
+                free.span,
+            )
     warnings = [w for w in warnings if not w.message.endswith("declare it as an object")]
     scope = _Scope(info.predicates, info.functions, info.checks, objects, info.ancestors)
     init: set[m.GroundAtom] = set()

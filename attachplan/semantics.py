@@ -103,9 +103,7 @@ class Semantics:
         return results
 
     # -- effects
-    def apply(
-        self, action: m.Action, args: tuple[str, ...], state: State, oracle: CheckOracle
-    ) -> tuple[State, float]:
+    def apply(self, action: m.Action, args: tuple[str, ...], state: State, oracle: CheckOracle) -> tuple[State, float]:
         """The successor state and the cost of applying a ground action."""
         binding = dict(zip((p.name for p in action.params), args))
         adds: set[m.GroundAtom] = set()

@@ -66,7 +66,9 @@ def parse_modes(specs: list[str], task: Task) -> dict[str, Level]:
         try:
             level = Level(value.strip().lower())
         except ValueError:
-            raise UsageError(f"unknown level '{value}' in --mode {spec} (choose pre, int, filt, repl or auto)") from None
+            raise UsageError(
+                f"unknown level '{value}' in --mode {spec} (choose pre, int, filt, repl or auto)"
+            ) from None
         if not name:
             levels = {c: level for c in task.checks}
             continue
@@ -153,7 +155,9 @@ class SolveResult:
     extra: dict[str, Any] = field(default_factory=dict)
     """Backend-specific figures (solver calls, expansions...), kept under ``extra``."""
 
-    def stats_json(self, task: Task, kb: KnowledgeBase, options: SolveOptions, backend: str, total_s: float) -> dict[str, Any]:
+    def stats_json(
+        self, task: Task, kb: KnowledgeBase, options: SolveOptions, backend: str, total_s: float
+    ) -> dict[str, Any]:
         feasible_pct: float | None = None
         if self.candidates_all:
             feasible_pct = round(100.0 * len(self.plans) / self.candidates_all, 3)
@@ -199,7 +203,16 @@ def peak_rss_mb() -> float:
 
 def versions() -> dict[str, str]:
     out = {"python": platform.python_version()}
-    for pkg in ("attachplan", "clingo", "unified-planning", "up-fast-downward", "up-symk", "lark", "shapely", "python-fcl"):
+    for pkg in (
+        "attachplan",
+        "clingo",
+        "unified-planning",
+        "up-fast-downward",
+        "up-symk",
+        "lark",
+        "shapely",
+        "python-fcl",
+    ):
         try:
             out[pkg] = metadata.version(pkg)
         except metadata.PackageNotFoundError:

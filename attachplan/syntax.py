@@ -12,8 +12,9 @@ names, types and arities are the checker's business.
 from __future__ import annotations
 
 import functools
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import lark
 from lark import Lark, Token, Transformer, v_args
@@ -126,7 +127,8 @@ def _syntax_error(exc: UnexpectedInput, text: str, file: str, start: str) -> PDD
             msg += f", expected {expected}"
         return PDDLSyntaxError(msg, span, text)
     if isinstance(exc, UnexpectedCharacters):
-        ch = text[exc.pos_in_stream] if exc.pos_in_stream < len(text) else "?"
+        pos = exc.pos_in_stream if exc.pos_in_stream is not None else len(text)
+        ch = text[pos] if pos < len(text) else "?"
         expected = _describe_expected(exc.allowed or (), start)
         msg = f"unexpected character '{ch}'"
         if expected:
@@ -260,12 +262,10 @@ class _Builder(Transformer[Token, Any]):
         mod, colon, func = target.rpartition(":")
         if not colon or not mod or not func or "/" in mod or "\\" in mod or mod.endswith(".py"):
             raise self._error(
-                f"check '{name.name}': :python must be \"MODULE:FUNCTION\" with a dotted module name, got \"{target}\"",
+                f'check \'{name.name}\': :python must be "MODULE:FUNCTION" with a dotted module name, got "{target}"',
                 python.span,
             )
-        return m.CheckDecl(
-            name.name, params, target, reads.value if reads is not None else None, span, python.span
-        )
+        return m.CheckDecl(name.name, params, target, reads.value if reads is not None else None, span, python.span)
 
     def attachments(self, meta: Any, children: list[m.CheckDecl]) -> tuple[str, Any]:
         return ("checks", tuple(children))
