@@ -1,0 +1,604 @@
+"""Grounding: relevant ground actions, reachable atoms and needed check instances.
+
+:func:`ground` computes, for a checked :class:`~attachplan.task.Task`,
+
+- the *relevant* ground actions: those whose precondition holds in the
+  **delete relaxation** reached from the initial state, where every check atom
+  is satisfiable in either polarity (checks are optimistic) and every negative
+  fluent literal counts as achievable.  Static preconditions (static atoms,
+  their negations and equalities) are exact, so a ground action whose static
+  part fails is never generated;
+- the fluent atoms true in some relaxed-reachable state;
+- for every *pure* check, the argument tuples that a relevant action's
+  precondition or ``when`` condition, the goal or an ``always`` constraint can
+  need (quantifiers expanded over the objects of their types).  A check atom
+  whose value cannot change the value of its formula — because a static
+  conjunct is false, a static disjunct true, or a fluent atom unreachable —
+  is not needed and not listed.
+
+The reachability fixpoint is a positive Datalog program (negation only on
+static predicates) that gringo, through the clingo Python API, evaluates:
+``or`` becomes auxiliary rules, ``exists`` body variables, ``forall``
+conditional literals.  The ground actions are then instantiated in Python
+into a compact representation (:class:`GroundOperator`) with formulas in
+negation normal form, static parts evaluated away, for the forward search.
+
+:func:`all_check_instances` is the full cartesian product of a check's
+parameter types (``--pre-scope all``).
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass, field
+from typing import Union
+
+import clingo
+
+from attachplan import model as m
+from attachplan.model import GroundAtom
+from attachplan.task import Task
+
+# ---------------------------------------------------------------- ground formulas (NNF)
+
+
+@dataclass(frozen=True)
+class GLit:
+    """A fluent literal: ``atom`` true (``positive``) or false in the state."""
+
+    atom: GroundAtom
+    positive: bool = True
+
+
+@dataclass(frozen=True)
+class GCheck:
+    """A ground check atom, required true (``positive``) or false."""
+
+    name: str
+    args: tuple[str, ...]
+    positive: bool = True
+
+
+@dataclass(frozen=True)
+class GAnd:
+    args: tuple[GFormula, ...] = ()
+
+
+@dataclass(frozen=True)
+class GOr:
+    args: tuple[GFormula, ...] = ()
+
+
+GFormula = Union[GLit, GCheck, GAnd, GOr]
+"""A ground formula in negation normal form (negation only on literals)."""
+
+GTRUE: GFormula = GAnd(())
+GFALSE: GFormula = GOr(())
+
+
+@dataclass(frozen=True)
+class GroundAction:
+    """A ground action: schema name and object arguments."""
+
+    name: str
+    args: tuple[str, ...] = ()
+
+    def __str__(self) -> str:
+        return "(" + " ".join((self.name, *self.args)) + ")"
+
+
+@dataclass(frozen=True)
+class GEffect:
+    """A group of effects under one (ground, NNF) condition; ``GTRUE`` if unconditional."""
+
+    condition: GFormula
+    adds: frozenset[GroundAtom]
+    dels: frozenset[GroundAtom]
+    cost: float = 0.0
+
+
+@dataclass(frozen=True)
+class GroundOperator:
+    """A relevant ground action in a form a forward search evaluates fast.
+
+    The precondition is split into its top-level conjuncts: fluent atoms that
+    must be true (``pre_pos``) or false (``pre_neg``), check literals
+    (``pre_checks``), and the remaining complex conjuncts (``pre_rest``; or,
+    nested quantifier expansions).  ``precondition`` is the whole ground NNF.
+    Effects are applied as in :class:`attachplan.semantics.Semantics`: every
+    condition is evaluated in the old state, then deletes, then adds (an atom
+    both added and deleted ends up true).
+    """
+
+    action: GroundAction
+    precondition: GFormula
+    pre_pos: frozenset[GroundAtom]
+    pre_neg: frozenset[GroundAtom]
+    pre_checks: tuple[GCheck, ...]
+    pre_rest: tuple[GFormula, ...]
+    effects: tuple[GEffect, ...]
+
+    @property
+    def unconditional(self) -> bool:
+        return all(e.condition == GTRUE for e in self.effects)
+
+
+@dataclass(frozen=True)
+class Grounding:
+    """The result of :func:`ground` (pinned interface, plus the compact ground task).
+
+    ``reachable_atoms`` are the *fluent* atoms true in some relaxed-reachable
+    state (the fluent initial atoms included); static facts are
+    ``task.static_facts``.  ``check_instances`` has one entry per pure check.
+    ``operators`` is aligned with ``actions``; ``goal`` and ``constraints`` are
+    the ground NNF goal and ``always`` constraints; ``goal_reachable`` says
+    whether the goal holds in the relaxation (if not, no plan exists).
+    """
+
+    actions: tuple[GroundAction, ...]
+    reachable_atoms: frozenset[GroundAtom]
+    check_instances: Mapping[str, frozenset[tuple[str, ...]]]
+    operators: tuple[GroundOperator, ...] = field(default=(), compare=False, repr=False)
+    goal: GFormula = field(default=GTRUE, compare=False, repr=False)
+    constraints: tuple[GFormula, ...] = field(default=(), compare=False, repr=False)
+    goal_reachable: bool = True
+
+
+# ---------------------------------------------------------------- public API
+
+
+def ground(task: Task) -> Grounding:
+    """Relevant ground actions, reachable fluent atoms and needed pure check instances."""
+    program = _RelaxedProgram(task)
+    text = program.text()
+    acts, atoms, goal_ok = _solve_relaxed(text, program)
+    grounder = _Instantiator(task, atoms)
+    operators: list[GroundOperator] = []
+    for ga in acts:
+        op = grounder.operator(ga)
+        if op is not None:
+            operators.append(op)
+    goal = grounder.formula(task.problem.goal, {})
+    constraints = tuple(grounder.formula(c, {}) for c in task.domain.constraints)
+    instances: dict[str, set[tuple[str, ...]]] = {c: set() for c, d in task.checks.items() if not d.state_dependent}
+    for op in operators:
+        _collect_checks(op.precondition, instances)
+        for e in op.effects:
+            _collect_checks(e.condition, instances)
+    _collect_checks(goal, instances)
+    for c in constraints:
+        _collect_checks(c, instances)
+    operators.sort(key=lambda o: (o.action.name, o.action.args))
+    return Grounding(
+        actions=tuple(o.action for o in operators),
+        reachable_atoms=frozenset(atoms),
+        check_instances={c: frozenset(v) for c, v in instances.items()},
+        operators=tuple(operators),
+        goal=goal,
+        constraints=constraints,
+        goal_reachable=goal_ok and goal != GFALSE,
+    )
+
+
+def all_check_instances(task: Task, check: str) -> list[tuple[str, ...]]:
+    """Every argument tuple of ``check`` over its parameter types (``--pre-scope all``)."""
+    decl = task.checks[check]
+    domains = [task.objects_of(p.types) for p in decl.params]
+    return [tuple(t) for t in itertools.product(*domains)]
+
+
+def _collect_checks(f: GFormula, out: dict[str, set[tuple[str, ...]]]) -> None:
+    if isinstance(f, GCheck):
+        if f.name in out:
+            out[f.name].add(f.args)
+    elif isinstance(f, (GAnd, GOr)):
+        for g in f.args:
+            _collect_checks(g, out)
+
+
+def iter_checks(f: GFormula) -> Iterator[GCheck]:
+    """Every check literal of a ground formula."""
+    if isinstance(f, GCheck):
+        yield f
+    elif isinstance(f, (GAnd, GOr)):
+        for g in f.args:
+            yield from iter_checks(g)
+
+
+# ---------------------------------------------------------------- the relaxed program for gringo
+
+
+def _quote(name: str) -> str:
+    return '"' + name.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+@dataclass
+class _Scope:
+    """Variables in scope: PDDL name -> (clingo variable, type-domain predicate)."""
+
+    vars: dict[str, tuple[str, str]]
+
+
+Body = list[str]
+
+
+class _RelaxedProgram:
+    """Translates a task's delete relaxation (checks optimistic) into ASP text."""
+
+    def __init__(self, task: Task):
+        self.task = task
+        self.pred_ids: dict[str, str] = {}
+        self.domains: dict[tuple[str, ...], str] = {}
+        self.rules: list[str] = []
+        self.action_ids: dict[str, str] = {}
+        self.counter = itertools.count()
+        self.var_counter = itertools.count()
+
+    # -- names
+    def pred(self, name: str) -> str:
+        if name not in self.pred_ids:
+            self.pred_ids[name] = f"p_{len(self.pred_ids)}"
+        return self.pred_ids[name]
+
+    def domain(self, types: tuple[str, ...]) -> str:
+        if types not in self.domains:
+            self.domains[types] = f"d_{len(self.domains)}"
+        return self.domains[types]
+
+    def fresh_var(self) -> str:
+        return f"V{next(self.var_counter)}"
+
+    def bind(self, scope: _Scope, params: tuple[m.Typed, ...]) -> tuple[_Scope, list[str], list[str]]:
+        """Extend ``scope`` by ``params``: new scope, clingo variables, type atoms."""
+        new = dict(scope.vars)
+        cvars, typing = [], []
+        for p in params:
+            v = self.fresh_var()
+            d = self.domain(p.types)
+            new[p.name] = (v, d)
+            cvars.append(v)
+            typing.append(f"{d}({v})")
+        return _Scope(new), cvars, typing
+
+    @staticmethod
+    def term(t: m.Term, scope: _Scope) -> str:
+        return scope.vars[t.name][0] if isinstance(t, m.Var) else _quote(t.name)
+
+    def atom_text(self, pred: str, args: list[str]) -> str:
+        p = self.pred(pred)
+        return f"{p}({','.join(args)})" if args else p
+
+    # -- formulas
+    def formula(self, f: m.Formula, positive: bool, scope: _Scope) -> Body | None:
+        """A conjunction of body literals equivalent to the relaxed ``f`` (None: false)."""
+        if isinstance(f, m.Atom):
+            if f.pred in self.task.checks:
+                return []
+            text = self.atom_text(f.pred, [self.term(t, scope) for t in f.args])
+            if f.pred in self.task.fluent_predicates:
+                return [text] if positive else []
+            return [text] if positive else [f"not {text}"]
+        if isinstance(f, m.Equals):
+            op = "=" if positive else "!="
+            return [f"{self.term(f.left, scope)}{op}{self.term(f.right, scope)}"]
+        if isinstance(f, m.Not):
+            return self.formula(f.arg, not positive, scope)
+        if isinstance(f, m.Imply):
+            return self.formula(m.Or((m.Not(f.left), f.right)), positive, scope)
+        if isinstance(f, (m.And, m.Or)):
+            conjunctive = isinstance(f, m.And) == positive
+            if conjunctive:
+                body: Body = []
+                for g in f.args:
+                    part = self.formula(g, positive, scope)
+                    if part is None:
+                        return None
+                    body += part
+                return body
+            return self.disjunction(f.args, positive, scope)
+        if isinstance(f, (m.Exists, m.Forall)):
+            existential = isinstance(f, m.Exists) == positive
+            inner, cvars, typing = self.bind(scope, f.params)
+            part = self.formula(f.body, positive, inner)
+            if existential:
+                return None if part is None else part + typing
+            return self.universal(f, part, inner, cvars, typing, scope)
+        raise TypeError(f"not a formula: {f!r}")
+
+    def free_vars(self, scope: _Scope) -> tuple[list[str], list[str]]:
+        cvars = [v for v, _ in scope.vars.values()]
+        typing = [f"{d}({v})" for v, d in scope.vars.values()]
+        return cvars, typing
+
+    def aux(self, cvars: list[str]) -> str:
+        name = f"aux_{next(self.counter)}"
+        return f"{name}({','.join(cvars)})" if cvars else name
+
+    def disjunction(self, args: tuple[m.Formula, ...], positive: bool, scope: _Scope) -> Body | None:
+        parts = [self.formula(g, positive, scope) for g in args]
+        parts_ok = [p for p in parts if p is not None]
+        if not parts_ok:
+            return None
+        if any(p == [] for p in parts_ok):
+            return []
+        if len(parts_ok) == 1:
+            return parts_ok[0]
+        cvars, typing = self.free_vars(scope)
+        head = self.aux(cvars)
+        for p in parts_ok:
+            self.rules.append(f"{head} :- {', '.join(p + typing)}.")
+        return [head]
+
+    def universal(
+        self, f: m.Formula, part: Body | None, inner: _Scope, cvars: list[str], typing: list[str], outer: _Scope
+    ) -> Body | None:
+        if part == []:
+            return []
+        ovars, otyping = self.free_vars(outer)
+        head = self.aux(ovars + cvars)
+        if part is None:
+            # the body is false for every binding: true only if there is none
+            nonempty = self.aux([])
+            self.rules.append(f"{nonempty} :- {', '.join(typing)}.")
+            return [f"not {nonempty}"]
+        self.rules.append(f"{head} :- {', '.join(part + otyping + typing)}.")
+        return [f"{head} : {', '.join(typing)}"]
+
+    # -- effects
+    def effects(self, effects: tuple[m.Effect, ...], head_body: Body, scope: _Scope) -> None:
+        for e in effects:
+            if isinstance(e, m.Literal):
+                if e.positive:
+                    atom = self.atom_text(e.atom.pred, [self.term(t, scope) for t in e.atom.args])
+                    _, typing = self.free_vars(scope)
+                    self.rules.append(f"{atom} :- {', '.join(head_body + typing)}.")
+            elif isinstance(e, m.When):
+                cond = self.formula(e.condition, True, scope)
+                if cond is not None:
+                    self.effects(e.effects, head_body + cond, scope)
+            elif isinstance(e, m.ForallEffect):
+                inner, _, typing = self.bind(scope, e.params)
+                self.effects(e.effects, head_body + typing, inner)
+
+    # -- the program
+    def text(self) -> str:
+        task = self.task
+        for i, (name, action) in enumerate(sorted(task.actions.items())):
+            aid = f"act_{i}"
+            self.action_ids[aid] = name
+            scope, cvars, typing = self.bind(_Scope({}), action.params)
+            head = f"{aid}({','.join(cvars)})" if cvars else aid
+            body = self.formula(action.precondition, True, scope)
+            if body is None:
+                continue
+            self.rules.append(f"{head} :- {', '.join(body + typing) or '#true'}.")
+            self.effects(action.effects, [head], scope)
+        goal = self.formula(task.problem.goal, True, _Scope({}))
+        if goal is not None:
+            self.rules.append(f"goal :- {', '.join(goal) or '#true'}.")
+        facts = [self.atom_text(a[0], [_quote(x) for x in a[1:]]) + "." for a in sorted(task.init)]
+        for types, d in self.domains.items():
+            facts += [f"{d}({_quote(o)})." for o in task.objects_of(types)]
+        shows = [f"#show {aid}/{len(task.actions[n].params)}." for aid, n in self.action_ids.items()]
+        for name in task.fluent_predicates:
+            arity = len(task.info.predicates[name].params)
+            shows.append(f"#show {self.pred(name)}/{arity}.")
+        shows.append("#show goal/0.")
+        return "\n".join(facts + self.rules + shows) + "\n"
+
+
+def _solve_relaxed(text: str, program: _RelaxedProgram) -> tuple[list[GroundAction], set[GroundAtom], bool]:
+    """Evaluate the relaxed program: relevant ground actions, reachable fluent atoms, goal."""
+    ctl = clingo.Control(["--warn=none", "--models=1"])
+    ctl.add("base", [], text)
+    ctl.ground([("base", [])])
+    symbols: list[clingo.Symbol] = []
+
+    def on_model(model: clingo.Model) -> None:
+        symbols.extend(model.symbols(shown=True))
+
+    ctl.solve(on_model=on_model)
+    names = {v: k for k, v in program.pred_ids.items()}
+    acts: list[GroundAction] = []
+    atoms: set[GroundAtom] = set()
+    goal = False
+    for s in symbols:
+        name = s.name
+        if name == "goal":
+            goal = True
+            continue
+        args = tuple(a.string for a in s.arguments)
+        if name in program.action_ids:
+            acts.append(GroundAction(program.action_ids[name], args))
+        else:
+            atoms.add((names[name], *args))
+    return acts, atoms, goal
+
+
+# ---------------------------------------------------------------- instantiation into NNF
+
+
+def _eval_order(f: GFormula) -> int:
+    """Fluent literals first, checks last: evaluation asks for a check only when needed."""
+    return 0 if isinstance(f, GLit) else 2 if isinstance(f, GCheck) else 1
+
+
+def _and(parts: list[GFormula]) -> GFormula:
+    out: list[GFormula] = []
+    for p in parts:
+        if p == GFALSE:
+            return GFALSE
+        if isinstance(p, GAnd):
+            out.extend(p.args)
+        else:
+            out.append(p)
+    out = sorted(dict.fromkeys(out), key=_eval_order)
+    return out[0] if len(out) == 1 else GAnd(tuple(out))
+
+
+def _or(parts: list[GFormula]) -> GFormula:
+    out: list[GFormula] = []
+    for p in parts:
+        if p == GTRUE:
+            return GTRUE
+        if isinstance(p, GOr):
+            out.extend(p.args)
+        else:
+            out.append(p)
+    out = sorted(dict.fromkeys(out), key=_eval_order)
+    return out[0] if len(out) == 1 else GOr(tuple(out))
+
+
+class _Instantiator:
+    """Grounds formulas and effects into NNF, evaluating static and unreachable parts."""
+
+    def __init__(self, task: Task, reachable: set[GroundAtom]):
+        self.task = task
+        self.static = task.static_facts
+        self.fluents = task.fluent_predicates
+        self.reachable = reachable
+        self.checks = task.checks
+
+    def formula(self, f: m.Formula, binding: Mapping[str, str], positive: bool = True) -> GFormula:
+        """``f`` (negated if not ``positive``) ground under ``binding``, in NNF, simplified."""
+        if isinstance(f, m.Atom):
+            args = tuple(binding[t.name] if isinstance(t, m.Var) else t.name for t in f.args)
+            if f.pred in self.checks:
+                return GCheck(f.pred, args, positive)
+            atom = (f.pred, *args)
+            if f.pred in self.fluents and atom in self.reachable:
+                return GLit(atom, positive)
+            value = atom in self.static if f.pred not in self.fluents else False
+            return GTRUE if value == positive else GFALSE
+        if isinstance(f, m.Equals):
+            same = self._term(f.left, binding) == self._term(f.right, binding)
+            return GTRUE if same == positive else GFALSE
+        if isinstance(f, m.Not):
+            return self.formula(f.arg, binding, not positive)
+        if isinstance(f, m.Imply):
+            return self.formula(m.Or((m.Not(f.left), f.right)), binding, positive)
+        if isinstance(f, (m.And, m.Or)):
+            conj = isinstance(f, m.And) == positive
+            return self._junction([(g, binding) for g in f.args], positive, conj)
+        if isinstance(f, (m.Exists, m.Forall)):
+            conj = isinstance(f, m.Forall) == positive
+            return self._junction([(f.body, b) for b in self.bindings(f.params, binding)], positive, conj)
+        raise TypeError(f"not a formula: {f!r}")
+
+    def _junction(self, items: list[tuple[m.Formula, Mapping[str, str]]], positive: bool, conj: bool) -> GFormula:
+        parts: list[GFormula] = []
+        stop = GFALSE if conj else GTRUE
+        for g, b in items:
+            p = self.formula(g, b, positive)
+            if p == stop:
+                return stop
+            parts.append(p)
+        return _and(parts) if conj else _or(parts)
+
+    @staticmethod
+    def _term(t: m.Term, binding: Mapping[str, str]) -> str:
+        return binding[t.name] if isinstance(t, m.Var) else t.name
+
+    def bindings(self, params: tuple[m.Typed, ...], base: Mapping[str, str]) -> list[dict[str, str]]:
+        results: list[dict[str, str]] = [dict(base)]
+        for p in params:
+            objs = self.task.objects_of(p.types)
+            results = [{**b, p.name: o} for b in results for o in objs]
+        return results
+
+    def operator(self, ga: GroundAction) -> GroundOperator | None:
+        action = self.task.actions[ga.name]
+        binding = dict(zip((p.name for p in action.params), ga.args))
+        pre = self.formula(action.precondition, binding)
+        if pre == GFALSE:
+            return None
+        groups: dict[GFormula, tuple[set[GroundAtom], set[GroundAtom], list[float]]] = {}
+        self._effects(action.effects, binding, GTRUE, groups)
+        effects = tuple(
+            GEffect(cond, frozenset(adds), frozenset(dels), sum(costs))
+            for cond, (adds, dels, costs) in groups.items()
+            if adds or dels or any(costs)
+        )
+        conjuncts = pre.args if isinstance(pre, GAnd) else (pre,)
+        pos = frozenset(c.atom for c in conjuncts if isinstance(c, GLit) and c.positive)
+        neg = frozenset(c.atom for c in conjuncts if isinstance(c, GLit) and not c.positive)
+        checks = tuple(c for c in conjuncts if isinstance(c, GCheck))
+        rest = tuple(c for c in conjuncts if isinstance(c, (GAnd, GOr)))
+        return GroundOperator(ga, pre, pos, neg, checks, rest, effects)
+
+    def _effects(
+        self,
+        effects: tuple[m.Effect, ...],
+        binding: Mapping[str, str],
+        cond: GFormula,
+        groups: dict[GFormula, tuple[set[GroundAtom], set[GroundAtom], list[float]]],
+    ) -> None:
+        for e in effects:
+            if isinstance(e, m.Literal):
+                atom = (e.atom.pred, *(self._term(t, binding) for t in e.atom.args))
+                adds, dels, _ = groups.setdefault(cond, (set(), set(), []))
+                if e.positive:
+                    adds.add(atom)
+                elif atom in self.reachable:
+                    dels.add(atom)
+            elif isinstance(e, m.When):
+                c = _and([cond, self.formula(e.condition, binding)])
+                if c != GFALSE:
+                    self._effects(e.effects, binding, c, groups)
+            elif isinstance(e, m.ForallEffect):
+                for b in self.bindings(e.params, binding):
+                    self._effects(e.effects, b, cond, groups)
+            elif isinstance(e, m.Increase):
+                groups.setdefault(cond, (set(), set(), []))[2].append(self._amount(e.amount, binding))
+
+    def _amount(self, e: m.NumExpr, binding: Mapping[str, str]) -> float:
+        if isinstance(e, m.Number):
+            return e.value
+        return self.task.values.get((e.name, *(self._term(t, binding) for t in e.args)), 0.0)
+
+
+# ---------------------------------------------------------------- evaluation on states
+
+GroundState = frozenset[GroundAtom]
+"""A state: the frozenset of its true fluent atoms (as in :mod:`attachplan.semantics`)."""
+
+CheckValue = Callable[[GCheck, GroundState], bool]
+"""``value(check_literal, state) -> bool``: the truth of the check *atom* (polarity aside)."""
+
+
+def holds(f: GFormula, state: GroundState, value: CheckValue) -> bool:
+    """Truth of a ground NNF formula in ``state``; check atoms answered by ``value``.
+
+    Conjunctions and disjunctions short-circuit left to right, so a check is
+    only asked for when the formula's value still depends on it.
+    """
+    if isinstance(f, GLit):
+        return (f.atom in state) == f.positive
+    if isinstance(f, GCheck):
+        return value(f, state) == f.positive
+    if isinstance(f, GAnd):
+        return all(holds(g, state, value) for g in f.args)
+    return any(holds(g, state, value) for g in f.args)
+
+
+def applicable(op: GroundOperator, state: GroundState, value: CheckValue) -> bool:
+    """Whether ``op``'s precondition holds in ``state`` (classical part first, checks last)."""
+    if not op.pre_pos <= state or not op.pre_neg.isdisjoint(state):
+        return False
+    if not all(holds(g, state, value) for g in op.pre_rest):
+        return False
+    return all(value(c, state) == c.positive for c in op.pre_checks)
+
+
+def apply(op: GroundOperator, state: GroundState, value: CheckValue) -> tuple[GroundState, float]:
+    """The successor of ``state`` under ``op`` and its cost (conditions in the old state)."""
+    adds: set[GroundAtom] = set()
+    dels: set[GroundAtom] = set()
+    cost = 0.0
+    for e in op.effects:
+        if e.condition == GTRUE or holds(e.condition, state, value):
+            adds |= e.adds
+            dels |= e.dels
+            cost += e.cost
+    return (state - dels) | adds, cost
