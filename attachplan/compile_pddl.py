@@ -3,7 +3,8 @@
 Every check becomes a static predicate of the same name and parameters; its
 check atoms stay where they are (preconditions, ``when`` conditions, goal), so
 the domain is the original one with the ``:attachments`` section turned into
-predicate declarations.  The problem's ``:init`` gains the precomputed *true*
+predicate declarations, and numeric functions that only fed the checks
+(not action costs) are dropped, with their values.  The problem's ``:init`` gains the precomputed *true*
 instances: each instance the grounded problem can need
 (:func:`attachplan.grounding.ground`'s ``check_instances``), or, with
 ``pre_scope="all"``, the full cartesian product over the parameter types —
@@ -25,7 +26,7 @@ from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
 from attachplan.errors import UsageError
 from attachplan.printer import domain_text, problem_text
-from attachplan.task import Task
+from attachplan.task import Task, iter_effects
 
 ATTACHMENTS_REQUIREMENT = ":attachments"
 
@@ -48,6 +49,16 @@ class CompiledPDDL:
     @property
     def problem_text(self) -> str:
         return problem_text(self.problem)
+
+
+def _cost_functions(domain: m.Domain) -> frozenset[str]:
+    """Functions that action costs use; the others only fed the checks and are dropped."""
+    out = {m.TOTAL_COST}
+    for a in domain.actions:
+        for e in iter_effects(a.effects):
+            if isinstance(e, m.Increase) and isinstance(e.amount, m.FuncTerm):
+                out.add(e.amount.name)
+    return frozenset(out)
 
 
 def refuse_unsupported(task: Task) -> None:
@@ -93,10 +104,12 @@ def compile_pddl(task: Task, kb: KnowledgeBase, pre_scope: str = "needed") -> Co
     values = kb.evaluate_many(keys) if keys else []
     facts = tuple(m.Atom(c, tuple(m.Obj(a) for a in args)) for (c, args), v in zip(keys, values) if v)
     domain = task.domain
+    costs = _cost_functions(domain)
     classical_domain = replace(
         domain,
         requirements=tuple(r for r in domain.requirements if r != ATTACHMENTS_REQUIREMENT),
         predicates=domain.predicates + tuple(m.PredicateDecl(c.name, c.params) for c in domain.checks),
+        functions=tuple(f for f in domain.functions if f.name in costs),
         checks=(),
     )
     problem = task.problem
@@ -104,6 +117,7 @@ def compile_pddl(task: Task, kb: KnowledgeBase, pre_scope: str = "needed") -> Co
         problem,
         requirements=tuple(r for r in problem.requirements if r != ATTACHMENTS_REQUIREMENT),
         init=problem.init + facts,
+        init_values=tuple(v for v in problem.init_values if v.term.name in costs),
     )
     return CompiledPDDL(
         classical_domain,
