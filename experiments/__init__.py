@@ -1,0 +1,1 @@
+"""The paper's experiments: campaign (grid, runner, store), tables, plots, peers."""

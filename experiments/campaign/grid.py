@@ -1,0 +1,284 @@
+"""The experiment grid: domains x instances x methods x backends x plan modes.
+
+A *method* is the paper's name for an assignment of integration levels to the
+checks of a domain (Tables 1 and 2 of the paper).  Methods are defined by the
+*kind* of each check, so the same table serves every domain:
+
+==========  ===============  ========================  ==========================
+method      pure checks      state-dependent checks    applies when
+==========  ===============  ========================  ==========================
+FILT        filt             filt                      always
+REPL        repl             repl                      always
+PRE         pre              --                        no state-dependent check
+INT         int              int                       always
+PRE/FILT    pre              filt                      both kinds present
+PRE/REPL    pre              repl                      both kinds present
+PRE/INT     pre              int                       both kinds present
+==========  ===============  ========================  ==========================
+
+Legged locomotion has one pure check (L_leg, ``reachable``) and one
+state-dependent check (L_bal, ``balanced``), so it gets FILT, REPL, INT and
+the three PRE/X combinations -- exactly the rows of the paper's tables (PRE
+alone is impossible: L_bal cannot be precomputed).  Robotic manipulation has
+two pure checks (L_rob, L_pay), so it gets FILT, REPL, PRE and INT with both
+checks at the same level, again the paper's rows.
+
+A :class:`RunSpec` is one process: one domain, instance, method, backend and
+plan mode (``first`` = ``--plans 1``, ``all`` = ``--plans all``).  Its
+:attr:`RunSpec.key` names it uniquely; the campaign skips keys already done.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+"""The project checkout (the directory holding ``attachplan/`` and ``pddl/``)."""
+
+PLAN_MODES = ("first", "all")
+BACKENDS = ("asp", "search")
+
+
+@dataclass(frozen=True)
+class Method:
+    """A row of the paper's tables: the level of pure and of state-dependent checks."""
+
+    name: str
+    """Display name, as in the paper (``PRE/INT``)."""
+    pure: str
+    """Level of every pure check."""
+    dependent: str | None
+    """Level of every state-dependent check; None: the method has none to give."""
+
+    @property
+    def slug(self) -> str:
+        """File- and key-safe name (``pre-int``)."""
+        return self.name.lower().replace("/", "-")
+
+    def applies(self, kinds: Mapping[str, bool]) -> bool:
+        """Whether the method is defined for checks ``{name: state_dependent}``."""
+        has_dep = any(kinds.values())
+        has_pure = not all(kinds.values())
+        if self.dependent is None:
+            return not has_dep
+        if self.pure != self.dependent:
+            return has_dep and has_pure
+        return True
+
+    def modes(self, kinds: Mapping[str, bool]) -> dict[str, str]:
+        """``{check: level}`` for a domain's checks (``kinds``: name -> state-dependent)."""
+        out: dict[str, str] = {}
+        for check, dep in sorted(kinds.items()):
+            level = self.dependent if dep else self.pure
+            assert level is not None, f"{self.name} does not apply to state-dependent check {check}"
+            out[check] = level
+        return out
+
+
+METHODS: tuple[Method, ...] = (
+    Method("FILT", "filt", "filt"),
+    Method("REPL", "repl", "repl"),
+    Method("PRE", "pre", None),
+    Method("INT", "int", "int"),
+    Method("PRE/FILT", "pre", "filt"),
+    Method("PRE/REPL", "pre", "repl"),
+    Method("PRE/INT", "pre", "int"),
+)
+"""Every method, in the paper's row order."""
+
+METHOD_BY_SLUG = {m.slug: m for m in METHODS}
+
+
+def methods_for(kinds: Mapping[str, bool]) -> list[Method]:
+    """The methods that apply to a domain with checks ``{name: state_dependent}``."""
+    return [m for m in METHODS if m.applies(kinds)]
+
+
+@dataclass(frozen=True)
+class DomainSpec:
+    """A benchmark domain: its directory under ``pddl/`` and the instances used."""
+
+    name: str
+    """Short name used in keys and tables (``legged``)."""
+    title: str
+    """Display name (``Legged Locomotion``)."""
+    directory: Path
+    instances: int | tuple[str, ...] | None = None
+    """None: every instance; an int: the first N (sorted); a tuple: these stems."""
+
+    @property
+    def domain_file(self) -> Path:
+        return self.directory / "domain.pddl"
+
+    def all_instances(self) -> list[Path]:
+        """Every problem file of the domain (``*.pddl`` except domain files), sorted."""
+        if not self.directory.is_dir():
+            return []
+        files = [
+            p
+            for p in self.directory.rglob("*.pddl")
+            if not p.name.startswith("domain")
+        ]
+        return sorted(files, key=lambda p: (len(p.stem), p.stem, str(p)))
+
+    def selected_instances(self) -> list[Path]:
+        files = self.all_instances()
+        if self.instances is None:
+            return files
+        if isinstance(self.instances, int):
+            return files[: self.instances]
+        wanted = set(self.instances)
+        return [p for p in files if p.stem in wanted]
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A named campaign configuration."""
+
+    name: str
+    domains: tuple[DomainSpec, ...]
+    timeout_s: float
+    memory_mb: int
+    backends: tuple[str, ...] = BACKENDS
+    plan_modes: tuple[str, ...] = PLAN_MODES
+    max_plans: int = 10000
+    peers: tuple[str, ...] = ("hexlite", "up-if", "fd-oracle")
+    description: str = ""
+
+
+def _domain(name: str, title: str, instances: int | tuple[str, ...] | None) -> DomainSpec:
+    return DomainSpec(name, title, ROOT / "pddl" / name, instances)
+
+
+PROFILES: dict[str, Profile] = {
+    "quick": Profile(
+        "quick",
+        (_domain("legged", "Legged Locomotion", 2), _domain("manipulation", "Robotic Manipulation", 2)),
+        timeout_s=10.0,
+        memory_mb=3072,
+        description="the two easiest instances of each domain, 10 s and 3 GB per run (minutes on 2 cores)",
+    ),
+    "full": Profile(
+        "full",
+        (_domain("legged", "Legged Locomotion", None), _domain("manipulation", "Robotic Manipulation", None)),
+        timeout_s=600.0,
+        memory_mb=8192,
+        description="every instance, 600 s and 8 GB per run (hours; the paper used 7200 s: --timeout 7200)",
+    ),
+    "smoke": Profile(
+        "smoke",
+        (DomainSpec("hop", "Hop (test domain)", ROOT / "tests" / "data" / "hop", None),),
+        timeout_s=20.0,
+        memory_mb=2048,
+        peers=(),
+        description="the tiny hop test domain: exercises the machinery in seconds",
+    ),
+}
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One planner process of the campaign."""
+
+    domain: str
+    instance: str
+    method: str
+    """Method slug (``pre-int``) or, for a peer, ``peer:NAME``."""
+    backend: str
+    """``asp`` / ``search``, or the peer's name."""
+    plan_mode: str
+    domain_file: str
+    problem_file: str
+    modes: tuple[tuple[str, str], ...] = ()
+    """``(check, level)`` pairs passed as ``--mode check=level``."""
+    peer: str | None = None
+    compare_to: str | None = None
+    """For a peer: the key suffix ``method/backend`` of the attachplan run it is compared with."""
+
+    @property
+    def key(self) -> str:
+        return f"{self.domain}/{self.instance}/{self.method}/{self.backend}/{self.plan_mode}"
+
+    @property
+    def is_peer(self) -> bool:
+        return self.peer is not None
+
+
+@dataclass(frozen=True)
+class Grid:
+    """The runs of a campaign and what was left out (with why)."""
+
+    runs: tuple[RunSpec, ...]
+    notes: tuple[str, ...] = field(default=())
+
+
+def check_kinds(domain_file: Path) -> dict[str, bool]:
+    """``{check: state_dependent}`` of a domain file (parsed and checked)."""
+    from attachplan.checker import load_domain
+
+    info = load_domain(domain_file)
+    return {name: decl.state_dependent for name, decl in info.checks.items()}
+
+
+def build_grid(
+    profile: Profile,
+    *,
+    methods: Sequence[str] | None = None,
+    backends: Sequence[str] | None = None,
+    plan_modes: Sequence[str] | None = None,
+    domains: Sequence[str] | None = None,
+    peers: Iterable[str] | None = None,
+) -> Grid:
+    """Expand a profile (optionally narrowed) into runs, attachplan runs first."""
+    from experiments import peers as peer_registry
+
+    runs: list[RunSpec] = []
+    notes: list[str] = []
+    use_backends = tuple(backends or profile.backends)
+    use_modes = tuple(plan_modes or profile.plan_modes)
+    use_peers = tuple(profile.peers if peers is None else peers)
+    for dom in profile.domains:
+        if domains and dom.name not in domains:
+            continue
+        if not dom.domain_file.is_file():
+            notes.append(f"domain {dom.name}: {dom.domain_file} is missing; skipped")
+            continue
+        instances = dom.selected_instances()
+        if not instances:
+            notes.append(f"domain {dom.name}: no instances in {dom.directory}; skipped")
+            continue
+        kinds = check_kinds(dom.domain_file)
+        for meth in methods_for(kinds):
+            if methods and meth.slug not in methods:
+                continue
+            modes = tuple(meth.modes(kinds).items())
+            for inst in instances:
+                for backend in use_backends:
+                    for pm in use_modes:
+                        runs.append(
+                            RunSpec(dom.name, inst.stem, meth.slug, backend, pm, str(dom.domain_file), str(inst), modes)
+                        )
+        for peer_name in use_peers:
+            peer = peer_registry.PEERS[peer_name]
+            reason = peer.unsupported(dom.name, kinds)
+            if reason:
+                notes.append(f"peer {peer_name} on {dom.name}: {reason}; skipped")
+                continue
+            for inst in instances:
+                for pm in use_modes:
+                    runs.append(
+                        RunSpec(
+                            dom.name,
+                            inst.stem,
+                            f"peer:{peer_name}",
+                            peer_name,
+                            pm,
+                            str(dom.domain_file),
+                            str(inst),
+                            peer=peer_name,
+                            compare_to=peer.compare_to,
+                        )
+                    )
+    return Grid(tuple(runs), tuple(notes))
