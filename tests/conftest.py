@@ -1,0 +1,95 @@
+"""Shared test helpers: where the test files are, and running the CLI in-process."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from attachplan import cli
+
+ROOT = Path(__file__).resolve().parent.parent
+DATA = ROOT / "tests" / "data"
+HOP = DATA / "hop"
+PDDL = ROOT / "pddl"
+
+
+def _ipc_dir() -> Path:
+    """The IPC test set: $ATTACHPLAN_IPC, else ../shared/ipc beside the checkout, else /work/shared/ipc."""
+    env = os.environ.get("ATTACHPLAN_IPC")
+    if env:
+        return Path(env)
+    beside = ROOT.parent / "shared" / "ipc"
+    return beside if beside.is_dir() else Path("/work/shared/ipc")
+
+
+IPC = _ipc_dir()
+IPC_DOMAINS = sorted(p.name for p in IPC.iterdir() if (p / "domain.pddl").is_file()) if IPC.is_dir() else []
+
+UP_UNREADABLE = frozenset(
+    {"floortile-opt11-strips", "logistics00", "tidybot-opt11-strips", "tyreworld", "storage"}
+)
+"""IPC domains unified-planning's PDDLReader cannot read (LIBRARIES.md)."""
+
+
+def ipc_problems(first_only: bool = False) -> list[tuple[str, str]]:
+    """(domain, problem stem) of every IPC problem (only p01 with ``first_only``)."""
+    out = []
+    for d in IPC_DOMAINS:
+        for p in sorted((IPC / d).glob("p*.pddl")):
+            if not first_only or p.stem == "p01":
+                out.append((d, p.stem))
+    return out
+
+
+def pddl_files() -> list[Path]:
+    """Every PDDL file the round trip covers: IPC, tests/data and our pddl/ domains."""
+    files = sorted(IPC.glob("*/*.pddl")) if IPC.is_dir() else []
+    files += sorted(DATA.rglob("*.pddl"))
+    files += sorted(PDDL.rglob("*.pddl")) if PDDL.is_dir() else []
+    return files
+
+
+def is_domain_file(path: Path) -> bool:
+    """Whether a PDDL file defines a domain (by its text, not its name)."""
+    head = path.read_text(encoding="utf-8", errors="replace")[:4000].lower()
+    i, j = head.find("(domain"), head.find("(problem")
+    return i >= 0 and (j < 0 or i < j)
+
+
+@dataclass(frozen=True)
+class CliResult:
+    code: int
+    out: str
+    err: str
+
+
+RunCli = Callable[..., CliResult]
+
+
+@pytest.fixture()
+def run_cli(capsys: pytest.CaptureFixture[str]) -> RunCli:
+    """Run ``attachplan ARGS...`` in-process; returns exit code, stdout and stderr."""
+
+    def run(*argv: str | Path) -> CliResult:
+        capsys.readouterr()
+        try:
+            code = cli.main([str(a) for a in argv])
+        except SystemExit as exc:  # argparse usage errors
+            code = int(exc.code) if isinstance(exc.code, int) else 2
+        captured = capsys.readouterr()
+        return CliResult(code, captured.out, captured.err)
+
+    return run
+
+
+def write(path: Path, text: str) -> Path:
+    """Write ``text`` (dedented) to ``path`` and return the path."""
+    import textwrap
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(textwrap.dedent(text).lstrip("\n"), encoding="utf-8")
+    return path
