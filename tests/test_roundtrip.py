@@ -121,7 +121,8 @@ def test_long_formulas_are_indented() -> None:
     domain = read_domain(HOP / "domain.pddl")
     long_pre = m.And(tuple(m.Atom("at", (m.Obj(f"cell-with-a-long-name-{i}"),)) for i in range(10)))
     action = m.Action("wide", (), long_pre, ())
-    text = domain_text(m.Domain(domain.name, domain.requirements, domain.types, (), domain.predicates, actions=(action,)))
+    wide = m.Domain(domain.name, domain.requirements, domain.types, (), domain.predicates, actions=(action,))
+    text = domain_text(wide)
     lines = text.splitlines()
     assert max(len(line) for line in lines) <= 100
     assert any(line.startswith("      (at cell-with-a-long-name-3)") for line in lines)
