@@ -1,0 +1,692 @@
+"""attachplan's own forward search over the grounded problem, with lazy checks.
+
+:class:`LazySearch` searches the state space of a :class:`~attachplan.grounding.Grounding`
+(relevant ground operators, formulas in negation normal form), evaluating
+check atoms as the level of their check says:
+
+- ``pre`` and ``int``: the real value, through the knowledge base
+  (``kb.evaluate``; ``pre`` instances were precomputed, so they are cache
+  hits, ``int`` ones are computed the first time they are needed and
+  remembered: a false instance prunes every branch that needs it);
+- ``filt``: optimistic — the check *literal* is true, in either polarity;
+- ``repl``: the value K already knows (``kb.known``), else optimistic.
+
+**When checks are evaluated.**  Lazily, when a successor is *generated*: an
+operator's precondition is tested in the state where it is applied, fluent
+literals first, its check literals only once the classical part holds (and,
+inside ``or``, only while the value still depends on them); a ``when``
+condition's checks are tested in that same state; then every ``always``
+constraint is evaluated on the new state (state-dependent checks are thus
+evaluated on each generated state), and a successor that violates one is never
+generated.  The goal, checks included, is tested on generated states (best
+first and breadth first) or on expanded states (A*).
+
+Search modes:
+
+- :meth:`LazySearch.first_plan` ``optimal=False``: greedy best-first search
+  with h_FF (unit costs) on the delete relaxation with optimistic checks, and
+  helpful actions in a second open list (alternating, as Fast Downward's
+  ``lazy_greedy`` with preferred operators); duplicate states are pruned.
+- ``optimal=True``: A* with h_max (admissible: checks, negative literals and
+  ``always`` constraints relaxed) — a shortest plan in number of steps.
+- :meth:`LazySearch.all_plans`: every feasible plan of length exactly H (the
+  given horizon, or H* = the shortest feasible length found by A*), each once,
+  up to ``cap``: depth-first enumeration with a memo of "the goal is reachable
+  in exactly k steps from state s" and h_max pruning (h_max(s) > k).
+
+Plans are sequential :class:`attachplan.model.Plan` objects; their cost is the
+sum of ``increase (total-cost)`` effects when the task uses costs, else their
+length.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import time
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass, field
+from typing import Any, cast
+
+from attachplan import model as m
+from attachplan.attachments import KnowledgeBase
+from attachplan.grounding import GTRUE, GAnd, GCheck, GFormula, GLit, GOr, Grounding, GroundOperator
+from attachplan.solving import Deadline, Level, Progress, Status, quiet
+from attachplan.task import Task
+
+INF = float("inf")
+IState = frozenset[int]
+"""A search state: the ids of its true fluent atoms."""
+
+
+# ---------------------------------------------------------------- outcome
+
+
+@dataclass(frozen=True)
+class SearchOutcome:
+    """What a search returns: plans (sequential), status and figures.
+
+    ``status``: SOLVED (at least one plan), UNSOLVABLE (the search space, or
+    the length bound, was exhausted without a plan), LIMIT (the deadline
+    stopped it; ``plans`` holds what was found).  ``horizon`` is the plan
+    length searched for (all_plans) or the length of the first plan.
+    ``pruned`` counts successors rejected because a check literal was false.
+    """
+
+    plans: tuple[m.Plan, ...]
+    costs: tuple[float, ...]
+    status: Status
+    horizon: int | None
+    expansions: int
+    generated: int
+    pruned: int
+    evaluations: int
+    time_first_s: float | None
+    time_all_s: float | None
+    time_search_s: float
+    message: str = ""
+    capped: bool = False
+    """all_plans: True when ``cap`` stopped the enumeration (more plans may exist)."""
+
+
+# ---------------------------------------------------------------- the compiled ground task
+
+_F = tuple[Any, ...]
+"""A compiled formula: ("l", atom id, positive) | ("c", GCheck) | ("b", value) | ("and"|"or", (_F, ...))."""
+
+
+@dataclass(frozen=True)
+class _Op:
+    index: int
+    step: m.PlanStep
+    pre_pos: frozenset[int]
+    pre_neg: frozenset[int]
+    rest: tuple[_F, ...]
+    checks: tuple[GCheck, ...]
+    uncond_adds: frozenset[int]
+    uncond_dels: frozenset[int]
+    uncond_cost: float
+    cond: tuple[tuple[_F, frozenset[int], frozenset[int], float], ...]
+
+
+class _Compiled:
+    """The grounding with atoms as integers and formulas as nested tuples."""
+
+    def __init__(self, task: Task, grounding: Grounding):
+        atoms = set(grounding.reachable_atoms) | set(task.fluent_init)
+        self.atoms: list[m.GroundAtom] = sorted(atoms)
+        self.index: dict[m.GroundAtom, int] = {a: i for i, a in enumerate(self.atoms)}
+        self.init: IState = frozenset(self.index[a] for a in task.fluent_init)
+        self.ops = [self._op(i, o) for i, o in enumerate(grounding.operators)]
+        self.goal = self.formula(grounding.goal)
+        self.constraints = tuple(self.formula(c) for c in grounding.constraints)
+        self.goal_g = grounding.goal
+        self.by_atom: dict[int, list[_Op]] = {}
+        self.free_ops: list[_Op] = []
+        for op in self.ops:
+            if op.pre_pos:
+                self.by_atom.setdefault(min(op.pre_pos), []).append(op)
+            else:
+                self.free_ops.append(op)
+
+    def formula(self, f: GFormula) -> _F:
+        if isinstance(f, GLit):
+            return ("l", self.index[f.atom], f.positive) if f.atom in self.index else ("b", not f.positive)
+        if isinstance(f, GCheck):
+            return ("c", f)
+        kind = "and" if isinstance(f, GAnd) else "or"
+        return (kind, tuple(self.formula(g) for g in f.args))
+
+    def _op(self, i: int, o: GroundOperator) -> _Op:
+        def ids(atoms: frozenset[m.GroundAtom]) -> frozenset[int]:
+            return frozenset(self.index[a] for a in atoms if a in self.index)
+
+        uncond = [e for e in o.effects if e.condition == GTRUE]
+        cond = tuple(
+            (self.formula(e.condition), ids(e.adds), ids(e.dels), e.cost) for e in o.effects if e.condition != GTRUE
+        )
+        return _Op(
+            index=i,
+            step=m.PlanStep(o.action.name, o.action.args),
+            pre_pos=ids(o.pre_pos),
+            pre_neg=ids(o.pre_neg),
+            rest=tuple(self.formula(g) for g in o.pre_rest),
+            checks=o.pre_checks,
+            uncond_adds=frozenset().union(*(ids(e.adds) for e in uncond)) if uncond else frozenset(),
+            uncond_dels=frozenset().union(*(ids(e.dels) for e in uncond)) if uncond else frozenset(),
+            uncond_cost=sum(e.cost for e in uncond),
+            cond=cond,
+        )
+
+
+# ---------------------------------------------------------------- the relaxation (h_add / h_FF / h_max)
+
+_DNF_CAP = 16
+
+
+def _dnf(f: GFormula) -> list[frozenset[m.GroundAtom]] | None:
+    """Positive-atom DNF of the relaxation of ``f`` (checks and negative literals true); None if too big."""
+    if isinstance(f, GLit):
+        return [frozenset({f.atom})] if f.positive else [frozenset()]
+    if isinstance(f, GCheck):
+        return [frozenset()]
+    if isinstance(f, GOr):
+        out: list[frozenset[m.GroundAtom]] = []
+        for g in f.args:
+            d = _dnf(g)
+            if d is None:
+                return None
+            out += d
+            if len(out) > _DNF_CAP:
+                return None
+        return _minimal(out)
+    clauses: list[frozenset[m.GroundAtom]] = [frozenset()]
+    for g in f.args:
+        d = _dnf(g)
+        if d is None:
+            continue  # dropping a conjunct keeps it a relaxation
+        clauses = [c | e for c in clauses for e in d]
+        if len(clauses) > _DNF_CAP:
+            return None
+    return _minimal(clauses)
+
+
+def _minimal(clauses: list[frozenset[m.GroundAtom]]) -> list[frozenset[m.GroundAtom]]:
+    uniq = list(dict.fromkeys(clauses))
+    if frozenset() in uniq:
+        return [frozenset()]
+    return [c for c in uniq if not any(o < c for o in uniq)]
+
+
+class _Relaxation:
+    """Relaxed operators (pre atoms, add atoms, source operator) and the relaxed goal."""
+
+    def __init__(self, comp: _Compiled, grounding: Grounding):
+        idx = comp.index
+        pres: list[tuple[int, ...]] = []
+        adds: list[tuple[int, ...]] = []
+        source: list[int] = []
+        for i, o in enumerate(grounding.operators):
+            pre = _dnf(o.precondition) or [frozenset(o.pre_pos)]
+            for e in o.effects:
+                cond = _dnf(e.condition) or [frozenset()]
+                add = tuple(sorted(idx[a] for a in e.adds if a in idx))
+                if not add:
+                    continue
+                for p in pre:
+                    for c in cond:
+                        pres.append(tuple(sorted(idx[a] for a in p | c if a in idx)))
+                        adds.append(add)
+                        source.append(i)
+        self.pres, self.adds, self.source = pres, adds, source
+        self.n_atoms = len(comp.atoms)
+        self.triggers: list[list[int]] = [[] for _ in range(self.n_atoms)]
+        for r, pre_ids in enumerate(pres):
+            for atom_id in pre_ids:
+                self.triggers[atom_id].append(r)
+        self.pre_len = [len(x) for x in pres]
+        self.free = [r for r, x in enumerate(pres) if not x]
+        goal = _dnf(grounding.goal)
+        # None: too big a DNF, relax the goal to true; atoms outside idx are unreachable
+        self.goal: list[tuple[int, ...]] = (
+            [tuple(sorted(idx[a] for a in c)) for c in goal if all(a in idx for a in c)] if goal is not None else [()]
+        )
+
+    def costs(self, state: IState, use_max: bool) -> tuple[list[float], list[int]]:
+        """Atom costs (h_add or h_max, unit costs) and best supporters from ``state``."""
+        cost = [INF] * self.n_atoms
+        supporter = [-1] * self.n_atoms
+        unsat = self.pre_len.copy()
+        acc = [0.0] * len(self.pres)
+        heap: list[tuple[float, int]] = []
+        for a in state:
+            cost[a] = 0.0
+            heap.append((0.0, a))
+        heapq.heapify(heap)
+
+        def fire(r: int, c: float) -> None:
+            for b in self.adds[r]:
+                if c < cost[b]:
+                    cost[b] = c
+                    supporter[b] = r
+                    heapq.heappush(heap, (c, b))
+
+        for r in self.free:
+            fire(r, 1.0)
+        goal_atoms = set(self.goal[0]) if len(self.goal) == 1 else None
+        pending = len(goal_atoms) if goal_atoms is not None else -1
+        while heap:
+            c, a = heapq.heappop(heap)
+            if c > cost[a]:
+                continue
+            if goal_atoms is not None and a in goal_atoms:
+                goal_atoms.discard(a)
+                pending -= 1
+                if pending == 0:
+                    break
+            for r in self.triggers[a]:
+                unsat[r] -= 1
+                acc[r] = max(acc[r], c) if use_max else acc[r] + c
+                if unsat[r] == 0:
+                    fire(r, acc[r] + 1.0)
+        return cost, supporter
+
+    def h_max(self, state: IState) -> float:
+        cost, _ = self.costs(state, use_max=True)
+        return min((max((cost[a] for a in g), default=0.0) for g in self.goal), default=INF)
+
+    def h_ff(self, state: IState) -> tuple[float, set[int]]:
+        """h_FF (distinct operators of a relaxed plan) and the helpful operators."""
+        cost, supporter = self.costs(state, use_max=False)
+        best, best_g = INF, cast(tuple[int, ...], ())
+        for g in self.goal:
+            c = sum(cost[a] for a in g)
+            if c < best:
+                best, best_g = c, g
+        if best == INF:
+            return INF, set()
+        marked: set[int] = set()
+        seen: set[int] = set()
+        stack = [a for a in best_g if a not in state]
+        while stack:
+            a = stack.pop()
+            if a in seen:
+                continue
+            seen.add(a)
+            r = supporter[a]
+            if r < 0 or r in marked:
+                continue
+            marked.add(r)
+            stack.extend(b for b in self.pres[r] if b not in state and b not in seen)
+        ops = {self.source[r] for r in marked}
+        helpful = {self.source[r] for r in marked if all(b in state for b in self.pres[r])}
+        return float(len(ops)), helpful
+
+
+# ---------------------------------------------------------------- the search
+
+
+class _Limit(Exception):
+    """The deadline expired."""
+
+
+@dataclass
+class _Counters:
+    expansions: int = 0
+    generated: int = 0
+    pruned: int = 0
+    evaluations: int = 0
+
+
+@dataclass(frozen=True)
+class _Node:
+    state: IState
+    parent: _Node | None
+    op: _Op | None
+    g: int
+    cost: float
+
+
+CheckFn = Callable[[GCheck, IState], bool]
+
+
+@dataclass
+class LazySearch:
+    """Forward search over a grounding with checks evaluated lazily (see module doc).
+
+    ``levels`` maps every check to its level (pre/int/filt/repl); a check not
+    listed is treated as ``int``.  ``deadline`` stops the search (status
+    LIMIT); ``progress`` receives a line every few seconds.
+    """
+
+    task: Task
+    kb: KnowledgeBase
+    grounding: Grounding
+    levels: Mapping[str, Level]
+    deadline: Deadline = field(default_factory=lambda: Deadline(None))
+    progress: Progress = quiet
+    progress_every_s: float = 5.0
+
+    def __post_init__(self) -> None:
+        self.comp = _Compiled(self.task, self.grounding)
+        self.relax = _Relaxation(self.comp, self.grounding)
+        self.counters = _Counters()
+        self._read_ids: dict[str, frozenset[int]] = {}
+        for name, decl in self.task.checks.items():
+            if decl.reads is not None:
+                reads = set(decl.reads)
+                self._read_ids[name] = frozenset(i for i, a in enumerate(self.comp.atoms) if a[0] in reads)
+        self._succ: dict[IState, list[tuple[_Op, IState, float]]] = {}
+        self._last_report = time.monotonic()
+        self._start = time.monotonic()
+        self._pruned_now = False
+        self.uses_costs = self.task.uses_costs
+
+    # -- checks
+    def check_value(self, c: GCheck, state: IState) -> bool:
+        """The truth of check atom ``c`` in ``state`` by its level (the literal's polarity aside)."""
+        level = self.levels.get(c.name, Level.INT)
+        if level is Level.FILT:
+            return c.positive
+        key = self._key(c, state)
+        if level is Level.REPL:
+            known = self.kb.known(key)
+            return c.positive if known is None else known
+        return self.kb.evaluate(key)
+
+    def _key(self, c: GCheck, state: IState) -> tuple[object, ...]:
+        ids = self._read_ids.get(c.name)
+        if ids is None:
+            return self.kb.key(c.name, c.args)
+        atoms = self.comp.atoms
+        return self.kb.key(c.name, c.args, [atoms[i] for i in state & ids])
+
+    def _holds(self, f: _F, state: IState) -> bool:
+        kind = f[0]
+        if kind == "l":
+            return (f[1] in state) == f[2]
+        if kind == "c":
+            c: GCheck = f[1]
+            ok = self.check_value(c, state) == c.positive
+            if not ok:
+                self._pruned_now = True
+            return ok
+        if kind == "b":
+            return bool(f[1])
+        if kind == "and":
+            return all(self._holds(g, state) for g in f[1])
+        return any(self._holds(g, state) for g in f[1])
+
+    # -- successors
+    def _candidates(self, state: IState) -> Iterator[_Op]:
+        by_atom = self.comp.by_atom
+        seen: list[_Op] = list(self.comp.free_ops)
+        for a in state:
+            ops = by_atom.get(a)
+            if ops:
+                seen.extend(ops)
+        seen.sort(key=lambda o: o.index)
+        return iter(seen)
+
+    def successors(self, state: IState) -> list[tuple[_Op, IState, float]]:
+        """Feasible successors of ``state`` (checks by level, constraints on the new state); cached."""
+        cached = self._succ.get(state)
+        if cached is not None:
+            return cached
+        self.counters.expansions += 1
+        self._tick()
+        out: list[tuple[_Op, IState, float]] = []
+        for op in self._candidates(state):
+            if not op.pre_pos <= state or not op.pre_neg.isdisjoint(state):
+                continue
+            self._pruned_now = False
+            if not all(self._holds(f, state) for f in op.rest) or not all(
+                self._check_literal(c, state) for c in op.checks
+            ):
+                if self._pruned_now:
+                    self.counters.pruned += 1
+                continue
+            succ, cost = self._apply(op, state)
+            self._pruned_now = False
+            if not all(self._holds(f, succ) for f in self.comp.constraints):
+                self.counters.pruned += 1
+                continue
+            self.counters.generated += 1
+            out.append((op, succ, cost))
+        self._succ[state] = out
+        return out
+
+    def _check_literal(self, c: GCheck, state: IState) -> bool:
+        ok = self.check_value(c, state) == c.positive
+        if not ok:
+            self._pruned_now = True
+        return ok
+
+    def _apply(self, op: _Op, state: IState) -> tuple[IState, float]:
+        if not op.cond:
+            return (state - op.uncond_dels) | op.uncond_adds, op.uncond_cost
+        adds, dels, cost = set(op.uncond_adds), set(op.uncond_dels), op.uncond_cost
+        for cond, a, d, c in op.cond:
+            if self._holds(cond, state):
+                adds |= a
+                dels |= d
+                cost += c
+        return (state - dels) | adds, cost
+
+    def is_goal(self, state: IState) -> bool:
+        return self._holds(self.comp.goal, state)
+
+    def initial_ok(self) -> bool:
+        """Whether S0 satisfies every ``always`` constraint."""
+        return all(self._holds(f, self.comp.init) for f in self.comp.constraints)
+
+    def _tick(self) -> None:
+        if self.deadline.expired():
+            raise _Limit
+        now = time.monotonic()
+        if now - self._last_report >= self.progress_every_s:
+            self._last_report = now
+            c = self.counters
+            self.progress(
+                f"lazy search: {c.expansions} expansions, {c.generated} generated, {c.pruned} pruned by checks, "
+                f"{now - self._start:.1f} s"
+            )
+
+    # -- plans
+    def _plan(self, ops: list[_Op], cost: float) -> tuple[m.Plan, float]:
+        plan = m.Plan.sequential([o.step for o in ops])
+        return plan, (cost if self.uses_costs else float(len(ops)))
+
+    @staticmethod
+    def _path(node: _Node) -> list[_Op]:
+        ops: list[_Op] = []
+        n: _Node | None = node
+        while n is not None and n.op is not None:
+            ops.append(n.op)
+            n = n.parent
+        return ops[::-1]
+
+    def _outcome(
+        self,
+        status: Status,
+        plans: list[tuple[m.Plan, float]],
+        horizon: int | None,
+        t_first: float | None,
+        t_all: float | None,
+        message: str = "",
+        capped: bool = False,
+    ) -> SearchOutcome:
+        c = self.counters
+        return SearchOutcome(
+            plans=tuple(p for p, _ in plans),
+            costs=tuple(x for _, x in plans),
+            status=status,
+            horizon=horizon,
+            expansions=c.expansions,
+            generated=c.generated,
+            pruned=c.pruned,
+            evaluations=c.evaluations,
+            time_first_s=t_first,
+            time_all_s=t_all,
+            time_search_s=time.monotonic() - self._start,
+            message=message,
+            capped=capped,
+        )
+
+    def first_plan(self, optimal: bool = False, max_length: int | None = None) -> SearchOutcome:
+        """One feasible plan: greedy (h_FF) or, if ``optimal``, a shortest one (A*, h_max).
+
+        ``max_length`` bounds the plan length (UNSOLVABLE means: no feasible
+        plan of at most that length).
+        """
+        self._start = time.monotonic()
+        try:
+            if not self.grounding.goal_reachable or not self.initial_ok():
+                return self._outcome(Status.UNSOLVABLE, [], None, None, None, "no plan: goal not reachable")
+            node = self._astar(max_length) if optimal else self._gbfs(max_length)
+        except _Limit:
+            return self._outcome(Status.LIMIT, [], None, None, None, "time limit reached in the lazy search")
+        if node is None:
+            bound = f" of length <= {max_length}" if max_length is not None else ""
+            return self._outcome(Status.UNSOLVABLE, [], None, None, None, f"no feasible plan{bound}")
+        ops = self._path(node)
+        t = time.monotonic() - self._start
+        return self._outcome(Status.SOLVED, [self._plan(ops, node.cost)], len(ops), t, t)
+
+    def _h_ff(self, state: IState) -> tuple[float, set[int]]:
+        self.counters.evaluations += 1
+        return self.relax.h_ff(state)
+
+    def _h_max(self, state: IState) -> float:
+        self.counters.evaluations += 1
+        return self.relax.h_max(state)
+
+    def _gbfs(self, max_length: int | None) -> _Node | None:
+        """Greedy best-first search, h_FF, with a second open list of helpful successors."""
+        root = _Node(self.comp.init, None, None, 0, 0.0)
+        if self.is_goal(root.state):
+            return root
+        h0, helpful0 = self._h_ff(root.state)
+        if h0 == INF:
+            return None
+        counter = itertools.count()
+        opens: list[list[tuple[float, int, _Node, set[int]]]] = [[], []]
+        heapq.heappush(opens[0], (h0, next(counter), root, helpful0))
+        best_g: dict[IState, int] = {root.state: 0}
+        turn = 0
+        while opens[0] or opens[1]:
+            turn = 1 - turn
+            q = opens[turn] if opens[turn] else opens[1 - turn]
+            _, _, node, helpful = heapq.heappop(q)
+            if best_g.get(node.state, -1) < node.g:
+                continue
+            if max_length is not None and node.g >= max_length:
+                continue
+            for op, succ, cost in self.successors(node.state):
+                g = node.g + 1
+                old = best_g.get(succ)
+                if old is not None and old <= g:
+                    continue
+                best_g[succ] = g
+                child = _Node(succ, node, op, g, node.cost + cost)
+                if self.is_goal(succ):
+                    return child
+                h, child_helpful = self._h_ff(succ)
+                if h == INF:
+                    continue
+                entry = (h, next(counter), child, child_helpful)
+                heapq.heappush(opens[0], entry)
+                if op.index in helpful:
+                    heapq.heappush(opens[1], entry)
+        return None
+
+    def _astar(self, max_length: int | None) -> _Node | None:
+        """A* on plan length with h_max; goal test at expansion."""
+        root = _Node(self.comp.init, None, None, 0, 0.0)
+        h0 = self._h_max(root.state)
+        if h0 == INF:
+            return None
+        counter = itertools.count()
+        heap: list[tuple[float, int, int, _Node]] = [(h0, 0, next(counter), root)]
+        best_g: dict[IState, int] = {root.state: 0}
+        hcache: dict[IState, float] = {root.state: h0}
+        while heap:
+            f, _, _, node = heapq.heappop(heap)
+            if best_g.get(node.state, -1) < node.g:
+                continue
+            if self.is_goal(node.state):
+                return node
+            if max_length is not None and node.g >= max_length:
+                continue
+            for op, succ, cost in self.successors(node.state):
+                g = node.g + 1
+                old = best_g.get(succ)
+                if old is not None and old <= g:
+                    continue
+                best_g[succ] = g
+                h = hcache.get(succ)
+                if h is None:
+                    h = self._h_max(succ)
+                    hcache[succ] = h
+                if h == INF or (max_length is not None and g + h > max_length):
+                    continue
+                heapq.heappush(heap, (g + h, -g, next(counter), _Node(succ, node, op, g, node.cost + cost)))
+        return None
+
+    # -- enumeration
+    def all_plans(self, horizon: int | None = None, cap: int = 10000, max_length: int | None = None) -> SearchOutcome:
+        """Every feasible plan of length exactly H, each once, at most ``cap``.
+
+        H is ``horizon`` if given, else H* — the length of a shortest feasible
+        plan (A*, bounded by ``max_length`` if given).  Plans come in the
+        order of the ground operators (lexicographic by action and arguments
+        at each step).
+        """
+        self._start = time.monotonic()
+        t_first: float | None = None
+        if not self.grounding.goal_reachable:
+            return self._outcome(Status.UNSOLVABLE, [], horizon, None, None, "no plan: goal not reachable")
+        try:
+            if not self.initial_ok():
+                return self._outcome(Status.UNSOLVABLE, [], horizon, None, None, "S0 violates a constraint")
+            if horizon is None:
+                node = self._astar(max_length)
+                if node is None:
+                    bound = f" of length <= {max_length}" if max_length is not None else ""
+                    return self._outcome(Status.UNSOLVABLE, [], None, None, None, f"no feasible plan{bound}")
+                horizon = node.g
+                t_first = time.monotonic() - self._start
+                self.progress(f"lazy search: shortest feasible plan length H* = {horizon}")
+        except _Limit:
+            return self._outcome(Status.LIMIT, [], horizon, None, None, "time limit reached in the lazy search")
+        plans: list[tuple[m.Plan, float]] = []
+        self._reach: dict[tuple[IState, int], bool] = {}
+        self._hmax: dict[IState, float] = {}
+        try:
+            for ops, cost in self._enumerate(self.comp.init, horizon):
+                plans.append(self._plan(ops, cost))
+                if t_first is None:
+                    t_first = time.monotonic() - self._start
+                if len(plans) >= cap:
+                    t = time.monotonic() - self._start
+                    return self._outcome(Status.SOLVED, plans, horizon, t_first, t, capped=True)
+        except _Limit:
+            status = Status.SOLVED if plans else Status.LIMIT
+            return self._outcome(status, plans, horizon, t_first, None, "time limit reached while enumerating plans")
+        t = time.monotonic() - self._start
+        if not plans:
+            return self._outcome(Status.UNSOLVABLE, [], horizon, None, t, f"no feasible plan of length {horizon}")
+        return self._outcome(Status.SOLVED, plans, horizon, t_first, t)
+
+    def _bound(self, state: IState) -> float:
+        h = self._hmax.get(state)
+        if h is None:
+            h = self._h_max(state)
+            self._hmax[state] = h
+        return h
+
+    def reachable_in(self, state: IState, k: int) -> bool:
+        """Whether some feasible path of exactly ``k`` steps leads from ``state`` to a goal state."""
+        key = (state, k)
+        cached = self._reach.get(key)
+        if cached is not None:
+            return cached
+        if k == 0:
+            result = self.is_goal(state)
+        elif self._bound(state) > k:
+            result = False
+        else:
+            result = any(self.reachable_in(s, k - 1) for _, s, _ in self.successors(state))
+        self._reach[key] = result
+        return result
+
+    def _enumerate(self, state: IState, k: int) -> Iterator[tuple[list[_Op], float]]:
+        if not self.reachable_in(state, k):
+            return
+        if k == 0:
+            yield [], 0.0
+            return
+        for op, succ, cost in self.successors(state):
+            if self.reachable_in(succ, k - 1):
+                for ops, c in self._enumerate(succ, k - 1):
+                    yield [op, *ops], cost + c
