@@ -1,0 +1,194 @@
+"""Binding ``:python "MODULE:FUNCTION"`` to registered checks, and run-time check failures.
+
+SPEC §2: the module is looked up in --attachments directories, then
+$ATTACHPLAN_PATH, the domain's directory, the bundled domains/ directory, then
+sys.path; only functions registered with ``@attachplan.check`` may be bound;
+a failed binding names the check, module, function and every directory
+searched (exit 2).  SPEC §3: a check that raises or returns a non-bool stops
+the run naming the check and its arguments (exit 3).
+"""
+
+from __future__ import annotations
+
+import os
+import uuid
+from pathlib import Path
+
+import pytest
+from conftest import RunCli, write
+
+from attachplan import attachments
+from attachplan.attachments import KnowledgeBase, bind_checks
+from attachplan.checker import load_domain, load_task
+from attachplan.errors import AttachmentFailure, BindingError
+
+DOMAIN = """\
+(define (domain b)
+  (:requirements :typing :attachments)
+  (:types cell)
+  (:predicates (at ?c - cell) (next ?a ?b - cell))
+  (:attachments (:check (ok ?a ?b - cell) :python "%(module)s:%(function)s"))
+  (:action go
+    :parameters (?a ?b - cell)
+    :precondition (and (at ?a) (next ?a ?b) (ok ?a ?b))
+    :effect (and (not (at ?a)) (at ?b))))
+"""
+
+PROBLEM = """\
+(define (problem b1) (:domain b)
+  (:objects c1 c2 c3 - cell)
+  (:init (at c1) (next c1 c2) (next c2 c3))
+  (:goal (at c3)))
+"""
+
+TAGGED = """\
+from attachplan import check
+
+WHERE = %(where)r
+
+
+@check
+def ok(world, a, b):
+    return True
+"""
+
+
+def _module() -> str:
+    """A module name no other test (or sys.modules) has seen."""
+    return "chk_" + uuid.uuid4().hex[:10]
+
+
+def _domain(directory: Path, module: str, function: str = "ok") -> Path:
+    write(directory / "problem.pddl", PROBLEM)
+    return write(directory / "domain.pddl", DOMAIN % {"module": module, "function": function})
+
+
+def _where(domain: Path, extra: list[str]) -> str:
+    functions = bind_checks(load_domain(domain), extra)
+    module = __import__("sys").modules[functions["ok"].func.__module__]
+    return str(module.WHERE)
+
+
+def test_search_order(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """--attachments before ATTACHPLAN_PATH before the domain dir before domains/ before sys.path."""
+    name = _module()
+    dirs = {k: tmp_path / k for k in ("attach", "envpath", "domaindir", "bundled", "syspath")}
+    for key, d in dirs.items():
+        write(d / f"{name}.py", TAGGED % {"where": key})
+    domain = _domain(dirs["domaindir"], name)
+    monkeypatch.setattr(attachments, "BUNDLED_DOMAINS", dirs["bundled"])
+    monkeypatch.setenv("ATTACHPLAN_PATH", os.pathsep.join([str(tmp_path / "empty"), str(dirs["envpath"])]))
+    monkeypatch.syspath_prepend(str(dirs["syspath"]))
+
+    assert _where(domain, [str(dirs["attach"])]) == "attach"
+    assert _where(domain, []) == "envpath"
+    monkeypatch.delenv("ATTACHPLAN_PATH")
+    assert _where(domain, []) == "domaindir"
+    (dirs["domaindir"] / f"{name}.py").unlink()
+    assert _where(domain, []) == "bundled"
+    (dirs["bundled"] / f"{name}.py").unlink()
+    assert _where(domain, []) == "syspath"
+
+
+def test_search_order_dotted_module(tmp_path: Path) -> None:
+    """A dotted module name is a package path below the searched directory."""
+    write(tmp_path / "lib" / "pkg" / "__init__.py", "")
+    write(tmp_path / "lib" / "pkg" / "inner.py", TAGGED % {"where": "package"})
+    name = _module()
+    (tmp_path / "lib" / "pkg").rename(tmp_path / "lib" / name)
+    domain = _domain(tmp_path, f"{name}.inner")
+    assert _where(domain, [str(tmp_path / "lib")]) == "package"
+
+
+def test_unregistered_function_refused(tmp_path: Path, run_cli: RunCli) -> None:
+    name = _module()
+    write(tmp_path / f"{name}.py", "def ok(world, a, b):\n    return True\n")
+    domain = _domain(tmp_path, name)
+    with pytest.raises(BindingError) as info:
+        bind_checks(load_domain(domain))
+    assert f"'{name}:ok' is not registered with @attachplan.check" in info.value.message
+    result = run_cli("check", domain)
+    assert result.code == 2
+    column = domain.read_text().splitlines()[4].index('"') + 1  # the caret is on the :python string
+    assert result.err.startswith(f"{domain}:5:{column}: error: check 'ok': '{name}:ok' is not registered")
+    assert "Traceback" not in result.err
+
+
+def test_missing_module_lists_directories(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, run_cli: RunCli) -> None:
+    extra, env = tmp_path / "extra", tmp_path / "env"
+    monkeypatch.setenv("ATTACHPLAN_PATH", str(env))
+    name = _module()
+    domain = _domain(tmp_path / "dom", name)
+    result = run_cli("check", domain, "--attachments", extra)
+    assert result.code == 2
+    first = result.err.splitlines()[0]
+    assert first.startswith(f"{domain}:5:")
+    assert f"check 'ok': module '{name}' not found (function 'ok')" in first
+    searched = first.split("searched: ")[1]
+    expected = [str(extra), str(env), str((tmp_path / "dom").resolve()), str(attachments.BUNDLED_DOMAINS)]
+    assert searched == ", ".join(expected) + ", then sys.path"
+
+
+def test_missing_function(tmp_path: Path) -> None:
+    name = _module()
+    write(tmp_path / f"{name}.py", TAGGED % {"where": "x"})
+    domain = _domain(tmp_path, name, function="nope")
+    with pytest.raises(BindingError) as info:
+        bind_checks(load_domain(domain))
+    assert f"module '{name}'" in info.value.message and "has no function 'nope'" in info.value.message
+    assert "searched: " in info.value.message
+
+
+def test_module_that_fails_to_import(tmp_path: Path, run_cli: RunCli) -> None:
+    name = _module()
+    write(tmp_path / f"{name}.py", "raise RuntimeError('broken module')\n")
+    domain = _domain(tmp_path, name)
+    result = run_cli("check", domain)
+    assert result.code == 2
+    assert f"importing module '{name}' failed: RuntimeError: broken module" in result.err
+    assert "Traceback" not in result.err
+
+
+FAILING = """\
+from attachplan import check
+
+
+@check
+def ok(world, a, b):
+    if (a, b) == ("c2", "c3"):
+        return %(bad)s
+    return True
+"""
+
+
+@pytest.mark.parametrize(
+    ("bad", "cause"),
+    [("1 / 0", "raised ZeroDivisionError: division by zero"), ("'yes'", "returned str 'yes', not a bool"),
+     ("None", "returned NoneType None, not a bool")],
+)
+def test_failing_check_exit_3(tmp_path: Path, run_cli: RunCli, bad: str, cause: str) -> None:
+    """A check that raises or returns a non-bool stops validation with exit 3, naming check and arguments."""
+    name = _module()
+    write(tmp_path / f"{name}.py", FAILING % {"bad": bad})
+    domain = _domain(tmp_path, name)
+    plan = write(tmp_path / "plan", "(go c1 c2)\n(go c2 c3)\n")
+    result = run_cli("validate", domain, tmp_path / "problem.pddl", plan)
+    assert result.code == 3
+    assert f"check (ok c2 c3) {cause}" in result.err
+    assert "Traceback" not in result.err
+
+    task = load_task(domain, tmp_path / "problem.pddl")
+    kb = KnowledgeBase(task, bind_checks(task))
+    assert kb.holds("ok", ("c1", "c2")) is True
+    with pytest.raises(AttachmentFailure) as info:
+        kb.holds("ok", ("c2", "c3"))
+    assert info.value.exit_code == 3
+
+
+def test_numpy_bool_is_a_bool(tmp_path: Path, run_cli: RunCli) -> None:
+    name = _module()
+    write(tmp_path / f"{name}.py", FAILING.replace("import check", "import check\nimport numpy") % {
+        "bad": "numpy.bool_(True)"})
+    domain = _domain(tmp_path, name)
+    plan = write(tmp_path / "plan", "(go c1 c2)\n(go c2 c3)\n")
+    assert run_cli("validate", domain, tmp_path / "problem.pddl", plan).code == 0
