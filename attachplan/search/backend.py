@@ -1,0 +1,421 @@
+"""The forward-search backend (``--backend search``) on unified-planning engines.
+
+Every level of SPEC §4 with the semantics of DESIGN §2; every check value is
+read from or written to the knowledge base K, and every plan returned has been
+simulated by :class:`attachplan.semantics.Semantics` with the real check values.
+
+- **no checks / pre**: the pre checks' needed instances (grounding, or the full
+  product with ``--pre-scope all``) are precomputed through
+  ``KnowledgeBase.evaluate_many``; the UP problem (:mod:`up_compile`) carries
+  K's values as static facts; ``--engine`` (default ``fast-downward``) plans.
+- **repl**, ``--plans 1``: plan → simulate with the real checks (this
+  evaluates, through K, exactly the check atoms along the plan's history up to
+  the first failure) → the failing instance is now in K → recompile with K's
+  values of the repl checks (pure: ``known_false`` facts; state-dependent: the
+  refuted read-restricted state as a precondition nogood, see up_compile) →
+  plan again.  No UP compiler is involved: the nogoods are ordinary ADL
+  preconditions, which every classical engine accepts.
+- **filt**, and **every level with ``--plans N|all``** or ``--horizon``:
+  SymK (``AnytimePlanner(name="symk")``, top-k, cost bound = horizon + 1
+  since SymK's bound is exclusive) enumerates optimistic candidates of the
+  unit-cost problem in order of length; each is simulated; the first feasible
+  one fixes H*, and enumeration stops after the last candidate of length H*.
+  With repl, a failing candidate is learned and SymK restarts on the new
+  problem (``solver_restarts``); with filt nothing is learned.
+- **int**: attachplan's lazy forward search (:mod:`attachplan.search.lazy`),
+  which evaluates int checks lazily through K; post-level checks (filt/repl)
+  mixed with int are checked on its results with the same simulation.
+
+Engines get the remaining time of the run as their ``timeout``; UP kills its
+engine subprocess on timeout and when an enumeration generator is closed.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+from attachplan import model as m
+from attachplan.attachments import KnowledgeBase
+from attachplan.semantics import Semantics, Simulation
+from attachplan.solving import Deadline, Level, Progress, SolveOptions, SolveResult, Status
+from attachplan.task import Task
+
+ENUMERATOR = "symk"
+SYMK_PLANS = 10**7
+"""SymK's plan count limit: effectively unbounded (enumeration stops by length)."""
+SYMK_KEEP = {
+    "symk_translate_options": ["--keep-unimportant-variables"],
+    "symk_preprocess_options": ["--keep-unimportant-variables"],
+}
+"""Without these, the translator and preprocessor drop actions that only touch
+goal-irrelevant variables (hop's ``toggle``), and SymK silently misses every
+plan that contains them: the all-plans set would differ from the asp backend's."""
+
+
+# ---------------------------------------------------------------- precomputation
+
+
+def precompute(task: Task, kb: KnowledgeBase, checks: list[str], scope: str = "needed",
+               grounding: Any = None) -> tuple[int, float]:
+    """Evaluate the instances of ``checks`` a plan can need (or all, ``scope="all"``).
+
+    Returns (number of instances, seconds).  Grounding supplies the needed
+    instances; its own time is included (it is part of precomputing).
+    """
+    from attachplan import grounding as gr
+
+    start = time.perf_counter()
+    keys: list[tuple[Any, ...]] = []
+    if scope == "all":
+        for c in checks:
+            keys += [(c, args) for args in gr.all_check_instances(task, c)]
+    else:
+        g = grounding if grounding is not None else gr.ground(task)
+        for c in checks:
+            keys += [(c, args) for args in sorted(g.check_instances.get(c, ()))]
+    kb.evaluate_many(keys)
+    return len(keys), time.perf_counter() - start
+
+
+# ---------------------------------------------------------------- the run
+
+
+class _Stop(Exception):
+    """A limit (timeout) or engine error ends the run with what was found."""
+
+    def __init__(self, status: Status, message: str):
+        super().__init__(message)
+        self.status, self.message = status, message
+
+
+@dataclass
+class _Run:
+    task: Task
+    kb: KnowledgeBase
+    options: SolveOptions
+    progress: Progress
+    deadline: Deadline
+    semantics: Semantics = field(init=False)
+    start: float = field(default_factory=time.perf_counter)
+    plans: list[m.Plan] = field(default_factory=list)
+    costs: list[float] = field(default_factory=list)
+    seen: set[m.Plan] = field(default_factory=set)
+    candidates: int = 0
+    infeasible: int = 0
+    candidates_first: int | None = None
+    infeasible_first: int | None = None
+    time_first: float | None = None
+    learned: int = 0
+    restarts: int = 0
+    solver_calls: int = 0
+    solver_time: float = 0.0
+    precompute_s: float | None = None
+    grounding: Any = None
+    horizon: int | None = None
+    method: str = ""
+    extra_lazy: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.semantics = Semantics(self.task)
+
+    # -- helpers
+    def oracle(self, name: str, args: tuple[str, ...], state: frozenset[m.GroundAtom]) -> bool:
+        return self.kb.holds(name, args, state)
+
+    def ground(self) -> Any:
+        if self.grounding is None:
+            from attachplan.grounding import ground
+
+            self.grounding = ground(self.task)
+        return self.grounding
+
+    def timeout(self) -> float | None:
+        rem = self.deadline.remaining()
+        if rem is not None and rem <= 0:
+            raise _Stop(Status.LIMIT, f"timeout after {self.deadline.elapsed():.1f} s")
+        return rem
+
+    def level(self, check: str) -> Level:
+        return self.options.modes.get(check, Level.INT)
+
+    def knowledge(self) -> list[str]:
+        """Checks whose K values the classical problem carries: pre and repl."""
+        return [c for c in self.task.checks if self.level(c) in (Level.PRE, Level.REPL)]
+
+    def compile(self, metric: str | None) -> Any:
+        from attachplan.search.up_compile import compile_task
+
+        reachable = self.ground().reachable_atoms if self._has_state_knowledge() else None
+        return compile_task(self.task, self.kb, self.knowledge(), metric=metric, reachable=reachable)
+
+    def _has_state_knowledge(self) -> bool:
+        return any(self.task.checks[c].state_dependent for c in self.knowledge())
+
+    def accept(self, plan: m.Plan) -> Simulation:
+        """Simulate a candidate with the real checks; keep it if feasible."""
+        self.candidates += 1
+        sim = self.semantics.simulate(plan, self.oracle)
+        if sim.ok:
+            self.plans.append(plan)
+            self.costs.append(sim.cost)
+            if self.time_first is None:
+                self.time_first = time.perf_counter() - self.start
+                self.candidates_first, self.infeasible_first = self.candidates, self.infeasible
+                self.progress(f"search: first feasible plan (length {len(plan)}) after {self.candidates} candidate(s)")
+        else:
+            self.infeasible += 1
+            if sim.failure is not None and sim.failure.kind != "check":
+                raise _Stop(Status.ERROR, f"internal error: the engine's plan is not classically valid: "
+                                          f"{sim.failure.message}")
+        return sim
+
+    def learns(self, sim: Simulation) -> bool:
+        """Whether a failed simulation taught K something the next problem uses (repl)."""
+        f = sim.failure
+        return f is not None and f.check is not None and self.level(f.check[0]) is Level.REPL
+
+    # -- engines
+    def oneshot(self, compiled: Any, optimal: bool) -> m.Plan | None:
+        """One classical engine call; None if the engine proves there is no plan."""
+        from unified_planning.engines import PlanGenerationResultStatus as S
+        from unified_planning.shortcuts import OneshotPlanner
+
+        name = self.options.engine
+        if optimal and name == "fast-downward":
+            name = "fast-downward-opt"
+        t = time.perf_counter()
+        self.solver_calls += 1
+        try:
+            with OneshotPlanner(name=name) as planner:
+                result = planner.solve(compiled.problem, timeout=self.timeout())
+        except _Stop:
+            raise
+        except Exception as exc:  # noqa: BLE001 - unknown engine names, unsupported problems
+            raise _Stop(Status.ERROR, f"engine '{name}' failed: {type(exc).__name__}: {exc}") from None
+        finally:
+            self.solver_time += time.perf_counter() - t
+        st = result.status
+        if st in (S.SOLVED_SATISFICING, S.SOLVED_OPTIMALLY):
+            return compiled.plan_back(result.plan)
+        if st in (S.UNSOLVABLE_PROVEN, S.UNSOLVABLE_INCOMPLETELY):
+            return None
+        if st in (S.TIMEOUT, S.MEMOUT):
+            raise _Stop(Status.LIMIT, f"engine '{name}': {st.name.lower()}")
+        raise _Stop(Status.ERROR, f"engine '{name}' returned {st.name}: " + " ".join(
+            str(r.message) for r in getattr(result, "log_messages", None) or []))
+
+    def stream(self, compiled: Any, bound: int) -> Iterator[m.Plan]:
+        """Candidates of length < ``bound`` from SymK, shortest first; the engine stops on close."""
+        from unified_planning.engines import PlanGenerationResultStatus as S
+        from unified_planning.shortcuts import AnytimePlanner
+
+        self.solver_calls += 1
+        t = time.perf_counter()
+        params = {"number_of_plans": SYMK_PLANS, "plan_cost_bound": bound, **SYMK_KEEP}
+        try:
+            with AnytimePlanner(name=ENUMERATOR, params=params) as planner:
+                gen = planner.get_solutions(compiled.problem, timeout=self.timeout())
+                try:
+                    for result in gen:
+                        if result.status == S.INTERMEDIATE:
+                            self.solver_time += time.perf_counter() - t
+                            yield compiled.plan_back(result.plan)
+                            t = time.perf_counter()
+                            continue
+                        if result.status in (S.TIMEOUT, S.MEMOUT):
+                            raise _Stop(Status.LIMIT, f"engine '{ENUMERATOR}': {result.status.name.lower()}")
+                        if result.status in (S.INTERNAL_ERROR, S.UNSUPPORTED_PROBLEM):
+                            raise _Stop(Status.ERROR, f"engine '{ENUMERATOR}' returned {result.status.name}")
+                        return
+                finally:
+                    gen.close()
+        finally:
+            self.solver_time += time.perf_counter() - t
+
+    # -- methods
+    def classical_first(self) -> None:
+        """``--plans 1`` without filt: plan, check, learn, plan (repl), or plan once (pre)."""
+        self.method = f"{self.options.engine}" + (" repl loop" if self.options.post_level else "")
+        while True:
+            compiled = self.compile("costs" if not self.options.optimal else "length")
+            plan = self.oneshot(compiled, self.options.optimal)
+            if plan is None:
+                raise _Stop(Status.UNSOLVABLE, f"engine '{self.options.engine}': no plan exists"
+                            + (f" ({self.learned} learned constraint(s))" if self.learned else ""))
+            sim = self.accept(plan)
+            if sim.ok:
+                self.horizon = len(plan)
+                return
+            if not self.learns(sim):
+                raise _Stop(Status.ERROR, f"internal error: infeasible plan without a learnable failure: "
+                                          f"{sim.failure.message if sim.failure else ''}")
+            self.learned += 1
+            self.restarts += 1
+            self.progress(f"repl: candidate {self.candidates} infeasible ({sim.failure.message if sim.failure else ''})"
+                          f"; replanning")
+            self.timeout()
+
+    def enumerate(self) -> None:
+        """Candidates in order of length from SymK, checked; H* = the first feasible length."""
+        opts = self.options
+        cap = opts.plan_cap
+        want_all = opts.plans is None or cap > 1
+        target = opts.horizon
+        bound = (target if target is not None else opts.max_horizon) + 1
+        self.method = f"{ENUMERATOR} enumeration" + (" + repl" if opts.post_level is Level.REPL else "")
+        hstar = target
+        while True:
+            compiled = self.compile("length")
+            restart = False
+            for plan in self.stream(compiled, bound):
+                n = len(plan)
+                if target is not None and n < target:
+                    continue
+                if hstar is not None and n > hstar and self.plans:
+                    self.horizon = hstar
+                    return
+                if plan in self.seen:
+                    continue
+                self.seen.add(plan)
+                sim = self.accept(plan)
+                if sim.ok:
+                    hstar = n
+                    if not want_all or len(self.plans) >= cap:
+                        self.horizon = n
+                        return
+                elif self.learns(sim):
+                    self.learned += 1
+                    restart = True
+                    break
+                if self.deadline.expired():
+                    raise _Stop(Status.LIMIT, f"timeout after {self.deadline.elapsed():.1f} s")
+            if not restart:
+                if self.plans:
+                    self.horizon = hstar
+                    return
+                what = f"of length {target}" if target is not None else f"of length <= {opts.max_horizon}"
+                raise _Stop(Status.UNSOLVABLE, f"no feasible plan {what} ({self.candidates} candidate(s) checked)")
+            self.restarts += 1
+            self.progress(f"repl: learned {self.learned} constraint(s); restarting {ENUMERATOR}")
+
+    def lazy(self) -> None:
+        """int: attachplan's lazy forward search; post-level checks verified on its plans.
+
+        The search evaluates int (and pre) checks through K, treats filt checks
+        optimistically and uses what K knows of repl checks.  Its plans are
+        simulated with every check: with repl, a failure is learned (it is in K)
+        and the search runs again; with filt, the horizon grows until some
+        candidate of that length is feasible.
+        """
+        from attachplan.search.lazy import LazySearch
+
+        opts = self.options
+        post = opts.post_level
+        levels = {c: self.level(c) for c in self.task.checks}
+        want_all = opts.plans != 1 or opts.horizon is not None
+        self.method = "attachplan-lazy" + (f" + {post}" if post else "")
+        horizon = opts.horizon
+        while True:
+            search = LazySearch(self.task, self.kb, self.ground(), levels, self.deadline, self.progress)
+            self.solver_calls += 1
+            if not want_all and post is not Level.FILT:
+                out = search.first_plan(opts.optimal, max_length=opts.max_horizon)
+            else:
+                out = search.all_plans(horizon, opts.max_plans, max_length=opts.max_horizon)
+            self._lazy_stats(out)
+            learned = False
+            for plan in out.plans:
+                if plan in self.seen:
+                    continue
+                self.seen.add(plan)
+                sim = self.accept(plan)
+                if not sim.ok and self.learns(sim):
+                    self.learned += 1
+                    learned = True
+                if self.plans and (not want_all or len(self.plans) >= opts.plan_cap):
+                    break
+            if self.plans:
+                self.horizon = len(self.plans[0])
+                if out.status is Status.LIMIT:
+                    raise _Stop(Status.LIMIT, out.message or "limit reached in the lazy search")
+                return
+            if out.status is Status.LIMIT:
+                raise _Stop(Status.LIMIT, out.message or "limit reached in the lazy search")
+            if out.status is Status.UNSOLVABLE and not learned:
+                raise _Stop(Status.UNSOLVABLE, out.message or "no feasible plan")
+            if learned:
+                self.restarts += 1
+                self.progress(f"repl: learned {self.learned} constraint(s); searching again")
+                continue
+            if post is Level.FILT and opts.horizon is None and out.horizon is not None:
+                horizon = out.horizon + 1
+                if horizon > opts.max_horizon:
+                    raise _Stop(Status.UNSOLVABLE, f"no feasible plan of length <= {opts.max_horizon}")
+                self.progress(f"filt: no feasible candidate of length {out.horizon}; trying {horizon}")
+                continue
+            raise _Stop(Status.UNSOLVABLE, out.message or "no feasible plan")
+
+    def _lazy_stats(self, out: Any) -> None:
+        for k in ("expansions", "generated", "pruned", "evaluations"):
+            self.extra_lazy[k] = self.extra_lazy.get(k, 0) + getattr(out, k)
+        self.extra_lazy["time_search_s"] = round(self.extra_lazy.get("time_search_s", 0.0) + out.time_search_s, 6)
+
+    # -- entry
+    def run(self) -> SolveResult:
+        opts = self.options
+        status, message = Status.SOLVED, ""
+        try:
+            pre = [c for c in self.task.checks if self.level(c) is Level.PRE]
+            if pre:
+                n, secs = precompute(self.task, self.kb, pre, opts.pre_scope, self.ground() if
+                                     opts.pre_scope != "all" else None)
+                self.precompute_s = secs
+                self.progress(f"pre: {n} instance(s) of {', '.join(pre)} in {secs:.3f} s")
+            if any(self.level(c) is Level.INT for c in self.task.checks):
+                self.lazy()
+            elif opts.plans == 1 and opts.horizon is None and opts.post_level is not Level.FILT:
+                self.classical_first()
+            else:
+                self.enumerate()
+        except _Stop as stop:
+            status, message = stop.status, stop.message
+            if self.plans and status is Status.LIMIT:
+                status = Status.SOLVED if opts.plans != 1 else status
+        if status is Status.SOLVED and not self.plans:
+            status = Status.UNSOLVABLE
+        elapsed = time.perf_counter() - self.start
+        return SolveResult(
+            status=status,
+            plans=list(self.plans),
+            costs=list(self.costs),
+            horizon=self.horizon,
+            time_first_s=self.time_first,
+            time_all_s=elapsed if status is Status.SOLVED and opts.plans != 1 else None,
+            time_precompute_s=self.precompute_s,
+            candidates_first=self.candidates_first,
+            candidates_all=self.candidates if opts.plans != 1 else None,
+            infeasible_first=self.infeasible_first,
+            infeasible_all=self.infeasible if opts.plans != 1 else None,
+            learned_constraints=self.learned if opts.post_level is Level.REPL else None,
+            solver_restarts=self.restarts if opts.post_level is Level.REPL else None,
+            message=message,
+            extra={
+                "method": self.method,
+                "engine": opts.engine,
+                "solver_calls": self.solver_calls,
+                "solver_time_s": round(self.solver_time, 6),
+                **({"lazy": self.extra_lazy} if self.extra_lazy else {}),
+            },
+        )
+
+
+def solve(task: Task, kb: KnowledgeBase, options: SolveOptions, progress: Progress, deadline: Deadline) -> SolveResult:
+    """The search backend (signature of :data:`attachplan.solving.Backend`)."""
+    from attachplan.search.engine import register
+    from attachplan.search.up_compile import up_environment
+
+    register(up_environment())
+    return _Run(task, kb, options, progress, deadline).run()
