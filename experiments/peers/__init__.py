@@ -27,6 +27,7 @@ keeps clingo 5.8)::
 
 from __future__ import annotations
 
+import importlib
 import importlib.util
 import sys
 from collections.abc import Mapping
@@ -55,15 +56,27 @@ class Peer:
     """Domains the peer has an encoding for (None: any)."""
     pure_only: bool = False
     """Whether the peer cannot express state-dependent checks."""
+    probe: str | None = None
+    """``module:function`` returning why the peer cannot run at all (None: it can)."""
 
     def missing(self) -> list[str]:
         return [m for m in self.requires if importlib.util.find_spec(m) is None]
+
+    def probe_reason(self) -> str | None:
+        if self.probe is None:
+            return None
+        module, _, func = self.probe.partition(":")
+        reason: str | None = getattr(importlib.import_module(module), func)()
+        return reason
 
     def unsupported(self, domain: str, kinds: Mapping[str, bool]) -> str | None:
         """Why the peer cannot run on a domain (None: it can)."""
         gone = self.missing()
         if gone:
             return f"not installed (missing {', '.join(gone)}; install with: {INSTALL_HINT})"
+        why = self.probe_reason()
+        if why:
+            return why
         if self.domains is not None and domain not in self.domains:
             return f"it has an encoding only for {', '.join(self.domains)}"
         if self.pure_only and any(kinds.values()):
@@ -81,7 +94,8 @@ class Peer:
 PEERS: dict[str, Peer] = {
     "hexlite": Peer("hexlite", "experiments.peers.hexlite_peer", "int/asp", requires=("hexlite", "dlvhex"),
                     domains=("legged",)),
-    "up-if": Peer("up-if", "experiments.peers.up_if", "repl/search", requires=("unified_planning",), pure_only=True),
+    "up-if": Peer("up-if", "experiments.peers.up_if", "repl/search", requires=("unified_planning",), pure_only=True,
+                  probe="experiments.peers.up_if:probe"),
     "fd-oracle": Peer("fd-oracle", "experiments.peers.fd_oracle", "int/search,int/asp",
                       requires=("up_fast_downward", "up_symk"), pure_only=True),
 }
