@@ -61,11 +61,12 @@ class _StderrProgress:
 def write_atomic(path: str | Path, text: str) -> None:
     """Write ``text`` to ``path`` via a temporary file and a rename.
 
-    Paths that are not regular files (``/dev/stderr``, a pipe) are written
-    directly, as they cannot be replaced.
+    Existing paths that are not plain regular files — symbolic links (such as
+    ``/dev/stderr``), devices, pipes — are written through directly: replacing
+    them would destroy the link or device instead of writing to it.
     """
     target = Path(path)
-    if target.exists() and not target.is_file():
+    if target.is_symlink() or (target.exists() and not target.is_file()):
         with open(target, "w", encoding="utf-8") as fh:
             fh.write(text)
         return
@@ -200,7 +201,7 @@ def _write_stats(path: str | None, result: Any, task: Any, kb: Any, options: Any
     if path is None:
         return
     stats = result.stats_json(task, kb, options, backend, total)
-    write_atomic(path, json.dumps(stats, indent=2, sort_keys=False) + "\n")
+    write_atomic(path, json.dumps(stats, indent=2) + "\n")
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
@@ -231,14 +232,19 @@ def cmd_solve(args: argparse.Namespace) -> int:
         stopped = SolveResult(Status.LIMIT, message="interrupted")
         _write_stats(args.stats, stopped, task, kb, options, args.backend, deadline.elapsed())
         raise
-    texts = _plan_outputs(task, kb, result.plans)
+    # The statistics are those of planning: fixed before the plans are re-simulated for their costs.
+    stats = result.stats_json(task, kb, options, args.backend, deadline.elapsed())
+    try:
+        texts = _plan_outputs(task, kb, result.plans)
+    finally:
+        if args.stats is not None:
+            write_atomic(args.stats, json.dumps(stats, indent=2) + "\n")
     if args.out is not None:
         for i, text in enumerate(texts, 1):
             write_atomic(Path(args.out) / f"plan.{i}", text)
     else:
         sys.stdout.write("".join(texts))
         sys.stdout.flush()
-    _write_stats(args.stats, result, task, kb, options, args.backend, deadline.elapsed())
     return _solve_exit(result, args, texts)
 
 
