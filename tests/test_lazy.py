@@ -1,0 +1,287 @@
+"""The lazy forward search: known answers, plan validity, optimality, enumeration.
+
+Independent oracles: :class:`attachplan.semantics.Semantics` (lifted, the
+project's one semantics) for every plan, a brute-force enumeration over the
+grounded actions with ``Semantics`` for the all-plans sets, a breadth-first
+search with ``Semantics`` for shortest lengths, and unified-planning's
+``sequential_plan_validator`` on IPC files it reads.
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+from attachplan import model as m
+from attachplan.attachments import KnowledgeBase, bind_checks
+from attachplan.checker import load_task
+from attachplan.grounding import Grounding, ground
+from attachplan.search.lazy import LazySearch
+from attachplan.semantics import Semantics, State, optimistic
+from attachplan.solving import Deadline, Level, Status
+from attachplan.task import Task
+
+IPC = Path("/work/shared/ipc")
+HOP = Path(__file__).parent / "data" / "hop"
+DOMAINS = sorted(p.name for p in IPC.iterdir() if (p / "domain.pddl").is_file()) if IPC.is_dir() else []
+UP_UNREADABLE = {"floortile-opt11-strips", "logistics00", "tidybot-opt11-strips", "tyreworld", "storage"}
+"""IPC domains unified-planning's PDDLReader rejects (LIBRARIES.md)."""
+SLOW = {"barman-opt14-strips", "fridge", "floortile-opt11-strips", "childsnack-opt14-strips"}
+
+HOP2 = """(define (problem hop-2) (:domain hop)
+  (:objects c0 c1 c2 c3 - cell)
+  (:init (at c3) (next c0 c1) (next c1 c2) (next c2 c3)
+         (= (pos c0) 0) (= (pos c1) 1) (= (pos c2) 2) (= (pos c3) 3))
+  (:goal (and (at c0) (flag))))"""
+
+Oracle = Callable[[str, tuple[str, ...], State], bool]
+
+
+def _setup(domain: Path, problem: Path, level: Level = Level.INT) -> tuple[Task, KnowledgeBase, Grounding, LazySearch]:
+    task = load_task(domain, problem)
+    kb = KnowledgeBase(task, bind_checks(task))
+    g = ground(task)
+    return task, kb, g, LazySearch(task, kb, g, {c: level for c in task.checks})
+
+
+def _fresh(task: Task, kb: KnowledgeBase, g: Grounding, level: Level = Level.INT) -> LazySearch:
+    return LazySearch(task, kb, g, {c: level for c in task.checks})
+
+
+@pytest.fixture
+def hop2(tmp_path: Path) -> tuple[Path, Path]:
+    for f in ("domain.pddl", "hopchecks.py"):
+        shutil.copy(HOP / f, tmp_path / f)
+    (tmp_path / "p2.pddl").write_text(HOP2)
+    return tmp_path / "domain.pddl", tmp_path / "p2.pddl"
+
+
+def _real(kb: KnowledgeBase) -> Oracle:
+    return lambda n, a, s: kb.holds(n, a, s)
+
+
+def _steps(plan: m.Plan) -> tuple[str, ...]:
+    return tuple(str(a) for a in plan.actions)
+
+
+def brute_force(task: Task, g: Grounding, length: int, oracle: Oracle) -> set[tuple[str, ...]]:
+    """Every feasible plan of exactly ``length`` steps over the grounded actions, by Semantics alone."""
+    sem = Semantics(task)
+    acts = [(task.actions[a.name], a) for a in g.actions]
+    out: set[tuple[str, ...]] = set()
+
+    def ok_state(s: State) -> bool:
+        return all(sem.holds(c, s, {}, oracle) for c in task.domain.constraints)
+
+    def rec(state: State, prefix: list[m.PlanStep]) -> None:
+        if len(prefix) == length:
+            if sem.holds(task.problem.goal, state, {}, oracle):
+                out.add(tuple(str(p) for p in prefix))
+            return
+        for action, ga in acts:
+            binding = dict(zip((p.name for p in action.params), ga.args))
+            if sem.holds(action.precondition, state, binding, oracle):
+                succ, _ = sem.apply(action, ga.args, state, oracle)
+                if ok_state(succ):
+                    rec(succ, [*prefix, m.PlanStep(ga.name, ga.args)])
+
+    if ok_state(task.fluent_init):
+        rec(task.fluent_init, [])
+    return out
+
+
+def bfs_length(task: Task, g: Grounding, oracle: Oracle, limit: int = 12) -> int | None:
+    """Shortest feasible plan length by breadth-first search with Semantics (None if none <= limit)."""
+    sem = Semantics(task)
+    acts = [(task.actions[a.name], a) for a in g.actions]
+    if not all(sem.holds(c, task.fluent_init, {}, oracle) for c in task.domain.constraints):
+        return None
+    layer, seen = {task.fluent_init}, {task.fluent_init}
+    for depth in range(limit + 1):
+        if any(sem.holds(task.problem.goal, s, {}, oracle) for s in layer):
+            return depth
+        nxt: set[State] = set()
+        for s in layer:
+            for action, ga in acts:
+                binding = dict(zip((p.name for p in action.params), ga.args))
+                if sem.holds(action.precondition, s, binding, oracle):
+                    t, _ = sem.apply(action, ga.args, s, oracle)
+                    if t not in seen and all(sem.holds(c, t, {}, oracle) for c in task.domain.constraints):
+                        seen.add(t)
+                        nxt.add(t)
+        layer = nxt
+    return None
+
+
+# ---------------------------------------------------------------- hop: known answers
+
+
+def test_hop_p1_unsolvable_at_int_with_lazy_checks() -> None:
+    """c1 -> c2 is broken, so c3 is unreachable; checks are only asked where the token can be."""
+    task, kb, g, search = _setup(HOP / "domain.pddl", HOP / "p1.pddl")
+    out = search.first_plan()
+    assert out.status is Status.UNSOLVABLE and not out.plans
+    assert out.pruned > 0
+    asked = {k[1] for k in kb.results if k[0] == "can-hop"}
+    assert ("c1", "c2") in asked and not kb.results[("can-hop", ("c1", "c2"))]
+    assert asked <= {("c0", "c1"), ("c1", "c0"), ("c1", "c2")}
+    assert _fresh(task, kb, g).first_plan(optimal=True).status is Status.UNSOLVABLE
+    assert _fresh(task, kb, g).all_plans(horizon=None, cap=10, max_length=8).status is Status.UNSOLVABLE
+
+
+def test_hop_p1_filt_optimistic_candidate_is_infeasible() -> None:
+    task, kb, g, search = _setup(HOP / "domain.pddl", HOP / "p1.pddl", Level.FILT)
+    out = search.first_plan(optimal=True)
+    assert out.status is Status.SOLVED
+    assert _steps(out.plans[0]) == ("(hop c0 c1)", "(hop c1 c2)", "(hop c2 c3)")
+    assert kb.stats_dict()["can-hop"]["calls"] == 0  # filt never asks
+    sim = Semantics(task).simulate(out.plans[0], _real(kb))
+    assert not sim.ok and sim.failure is not None and sim.failure.check is not None
+    assert sim.failure.check[:2] == ("can-hop", ("c1", "c2"))
+
+
+def test_hop_p1_repl_uses_what_k_knows() -> None:
+    task, kb, g, _ = _setup(HOP / "domain.pddl", HOP / "p1.pddl")
+    assert _fresh(task, kb, g, Level.REPL).first_plan().status is Status.SOLVED
+    assert kb.stats_dict()["can-hop"]["calls"] == 0
+    assert kb.holds("can-hop", ("c1", "c2")) is False  # learned
+    out = _fresh(task, kb, g, Level.REPL).first_plan()
+    assert out.status is Status.UNSOLVABLE
+
+
+def test_hop2_first_and_optimal_plan(hop2: tuple[Path, Path]) -> None:
+    task, kb, g, search = _setup(*hop2)
+    expected = ("(hop c3 c2)", "(hop c2 c1)", "(hop c1 c0)", "(toggle)")
+    out = search.first_plan()
+    assert out.status is Status.SOLVED and _steps(out.plans[0]) == expected
+    assert out.costs == (4.0,) and out.horizon == 4
+    opt = _fresh(task, kb, g).first_plan(optimal=True)
+    assert _steps(opt.plans[0]) == expected
+    for p in (out.plans[0], opt.plans[0]):
+        assert Semantics(task).simulate(p, _real(kb)).ok
+    # the state-dependent check was evaluated on generated states
+    assert kb.stats_dict()["safe"]["distinct"] > 0 and kb.stats_dict()["safe"]["false"] > 0
+
+
+@pytest.mark.parametrize("horizon", [None, 4, 5, 6])
+def test_hop2_all_plans_equal_brute_force(hop2: tuple[Path, Path], horizon: int | None) -> None:
+    task, kb, g, search = _setup(*hop2)
+    out = search.all_plans(horizon=horizon, cap=10000)
+    h = 4 if horizon is None else horizon
+    expected = brute_force(task, g, h, _real(kb))
+    got = [_steps(p) for p in out.plans]
+    assert len(got) == len(set(got))  # each once
+    assert set(got) == expected
+    assert out.horizon == h
+    if expected:
+        assert out.status is Status.SOLVED
+        for p in out.plans:
+            assert Semantics(task).simulate(p, _real(kb)).ok
+    else:
+        assert out.status is Status.UNSOLVABLE
+    if horizon is None:
+        assert len(expected) == 1
+
+
+def test_hop2_all_plans_same_set_at_every_level(hop2: tuple[Path, Path]) -> None:
+    """int gives the feasible set; filt's candidates filtered by Semantics give the same set."""
+    task, kb, g, _ = _setup(*hop2)
+    real = _real(kb)
+    feasible = {_steps(p) for p in _fresh(task, kb, g).all_plans(horizon=6).plans}
+    assert feasible
+    candidates = _fresh(task, kb, g, Level.FILT).all_plans(horizon=6).plans
+    filtered = {_steps(p) for p in candidates if Semantics(task).simulate(p, real).ok}
+    assert filtered == feasible and len(candidates) > len(feasible)
+    # repl once K knows every instance the candidates touched equals int
+    repl = {_steps(p) for p in _fresh(task, kb, g, Level.REPL).all_plans(horizon=6).plans}
+    assert repl == feasible
+    # pre: precompute pure instances first, then search: cache hits only for can-hop
+    kb2 = KnowledgeBase(task, bind_checks(task))
+    kb2.evaluate_many([("can-hop", a) for a in sorted(g.check_instances["can-hop"])])
+    before = kb2.stats_dict()["can-hop"]["distinct"]
+    levels = {"can-hop": Level.PRE, "safe": Level.INT}
+    pre = {_steps(p) for p in LazySearch(task, kb2, g, levels).all_plans(horizon=6).plans}
+    assert pre == feasible and kb2.stats_dict()["can-hop"]["distinct"] == before
+
+
+def test_all_plans_cap_and_deadline(hop2: tuple[Path, Path]) -> None:
+    task, kb, g, search = _setup(*hop2)
+    out = search.all_plans(horizon=6, cap=2)
+    assert len(out.plans) == 2 and out.capped and out.status is Status.SOLVED
+    limited = LazySearch(task, kb, g, {c: Level.INT for c in task.checks}, Deadline(0.0)).first_plan()
+    assert limited.status is Status.LIMIT and not limited.plans
+
+
+def test_max_length_bound(hop2: tuple[Path, Path]) -> None:
+    task, kb, g, search = _setup(*hop2)
+    assert search.first_plan(max_length=3).status is Status.UNSOLVABLE
+    assert _fresh(task, kb, g).first_plan(optimal=True, max_length=3).status is Status.UNSOLVABLE
+    assert _fresh(task, kb, g).first_plan(max_length=4).status is Status.SOLVED
+
+
+# ---------------------------------------------------------------- IPC
+
+
+def _ipc(domain: str, problem: str = "p01") -> tuple[Task, KnowledgeBase, Grounding]:
+    task = load_task(IPC / domain / "domain.pddl", IPC / domain / f"{problem}.pddl")
+    return task, KnowledgeBase(task, {}), ground(task)
+
+
+def _up_validate(domain: str, problem: str, plan: m.Plan) -> bool | None:
+    """unified-planning's verdict on the plan (None where UP cannot read the files)."""
+    try:
+        from unified_planning.io import PDDLReader
+        from unified_planning.plans import ActionInstance, SequentialPlan
+        from unified_planning.shortcuts import PlanValidator, get_environment
+
+        get_environment().credits_stream = None
+        up = PDDLReader().parse_problem(str(IPC / domain / "domain.pddl"), str(IPC / domain / f"{problem}.pddl"))
+    except Exception:  # noqa: BLE001 - UP fails on 5 IPC domains
+        return None
+    actions = {a.name.lower(): a for a in up.actions}
+    objects = {o.name.lower(): o for o in up.all_objects}
+    steps = [ActionInstance(actions[s.name], [objects[x] for x in s.args]) for s in plan.actions]
+    with PlanValidator(name="sequential_plan_validator") as v:
+        result = v.validate(up, SequentialPlan(steps))
+    return bool(result.status.name == "VALID")
+
+
+@pytest.mark.parametrize("domain", [pytest.param(d, marks=pytest.mark.slow) if d in SLOW else d for d in DOMAINS])
+def test_ipc_p01_solved_and_valid(domain: str) -> None:
+    task, kb, g = _ipc(domain)
+    out = LazySearch(task, kb, g, {}).first_plan()
+    assert out.status is Status.SOLVED and len(out.plans) == 1
+    plan = out.plans[0]
+    sim = Semantics(task).simulate(plan, optimistic)
+    assert sim.ok, sim.failure
+    assert out.costs[0] == (sim.cost if task.uses_costs else len(plan))
+    verdict = _up_validate(domain, "p01", plan)
+    assert verdict is (None if domain in UP_UNREADABLE else True)
+
+
+@pytest.mark.parametrize("domain", ["gripper", "depot", "driverlog", "satellite", "hiking-opt14-strips", "tpp"])
+def test_ipc_optimal_length_equals_bfs(domain: str) -> None:
+    task, kb, g = _ipc(domain)
+    out = LazySearch(task, kb, g, {}).first_plan(optimal=True)
+    assert out.status is Status.SOLVED
+    assert Semantics(task).simulate(out.plans[0], optimistic).ok
+    expected = bfs_length(task, g, optimistic, limit=len(out.plans[0]))
+    assert expected == len(out.plans[0])
+
+
+@pytest.mark.parametrize(
+    ("domain", "horizon"), [("miconic-simpleadl", None), ("miconic", 6), ("briefcaseworld", 3), ("storage", None)]
+)
+def test_ipc_all_plans_equal_brute_force(domain: str, horizon: int | None) -> None:
+    """Conditional effects and ADL included: the enumeration matches brute force over ground actions."""
+    task, kb, g = _ipc(domain)
+    out = LazySearch(task, kb, g, {}).all_plans(horizon=horizon, cap=100000)
+    assert out.horizon is not None
+    expected = brute_force(task, g, out.horizon, optimistic)
+    got = [_steps(p) for p in out.plans]
+    assert len(got) == len(set(got)) and set(got) == expected and expected
+    if horizon is None:
+        assert bfs_length(task, g, optimistic) == out.horizon
