@@ -1,0 +1,436 @@
+"""The asp backend: incremental clingo solving with the four integration levels.
+
+Pipeline (DESIGN §1/§2): ``pre`` checks are evaluated first through K and
+become facts; the program is compiled once and grounded step by step
+(``#program step(t)``, ``state(t)``, ``check(t)``; ``#external query(t)``
+selects the horizon); ``int`` checks are fixed by
+:class:`~attachplan.asp.propagator.CheckPropagator`; the post level decides
+what happens with each candidate plan:
+
+- none / ``filt``: every model, projected onto ``occurs`` (so each plan is one
+  candidate, whatever its free check atoms), is simulated with the shared
+  semantics and the real check values; feasible ones are kept.
+- ``repl``: one model at a time; an infeasible candidate's wrong check
+  assumptions are learned (pure: a constraint on ``chk(X)``; state-dependent:
+  a step-independent nogood over the read atoms, added for every step) and
+  added to the running control, a feasible plan is kept and blocked; then the
+  control solves again.  ``--restart`` rebuilds the control each time.
+
+The horizon grows from 0 (or is fixed by ``--horizon``); the first horizon
+with a feasible plan is H*, and ``--plans all`` returns every feasible plan of
+length H*.  Every returned plan has been simulated with the real checks, and
+its cost is the semantics' cost.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+
+import clingo
+
+from attachplan import model as m
+from attachplan.asp.compile import Program, compile_program, config_for, precompute
+from attachplan.asp.groups import Shortener, find_groups
+from attachplan.asp.propagator import CheckPropagator
+from attachplan.attachments import KnowledgeBase, State
+from attachplan.errors import AttachplanError, UsageError
+from attachplan.semantics import Semantics, Simulation
+from attachplan.solving import Deadline, Level, Progress, SolveOptions, SolveResult, Status
+from attachplan.task import Task
+
+
+class _Interrupted(Exception):
+    """The deadline passed."""
+
+
+@dataclass
+class _Counts:
+    candidates: int = 0
+    infeasible: int = 0
+    candidates_first: int | None = None
+    infeasible_first: int | None = None
+    time_first: float | None = None
+
+
+@dataclass(frozen=True)
+class _StateLearned:
+    """A learned state-dependent fact: ``check(args)`` has ``value`` on read state ``atoms``."""
+
+    name: str
+    args: tuple[str, ...]
+    atoms: frozenset[m.GroundAtom]
+    value: bool
+
+
+@dataclass
+class _Learned:
+    pure: dict[tuple[str, tuple[str, ...]], bool] = field(default_factory=dict)
+    state: list[_StateLearned] = field(default_factory=list)
+    state_keys: set[tuple[str, tuple[str, ...], frozenset[m.GroundAtom]]] = field(default_factory=set)
+    blocked: list[m.Plan] = field(default_factory=list)
+
+    @property
+    def count(self) -> int:
+        return len(self.pure) + len(self.state)
+
+
+class _Session:
+    """One clingo control grounded up to a horizon, with the learned knowledge applied."""
+
+    def __init__(self, run: _Run):
+        self.run = run
+        self.messages: list[str] = []
+        self.ctl = clingo.Control(["--warn=none"], logger=self._log)
+        try:
+            self.ctl.add("base", [], run.program.text())
+        except RuntimeError as exc:
+            raise UsageError(f"internal error: the compiled ASP program does not parse: {self.messages}") from exc
+        if run.propagator is not None:
+            self.ctl.register_propagator(run.propagator)
+        self.ctl.configuration.solve.models = 0  # type: ignore[union-attr]
+        self.ctl.configuration.solve.project = "auto"  # type: ignore[union-attr]
+        self.horizon = -1
+        self.read_atoms: dict[int, dict[m.GroundAtom, int]] = {}
+
+    def _log(self, code: clingo.MessageCode, message: str) -> None:
+        self.messages.append(message)
+
+    def extend(self, horizon: int) -> None:
+        """Ground up to ``horizon`` and make it the query horizon."""
+        while self.horizon < horizon:
+            t = self.horizon + 1
+            n = clingo.Number(t)
+            parts: list[tuple[str, list[clingo.Symbol]]]
+            if t == 0:
+                parts = [("base", []), ("state", [n]), ("check", [n])]
+            else:
+                parts = [("step", [n]), ("state", [n]), ("check", [n])]
+            self.ctl.ground(parts)
+            self.horizon = t
+            self._index_reads(t)
+            self.run.apply_learned_step(self, t)
+        for t in range(horizon):
+            self.ctl.release_external(clingo.Function("query", [clingo.Number(t)]))
+        self.ctl.assign_external(clingo.Function("query", [clingo.Number(horizon)]), True)
+
+    def _index_reads(self, t: int) -> None:
+        preds = self.run.program.read_predicates
+        if not preds:
+            return
+        names = self.run.program.names
+        out: dict[m.GroundAtom, int] = {}
+        for atom in self.ctl.symbolic_atoms.by_signature("holds", 2):
+            f, ts = atom.symbol.arguments
+            if ts.number != t:
+                continue
+            pred = names.pddl(f.name)
+            if pred in preds:
+                out[(pred, *(names.pddl(a.name) for a in f.arguments))] = atom.literal
+        self.read_atoms[t] = out
+
+    def literal(self, sym: clingo.Symbol) -> int | None:
+        atom = self.ctl.symbolic_atoms[sym]
+        return None if atom is None else atom.literal
+
+    def add_nogood(self, positive: Sequence[clingo.Symbol | int], negative: Sequence[clingo.Symbol | int]) -> bool:
+        """Forbid: all ``positive`` true and all ``negative`` false; False if vacuous."""
+        body: list[int] = []
+        for s in positive:
+            lit = s if isinstance(s, int) else self.literal(s)
+            if lit is None:
+                return False
+            body.append(lit)
+        for s in negative:
+            lit = s if isinstance(s, int) else self.literal(s)
+            if lit is not None:
+                body.append(-lit)
+        with self.ctl.backend() as b:
+            b.add_rule([], body)
+        return True
+
+    def models(self, deadline: Deadline) -> Iterator[clingo.Model]:
+        """The models of the current horizon; raises _Interrupted at the deadline."""
+        remaining = deadline.remaining()
+        if remaining is not None and remaining <= 0:
+            raise _Interrupted
+        timer = threading.Timer(remaining, self.ctl.interrupt) if remaining is not None else None
+        if timer is not None:
+            timer.daemon = True
+            timer.start()
+        try:
+            with self.ctl.solve(yield_=True) as handle:
+                yield from handle
+                result = handle.get()
+        finally:
+            if timer is not None:
+                timer.cancel()
+        prop = self.run.propagator
+        if prop is not None and prop.error is not None:
+            raise prop.error
+        if result.interrupted or deadline.expired():
+            raise _Interrupted
+
+
+class _Run:
+    def __init__(self, task: Task, kb: KnowledgeBase, options: SolveOptions, progress: Progress, deadline: Deadline):
+        self.task, self.kb, self.options, self.progress, self.deadline = task, kb, options, progress, deadline
+        self.start = time.perf_counter()
+        self.sem = Semantics(task)
+        self.result = SolveResult(Status.UNSOLVABLE)
+        self.counts = _Counts()
+        self.learned = _Learned()
+        self.plans: list[m.Plan] = []
+        self.costs: list[float] = []
+        self.post = options.post_level
+        self.restarts = 0
+        pre_start = time.perf_counter()
+        pre_true = precompute(task, kb, options) if options.levels(Level.PRE) else {}
+        if options.levels(Level.PRE):
+            self.result.time_precompute_s = time.perf_counter() - pre_start
+            progress(f"asp: precomputed {sum(len(v) for v in pre_true.values())} true pre instances")
+        self.program: Program = compile_program(task, config_for(task, options, pre_true))
+        groups = find_groups(task)
+        self.shortener = Shortener(groups) if groups else None
+        int_checks = frozenset(options.levels(Level.INT))
+        self.propagator: CheckPropagator | None = None
+        if int_checks:
+            self.propagator = CheckPropagator(
+                kb, self.program.names, int_checks, self.shortener.for_reads if self.shortener else None
+            )
+        self.oracle = lambda n, a, s: kb.holds(n, a, s)
+
+    # ---------------------------------------------------------------- the horizon loop
+    def execute(self) -> SolveResult:
+        opts = self.options
+        first = opts.horizon if opts.horizon is not None else 0
+        last = opts.horizon if opts.horizon is not None else opts.max_horizon
+        session = _Session(self)
+        status = Status.UNSOLVABLE
+        message = ""
+        horizon = None
+        try:
+            for h in range(first, last + 1):
+                if self.deadline.expired():
+                    raise _Interrupted
+                if opts.restart and self.post is Level.REPL and h > first:
+                    session = self._restart()
+                session.extend(h)
+                if self.post is Level.REPL:
+                    session = self._replan(session, h)
+                else:
+                    self._enumerate(session, h)
+                self.progress(
+                    f"asp: horizon {h}: {self.counts.candidates} candidates, {self.counts.infeasible} infeasible, "
+                    f"{len(self.plans)} plans"
+                )
+                if self.plans:
+                    horizon = h
+                    status = Status.SOLVED
+                    break
+            else:
+                message = f"no feasible plan up to horizon {last}"
+        except _Interrupted:
+            status = Status.LIMIT
+            horizon = session.horizon if session.horizon >= 0 else None
+            message = f"time limit of {self.deadline.seconds} s reached" + (
+                f" with {len(self.plans)} plans found" if self.plans else " before the first plan"
+            )
+        return self._finish(status, horizon, message)
+
+    def _finish(self, status: Status, horizon: int | None, message: str) -> SolveResult:
+        r = self.result
+        r.status, r.plans, r.costs, r.horizon, r.message = status, self.plans, self.costs, horizon, message
+        c = self.counts
+        r.time_first_s = c.time_first
+        r.candidates_first = c.candidates_first if c.candidates_first is not None else c.candidates
+        r.infeasible_first = c.infeasible_first if c.infeasible_first is not None else c.infeasible
+        if self.options.plans != 1:
+            r.time_all_s = time.perf_counter() - self.start if status is Status.SOLVED else None
+            r.candidates_all, r.infeasible_all = c.candidates, c.infeasible
+        if self.post is Level.REPL:
+            r.learned_constraints = self.learned.count
+            r.solver_restarts = self.restarts
+        if self.propagator is not None:
+            r.extra["propagator_clauses"] = self.propagator.clauses
+        return r
+
+    # ---------------------------------------------------------------- candidates
+    def _decode(self, model: clingo.Model) -> m.Plan:
+        names = self.program.names
+        steps: dict[int, list[m.PlanStep]] = {}
+        for sym in model.symbols(shown=True):
+            if sym.name == "occurs" and len(sym.arguments) == 2:
+                a, t = sym.arguments
+                name, args = names.decode(a)
+                steps.setdefault(t.number, []).append(m.PlanStep(name, args))
+        groups = tuple(tuple(sorted(steps[t], key=str)) for t in sorted(steps))
+        return m.Plan(groups, parallel=self.options.parallel)
+
+    def _consider(self, plan: m.Plan) -> Simulation:
+        """Simulate a candidate with the real checks; keep it if feasible."""
+        sim = self.sem.simulate(plan, self.oracle)
+        c = self.counts
+        c.candidates += 1
+        if sim.ok:
+            self.plans.append(plan)
+            self.costs.append(sim.cost if self.task.uses_costs else float(len(plan.actions)))
+            if c.time_first is None:
+                c.time_first = time.perf_counter() - self.start
+                c.candidates_first, c.infeasible_first = c.candidates, c.infeasible
+        else:
+            c.infeasible += 1
+            if self.post is None:
+                # pre and int never yield an infeasible candidate; if one does, say so loudly
+                self.progress(f"asp: warning: infeasible candidate at a non-post level: {sim.failure}")
+        return sim
+
+    def _full(self) -> bool:
+        return len(self.plans) >= self.options.plan_cap
+
+    def _enumerate(self, session: _Session, h: int) -> None:
+        for model in session.models(self.deadline):
+            self._consider(self._decode(model))
+            if self._full():
+                break
+            if self.deadline.expired():
+                raise _Interrupted
+
+    # ---------------------------------------------------------------- repl
+    def _replan(self, session: _Session, h: int) -> _Session:
+        while True:
+            model_found = False
+            for model in session.models(self.deadline):
+                model_found = True
+                plan = self._decode(model)
+                sim = self._consider(plan)
+                if sim.ok:
+                    if self._full():
+                        return session
+                    self.learned.blocked.append(plan)
+                    learned_any = False
+                else:
+                    learned_any = self._learn(model, plan, sim)
+                break
+            if not model_found:
+                return session
+            if self.options.restart:
+                session = self._restart(h)
+            elif not sim.ok and learned_any:
+                self._apply_last(session)
+            else:
+                self._block(session, self.learned.blocked[-1])
+
+    def _restart(self, h: int | None = None) -> _Session:
+        self.restarts += 1
+        session = _Session(self)
+        if h is not None:
+            session.extend(h)
+            for plan in self.learned.blocked:
+                self._block(session, plan)
+        else:
+            self.learned.blocked.clear()
+        return session
+
+    def _learn(self, model: clingo.Model, plan: m.Plan, sim: Simulation) -> bool:
+        """Record the check values the candidate assumed wrongly; True if anything is new."""
+        names = self.program.names
+        self._new_pure: list[tuple[str, tuple[str, ...]]] = []
+        self._new_state: list[_StateLearned] = []
+        for name, args, state, value in sim.checks_used:
+            if self.options.modes.get(name) is not Level.REPL:
+                continue
+            decl = self.task.checks[name]
+            term = names.term(name, args)
+            if decl.reads is None:
+                if (name, args) in self.learned.pure:
+                    continue
+                if model.contains(clingo.Function("chk", [term])) != value:
+                    self.learned.pure[(name, args)] = value
+                    self._new_pure.append((name, args))
+                continue
+            atoms = State.restrict(state, decl.reads).atoms_
+            if (name, args, atoms) in self.learned.state_keys:
+                continue
+            for t, st in enumerate(sim.states):
+                if st == state and model.contains(clingo.Function("chks", [term, clingo.Number(t)])) != value:
+                    item = _StateLearned(name, args, atoms, value)
+                    self.learned.state.append(item)
+                    self.learned.state_keys.add((name, args, atoms))
+                    self._new_state.append(item)
+                    break
+        if not self._new_pure and not self._new_state:
+            # Cannot happen with a correct encoding; block the candidate so the loop terminates.
+            self.progress(f"asp: warning: nothing to learn from {sim.failure}; blocking the candidate")
+            self.learned.blocked.append(plan)
+            return False
+        return True
+
+    def _apply_last(self, session: _Session) -> None:
+        for name, args in self._new_pure:
+            self._apply_pure(session, name, args, self.learned.pure[(name, args)])
+        for item in self._new_state:
+            for t in range(session.horizon + 1):
+                self._apply_state(session, item, t)
+
+    def _apply_pure(self, session: _Session, name: str, args: tuple[str, ...], value: bool) -> None:
+        sym = clingo.Function("chk", [self.program.names.term(name, args)])
+        if value:
+            session.add_nogood([], [sym])
+        else:
+            session.add_nogood([sym], [])
+
+    def _apply_state(self, session: _Session, item: _StateLearned, t: int) -> None:
+        atoms = session.read_atoms.get(t, {})
+        decl = self.task.checks[item.name]
+        reads = frozenset(decl.reads or ())
+        mine = {a: lit for a, lit in atoms.items() if a[0] in reads}
+        if any(a not in mine for a in item.atoms):
+            return
+        if self.shortener is not None:
+            same = self.shortener.for_reads(reads)(item.atoms, mine)
+        else:
+            same = [lit if a in item.atoms else -lit for a, lit in mine.items()]
+        pos = [lit for lit in same if lit > 0]
+        neg = [-lit for lit in same if lit < 0]
+        chk = clingo.Function("chks", [self.program.names.term(item.name, item.args), clingo.Number(t)])
+        if item.value:
+            session.add_nogood(pos, [*neg, chk])
+        else:
+            session.add_nogood([*pos, chk], neg)
+
+    def _block(self, session: _Session, plan: m.Plan) -> None:
+        names = self.program.names
+        # conditioned on query(H): a blocked plan of length H says nothing about longer horizons
+        pos: list[clingo.Symbol | int] = [clingo.Function("query", [clingo.Number(len(plan.steps))])]
+        for t, group in enumerate(plan.steps, start=1):
+            for a in group:
+                pos.append(clingo.Function("occurs", [names.term(a.name, a.args), clingo.Number(t)]))
+        neg: list[clingo.Symbol | int] = []
+        if plan.parallel:
+            chosen = set(pos[1:])
+            for atom in session.ctl.symbolic_atoms.by_signature("occurs", 2):
+                if atom.symbol not in chosen and 1 <= atom.symbol.arguments[1].number <= len(plan.steps):
+                    neg.append(atom.symbol)
+        session.add_nogood(pos, neg)
+
+    def apply_learned_step(self, session: _Session, t: int) -> None:
+        """Re-apply what repl learned to a newly grounded step (and everything on a new control)."""
+        if self.post is not Level.REPL:
+            return
+        if t == 0:
+            for (name, args), value in self.learned.pure.items():
+                self._apply_pure(session, name, args, value)
+        for item in self.learned.state:
+            self._apply_state(session, item, t)
+
+
+def solve(task: Task, kb: KnowledgeBase, options: SolveOptions, progress: Progress, deadline: Deadline) -> SolveResult:
+    """The asp backend (SPEC §4/§5): plans of length H* with every check at its level."""
+    try:
+        run = _Run(task, kb, options, progress, deadline)
+        return run.execute()
+    except AttachplanError:
+        raise

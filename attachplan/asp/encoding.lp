@@ -1,0 +1,40 @@
+% attachplan: the fixed part of the plan encoding.
+%
+% The generated part (attachplan/asp/compile.py) adds, per task:
+%   base:     type(K,O)  init(F)  static(F)  mode(seq|par)  cdom(X)  cdoms(X)  chk(X) (pre facts)
+%   state(t): always constraints at state t, need(X,t,a)
+%   step(t):  poss(A,t) (preconditions in state t-1), addby(F,A,t), delby(F,A,t),
+%             need(X,t-1,p), reads(A,F,t) (parallel only)
+%   check(t): goal(t), need(X,t,g)
+% State t is the state after t actions; action occurrences at step t lead from
+% state t-1 to state t.  Check atoms: chk(X) for pure checks (step-independent),
+% chks(X,T) for state-dependent checks in state T.  Check atoms of levels int,
+% filt and repl are free choices (optimistic in both polarities); at int a
+% propagator fixes each needed one to its real value.
+
+#program base.
+holds(F,0) :- init(F).
+{ chk(X) } :- cdom(X).
+#project occurs/2.
+#show occurs/2.
+
+#program state(t).
+{ chks(X,t) } :- cdoms(X).
+
+#program step(t).
+{ occurs(A,t) } :- poss(A,t).
+:- mode(seq), #count{ A : occurs(A,t) } != 1.
+:- mode(par), #count{ A : occurs(A,t) } = 0.
+add(F,t) :- addby(F,A,t).
+del(F,t) :- delby(F,A,t).
+holds(F,t) :- add(F,t).
+holds(F,t) :- holds(F,t-1), not del(F,t).
+% forall-step parallelism: no action of a step changes what another one reads,
+% and no two actions of a step disagree on an effect.
+:- mode(par), addby(F,A,t), delby(F,B,t), A != B.
+:- mode(par), addby(F,A,t), reads(B,F,t), A != B.
+:- mode(par), delby(F,A,t), reads(B,F,t), A != B.
+
+#program check(t).
+#external query(t).
+:- query(t), not goal(t).

@@ -1,0 +1,148 @@
+"""At-most-one groups of fluent atoms, for short state-dependent nogoods (DESIGN §2).
+
+A group is a fluent predicate ``p`` with a set of *fixed* argument positions:
+in every reachable state, at most one atom of ``p`` with given fixed
+arguments is true (``cm-at ?c`` with no fixed position: the CM is over at most
+one cell).  A nogood that forbids a read state S then needs, for each
+partition of the group, only its true atom in S (which implies the others
+false); partitions with no true atom in S still list all their atoms as false.
+
+The invariant is proved by a simple sufficient induction, in the style of
+Fast Downward's invariant synthesis restricted to one predicate:
+
+- the initial state has at most one atom per partition;
+- every action has at most one add effect on ``p``, it is unconditional (not
+  under ``when`` or ``forall``), and it comes with an unconditional delete of
+  an atom ``p(args')`` with the same fixed arguments that the precondition
+  requires true as a top-level conjunct (so the partition's only true atom is
+  the one deleted, and the add leaves exactly one).
+
+Parallel (∀-step) plans keep the invariant: two actions of a step that both
+replace the partition's atom both read and delete it, which the encoding's
+interference constraints forbid.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+from attachplan import model as m
+from attachplan.task import Task
+
+
+@dataclass(frozen=True)
+class Group:
+    predicate: str
+    fixed: tuple[int, ...]
+    """Argument positions that identify a partition."""
+
+    def partition(self, atom: m.GroundAtom) -> tuple[str, ...]:
+        return tuple(atom[1 + i] for i in self.fixed)
+
+
+def _conjuncts(f: m.Formula) -> list[m.Formula]:
+    if isinstance(f, m.And):
+        out: list[m.Formula] = []
+        for g in f.args:
+            out += _conjuncts(g)
+        return out
+    return [f]
+
+
+def _holds_for(task: Task, group: Group) -> bool:
+    seen: set[tuple[str, ...]] = set()
+    for atom in task.fluent_init:
+        if atom[0] == group.predicate:
+            key = group.partition(atom)
+            if key in seen:
+                return False
+            seen.add(key)
+    for action in task.domain.actions:
+        if not _action_keeps(action, group):
+            return False
+    return True
+
+
+def _action_keeps(action: m.Action, group: Group) -> bool:
+    p = group.predicate
+    top = [e for e in action.effects if isinstance(e, m.Literal) and e.atom.pred == p]
+    nested = [
+        e
+        for e in action.effects
+        if isinstance(e, (m.When, m.ForallEffect)) and _mentions_add(e.effects, p)
+    ]
+    if nested:
+        return False
+    adds = [e for e in top if e.positive]
+    if not adds:
+        return True
+    if len(adds) > 1:
+        return False
+    add = adds[0].atom
+    required = {c for c in _conjuncts(action.precondition) if isinstance(c, m.Atom) and c.pred == p}
+    for e in top:
+        if e.positive or e.atom not in required:
+            continue
+        if all(e.atom.args[i] == add.args[i] for i in group.fixed):
+            return True
+    return False
+
+
+def _mentions_add(effects: tuple[m.Effect, ...], p: str) -> bool:
+    for e in effects:
+        if isinstance(e, m.Literal) and e.positive and e.atom.pred == p:
+            return True
+        if isinstance(e, (m.When, m.ForallEffect)) and _mentions_add(e.effects, p):
+            return True
+    return False
+
+
+def find_groups(task: Task) -> dict[str, Group]:
+    """For each fluent predicate read by a state-dependent check, its strongest provable group."""
+    reads = {r for d in task.checks.values() for r in (d.reads or ())}
+    out: dict[str, Group] = {}
+    for p in sorted(reads):
+        arity = len(task.info.predicates[p].params)
+        if arity == 0:
+            continue
+        candidates = [()] + [c for c in itertools.combinations(range(arity), arity - 1) if c]
+        for fixed in candidates:
+            g = Group(p, tuple(fixed))
+            if _holds_for(task, g):
+                out[p] = g
+                break
+    return out
+
+
+Literals = list[int]
+
+
+class Shortener:
+    """Builds the literals of 'the read state is S' using the groups."""
+
+    def __init__(self, groups: Mapping[str, Group]):
+        self.groups = dict(groups)
+
+    def for_reads(
+        self, reads: frozenset[str]
+    ) -> Callable[[frozenset[m.GroundAtom], Mapping[m.GroundAtom, int]], Literals]:
+        def same(state: frozenset[m.GroundAtom], atoms: Mapping[m.GroundAtom, int]) -> Literals:
+            covered: set[tuple[str, tuple[str, ...]]] = set()
+            for a in state:
+                g = self.groups.get(a[0])
+                if g is not None:
+                    covered.add((a[0], g.partition(a)))
+            out: Literals = []
+            for a, lit in atoms.items():
+                if a in state:
+                    out.append(lit)
+                    continue
+                g = self.groups.get(a[0])
+                if g is not None and (a[0], g.partition(a)) in covered:
+                    continue
+                out.append(-lit)
+            return out
+
+        return same

@@ -1,0 +1,334 @@
+"""The ``int`` level on clingo: a propagator that evaluates check instances lazily.
+
+The compiled program makes every ``int`` check atom a free choice and marks,
+with ``need(X,T,Kind)`` atoms, when a plan relies on instance ``X`` in state
+``T``.  The propagator fixes each needed atom to its real value (evaluated
+through the knowledge base K):
+
+- **pure** check ``chk(X)``: when a ``need`` atom of X becomes true, X is
+  evaluated and, for every ``need`` literal ``n`` of X, the clause
+  ``¬n ∨ ±chk(X)`` is added (locked).  Instances already in K are fixed in
+  ``init`` with unit clauses, at decision level 0, where they cost nothing —
+  the unit-nogood backjump trap of LIBRARIES.md is avoided by giving run-time
+  clauses the ``need`` literal as context.
+- **state-dependent** check ``chks(X,T)``: once every read atom ``holds(F,T)``
+  (F of a ``:reads`` predicate) is assigned and X is needed at T, the read
+  state S is known; X is evaluated on S and the clause "read state at T is S
+  → chks(X,T) has its value" is added.  A failure is step-independent: the
+  same clause is added for every step T' of the horizon, and again for new
+  steps in later solves.  With exactly-one/at-most-one groups (see
+  :mod:`attachplan.asp.groups`) the clause only needs the group's true atom
+  (short nogoods).
+
+``check`` (on total assignments) re-runs both rules over every assigned
+atom, as a safety net; on a correct run it adds nothing.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import clingo
+
+from attachplan import model as m
+from attachplan.asp.names import NameMap
+from attachplan.attachments import CheckKey, KnowledgeBase
+from attachplan.errors import AttachplanError
+
+ClauseShortener = Callable[[frozenset[m.GroundAtom], Mapping[m.GroundAtom, int]], list[int]]
+"""(true read atoms S, read atom -> literal at T) -> the literals of 'state at T is S'."""
+
+
+@dataclass
+class _Pure:
+    name: str
+    args: tuple[str, ...]
+    chk: int | None
+    """Solver literal of chk(X); None if the atom does not exist (it is false)."""
+    needs: list[int] = field(default_factory=list)
+
+
+@dataclass
+class _StateCheck:
+    name: str
+    args: tuple[str, ...]
+    term: clingo.Symbol
+    chks: dict[int, int] = field(default_factory=dict)
+    """T -> solver literal of chks(X,T)."""
+    needs: dict[int, list[int]] = field(default_factory=dict)
+    """T -> need literals."""
+
+
+@dataclass
+class _Group:
+    """The state-dependent checks sharing one ``:reads`` set, and their read atoms per step."""
+
+    reads: frozenset[str]
+    checks: list[_StateCheck] = field(default_factory=list)
+    atoms: dict[int, dict[m.GroundAtom, int]] = field(default_factory=dict)
+    """T -> read atom -> solver literal."""
+    vars_at: dict[int, set[int]] = field(default_factory=dict)
+    unassigned: dict[int, int] = field(default_factory=dict)
+
+
+class CheckPropagator(clingo.Propagator):
+    """Lazy evaluation of ``int`` checks with clauses fixing their atoms."""
+
+    def __init__(
+        self,
+        kb: KnowledgeBase,
+        names: NameMap,
+        checks: frozenset[str],
+        shorten: Callable[[frozenset[str]], ClauseShortener] | None = None,
+    ):
+        self.kb = kb
+        self.names = names
+        self.checks = checks
+        self.shorten = shorten
+        self.error: AttachplanError | None = None
+        self.clauses = 0
+        self.horizon = 0
+        self._reset()
+
+    def _reset(self) -> None:
+        self.pure_by_need: dict[int, list[_Pure]] = {}
+        self.pure: list[_Pure] = []
+        self.groups: dict[frozenset[str], _Group] = {}
+        self.state_by_need: dict[int, list[tuple[_StateCheck, _Group, int]]] = {}
+        self.read_vars: dict[int, list[tuple[_Group, int]]] = {}
+        self.done_pure: set[int] = set()
+        self.done_state: set[tuple[int, int, frozenset[m.GroundAtom]]] = set()
+        self.failed_states: set[tuple[str, tuple[str, ...], frozenset[m.GroundAtom]]] = set()
+
+    # ---------------------------------------------------------------- init
+    def init(self, init: clingo.PropagateInit) -> None:
+        self._reset()
+        sa = init.symbolic_atoms
+        state_checks: dict[clingo.Symbol, _StateCheck] = {}
+        pure: dict[clingo.Symbol, _Pure] = {}
+        for atom in sa.by_signature("need", 3):
+            x, t_sym, _ = atom.symbol.arguments
+            name, args = self.names.decode(x)
+            if name not in self.checks:
+                continue
+            lit = init.solver_literal(atom.literal)
+            decl = self.kb.task.checks[name]
+            if decl.reads is None:
+                p = pure.get(x)
+                if p is None:
+                    c = sa[clingo.Function("chk", [x])]
+                    p = _Pure(name, args, None if c is None else init.solver_literal(c.literal))
+                    pure[x] = p
+                p.needs.append(lit)
+            else:
+                s = state_checks.get(x)
+                if s is None:
+                    s = state_checks[x] = _StateCheck(name, args, x)
+                    group = self.groups.setdefault(frozenset(decl.reads), _Group(frozenset(decl.reads)))
+                    group.checks.append(s)
+                s.needs.setdefault(t_sym.number, []).append(lit)
+        for s in state_checks.values():
+            for t in s.needs:
+                c = sa[clingo.Function("chks", [s.term, clingo.Number(t)])]
+                if c is not None:
+                    s.chks[t] = init.solver_literal(c.literal)
+        self.pure = list(pure.values())
+        for p in self.pure:
+            for n in p.needs:
+                self.pure_by_need.setdefault(n, []).append(p)
+                init.add_watch(n)
+        self._init_groups(init)
+        self._init_fixed(init)
+
+    def _init_groups(self, init: clingo.PropagateInit) -> None:
+        if not self.groups:
+            return
+        preds = {p for g in self.groups.values() for p in g.reads}
+        horizon = 0
+        for atom in init.symbolic_atoms.by_signature("holds", 2):
+            f, t_sym = atom.symbol.arguments
+            name = self.names.pddl(f.name)
+            if name not in preds:
+                continue
+            ground = (name, *(self.names.pddl(a.name) for a in f.arguments))
+            lit = init.solver_literal(atom.literal)
+            t = t_sym.number
+            horizon = max(horizon, t)
+            for g in self.groups.values():
+                if name in g.reads:
+                    g.atoms.setdefault(t, {})[ground] = lit
+        self.horizon = horizon
+        for g in self.groups.values():
+            steps = {t for s in g.checks for t in s.needs} | set(g.atoms)
+            for t in steps:
+                vs = {abs(lit) for lit in g.atoms.get(t, {}).values() if not init.assignment.is_fixed(lit)}
+                g.vars_at[t] = vs
+                g.unassigned[t] = len(vs)
+                for v in vs:
+                    self.read_vars.setdefault(v, []).append((g, t))
+            for s in g.checks:
+                for t, lits in s.needs.items():
+                    for n in lits:
+                        self.state_by_need.setdefault(n, []).append((s, g, t))
+                        init.add_watch(n)
+        for v in self.read_vars:
+            init.add_watch(v)
+            init.add_watch(-v)
+
+    def _init_fixed(self, init: clingo.PropagateInit) -> None:
+        """Early evaluation: known instances, and needs already true at level 0."""
+        ass = init.assignment
+        for p in self.pure:
+            key = self.kb.key(p.name, p.args)
+            value = self.kb.known(key)
+            if value is None and any(ass.is_true(n) for n in p.needs):
+                value = self._evaluate(key)
+            if value is None:
+                continue
+            if p.chk is None:
+                if value:
+                    for n in p.needs:
+                        self._add_init(init, [-n])
+            else:
+                self._add_init(init, [p.chk if value else -p.chk])
+        # remembered failures of state-dependent checks: forbid their read state at every step
+        for key, value in list(self.kb.results.items()):
+            if len(key) == 3 and key[0] in self.checks and not value:
+                self.failed_states.add((key[0], key[1], key[2].atoms_))
+        for g in self.groups.values():
+            for s in g.checks:
+                for name, args, state in self.failed_states:
+                    if (name, args) == (s.name, s.args):
+                        for t in s.needs:
+                            clause = self._state_clause(g, s, t, state, False)
+                            if clause is not None:
+                                self._add_init(init, clause)
+            for t, count in g.unassigned.items():
+                if count == 0:
+                    for s in g.checks:
+                        if any(ass.is_true(n) for n in s.needs.get(t, ())):
+                            state = self._read_state(g, t, ass)
+                            value = self._evaluate(self.kb.key(s.name, s.args, state))
+                            clause = None if value is None else self._state_clause(g, s, t, state, value)
+                            if clause is not None:
+                                self._add_init(init, clause)
+
+    def _add_init(self, init: clingo.PropagateInit, clause: list[int]) -> None:
+        self.clauses += 1
+        init.add_clause(clause)
+
+    # ---------------------------------------------------------------- search
+    def propagate(self, control: clingo.PropagateControl, changes: Sequence[int]) -> None:
+        ass = control.assignment
+        complete: list[tuple[_Group, int]] = []
+        for lit in changes:  # counters first, so that an early return leaves them consistent
+            for g, t in self.read_vars.get(abs(lit), ()):
+                g.unassigned[t] -= 1
+                if g.unassigned[t] == 0:
+                    complete.append((g, t))
+        for lit in changes:
+            for p in self.pure_by_need.get(lit, ()):
+                if not self._fix_pure(control, p):
+                    return
+            for s, g, t in self.state_by_need.get(lit, ()):
+                if g.unassigned.get(t, 0) == 0 and not self._fix_state(control, g, s, t, ass):
+                    return
+        for g, t in complete:
+            for s in g.checks:
+                if any(ass.is_true(n) for n in s.needs.get(t, ())) and not self._fix_state(control, g, s, t, ass):
+                    return
+
+    def undo(self, thread_id: int, assignment: clingo.Assignment, changes: Sequence[int]) -> None:
+        for lit in changes:
+            for g, t in self.read_vars.get(abs(lit), ()):
+                g.unassigned[t] += 1
+
+    def check(self, control: clingo.PropagateControl) -> None:
+        ass = control.assignment
+        for p in self.pure:
+            if any(ass.is_true(n) for n in p.needs) and not self._fix_pure(control, p):
+                return
+        for g in self.groups.values():
+            for s in g.checks:
+                for t, lits in s.needs.items():
+                    if any(ass.is_true(n) for n in lits) and not self._fix_state(control, g, s, t, ass):
+                        return
+
+    def _fix_pure(self, control: clingo.PropagateControl, p: _Pure) -> bool:
+        if id(p) in self.done_pure:
+            return True
+        self.done_pure.add(id(p))
+        value = self._evaluate(self.kb.key(p.name, p.args))
+        if value is None:
+            return control.add_clause([], lock=True) and False
+        for n in p.needs:
+            if p.chk is None:
+                if not value:
+                    continue  # an absent chk atom is false, as it should be
+                clause = [-n]
+            else:
+                clause = [-n, p.chk if value else -p.chk]
+            self.clauses += 1
+            if not control.add_clause(clause, lock=True) or not control.propagate():
+                return False
+        return True
+
+    def _fix_state(
+        self, control: clingo.PropagateControl, g: _Group, s: _StateCheck, t: int, ass: clingo.Assignment
+    ) -> bool:
+        state = self._read_state(g, t, ass)
+        mark = (id(s), t, state)
+        if mark in self.done_state:
+            return True
+        self.done_state.add(mark)
+        value = self._evaluate(self.kb.key(s.name, s.args, state))
+        if value is None:
+            control.add_clause([], lock=True)
+            return False
+        steps = [t]
+        if not value and (s.name, s.args, state) not in self.failed_states:
+            self.failed_states.add((s.name, s.args, state))
+            steps = [t] + [u for u in s.needs if u != t]
+        for u in steps:
+            clause = self._state_clause(g, s, u, state, value)
+            if clause is None:
+                continue
+            self.clauses += 1
+            if not control.add_clause(clause, lock=True) or not control.propagate():
+                return False
+        return True
+
+    # ---------------------------------------------------------------- helpers
+    def _read_state(self, g: _Group, t: int, ass: clingo.Assignment) -> frozenset[m.GroundAtom]:
+        return frozenset(a for a, lit in g.atoms.get(t, {}).items() if ass.is_true(lit))
+
+    def _state_clause(
+        self, g: _Group, s: _StateCheck, t: int, state: frozenset[m.GroundAtom], value: bool
+    ) -> list[int] | None:
+        """'read state at t is ``state`` → chks(X,t) = value' as a clause; None if vacuous."""
+        atoms = g.atoms.get(t, {})
+        if any(a not in atoms for a in state):
+            return None  # the state cannot occur at t
+        if self.shorten is not None:
+            same = self.shorten(g.reads)(state, atoms)
+        else:
+            same = [atoms[a] if a in state else -atoms[a] for a in atoms]
+        clause = [-lit for lit in same]
+        chk = s.chks.get(t)
+        if chk is None:
+            if value:
+                return None
+        else:
+            clause.append(chk if value else -chk)
+        return clause
+
+    def _evaluate(self, key: CheckKey) -> bool | None:
+        """The value of an instance through K; None (and the error kept) if the check failed."""
+        if self.error is not None:
+            return None
+        try:
+            return self.kb.evaluate(key)
+        except AttachplanError as exc:
+            self.error = exc
+            return None

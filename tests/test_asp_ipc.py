@@ -1,0 +1,89 @@
+"""The asp backend on the first problem of each IPC domain (no checks: the classical core).
+
+Each plan is re-validated with attachplan's semantics and, where
+unified-planning's PDDLReader reads the files, with UP's
+``sequential_plan_validator``.  Domains whose p01 needs a long horizon run
+only with ``-m slow``.
+"""
+
+from __future__ import annotations
+
+import pytest
+from conftest import IPC, UP_UNREADABLE
+
+from attachplan import model as m
+from attachplan.asp.backend import solve
+from attachplan.attachments import KnowledgeBase, bind_checks
+from attachplan.checker import load_task
+from attachplan.semantics import Semantics, optimistic
+from attachplan.solving import Deadline, SolveOptions, Status, quiet
+
+# p01's shortest plan length (found by this backend; cross-checked by UP's validator)
+FAST = {
+    "briefcaseworld": 1,
+    "depot": 10,
+    "driverlog": 7,
+    "gripper": 11,
+    "hiking-opt14-strips": 11,
+    "miconic": 4,
+    "miconic-simpleadl": 4,
+    "rovers": 10,
+    "satellite": 9,
+    "storage": 3,
+    "tidybot-opt11-strips": 4,
+    "tpp": 5,
+    "visitall-opt11-strips": 3,
+    "zenotravel": 1,
+}
+SLOW = ["blocks", "ferry", "fridge", "tyreworld", "logistics00", "barman-opt14-strips", "termes-opt18",
+        "floortile-opt11-strips", "elevators-opt11-strips", "childsnack-opt14-strips", "transport-opt11-strips"]
+
+
+def up_validate(domain: str, plan: m.Plan) -> bool:
+    from unified_planning.engines import SequentialPlanValidator
+    from unified_planning.engines.results import ValidationResultStatus
+    from unified_planning.io import PDDLReader
+    from unified_planning.plans import ActionInstance, SequentialPlan
+    from unified_planning.shortcuts import get_environment
+
+    get_environment().credits_stream = None
+    problem = PDDLReader().parse_problem(str(IPC / domain / "domain.pddl"), str(IPC / domain / "p01.pddl"))
+    actions = {a.name.lower(): a for a in problem.actions}
+    objects = {o.name.lower(): o for o in problem.all_objects}
+    up_plan = SequentialPlan(
+        [ActionInstance(actions[s.name], [objects[a] for a in s.args]) for s in plan.actions]
+    )
+    result = SequentialPlanValidator().validate(problem, up_plan)
+    return result.status == ValidationResultStatus.VALID
+
+
+def solve_p01(domain: str, max_horizon: int, timeout: float) -> tuple[Status, list[m.Plan], int | None]:
+    task = load_task(IPC / domain / "domain.pddl", IPC / domain / "p01.pddl")
+    kb = KnowledgeBase(task, bind_checks(task))
+    result = solve(task, kb, SolveOptions(max_horizon=max_horizon), quiet, Deadline(timeout))
+    sem = Semantics(task)
+    for plan in result.plans:
+        assert sem.simulate(plan, optimistic).ok
+        if domain not in UP_UNREADABLE:
+            assert up_validate(domain, plan), plan
+    return result.status, result.plans, result.horizon
+
+
+@pytest.mark.parametrize("domain", sorted(FAST))
+def test_ipc_first_problem(domain: str) -> None:
+    status, plans, horizon = solve_p01(domain, FAST[domain], 120)
+    assert status is Status.SOLVED and horizon == FAST[domain] and len(plans) == 1
+
+
+def test_ipc_shorter_horizon_is_unsolvable() -> None:
+    status, plans, _ = solve_p01("driverlog", FAST["driverlog"] - 1, 120)
+    assert status is Status.UNSOLVABLE and not plans
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("domain", SLOW)
+def test_ipc_first_problem_slow(domain: str) -> None:
+    status, plans, _ = solve_p01(domain, 40, 300)
+    assert status in (Status.SOLVED, Status.LIMIT)
+    if status is Status.SOLVED:
+        assert len(plans) == 1
