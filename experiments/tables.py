@@ -287,6 +287,18 @@ def table2_markdown(block: Sequence[Row]) -> str:
     return _md_table(TABLE2_HEADER, body, "lrrrr")
 
 
+def headline_markdown(all_rows: Sequence[Row]) -> str:
+    """Median time to first and all plans per domain, backend and method (solved counts beside)."""
+    body = [
+        (DOMAIN_TITLES.get(r.domain, r.domain), r.backend, r.label,
+         f"{fmt_time(r.median_first, 0)} ({r.solved_first}/{r.instances})",
+         f"{fmt_time(r.median_all, 0)} ({r.solved_all}/{r.instances})")
+        for r in all_rows
+    ]
+    return _md_table(("domain", "backend", "method", "median first (s) (solved)", "median all (s) (solved)"), body,
+                     "lllrr")
+
+
 def blocks(all_rows: Sequence[Row]) -> dict[tuple[str, str], list[Row]]:
     out: dict[tuple[str, str], list[Row]] = defaultdict(list)
     for r in all_rows:
@@ -457,6 +469,7 @@ def markdown(records: Sequence[Record], *, profile: str = "", notes: Sequence[st
         title = DOMAIN_TITLES.get(dom, dom)
         parts += [f"## {title} — backend {backend}", "", "Table 1 (efficiency)", "", table1_markdown(block), "",
                   "Table 2 (solution quality)", "", table2_markdown(block), ""]
+    parts += ["## Headline: medians over instances (limited runs at the limit)", "", headline_markdown(all_rows), ""]
     parts += ["## Peers", "", peers_markdown(peer_rows(records)), ""]
     parts += ["## Plans found per instance (all-plans runs)", "", consistency_markdown(records), ""]
     dis = plan_count_disagreements(records)

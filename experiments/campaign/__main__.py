@@ -30,7 +30,7 @@ def _parser() -> argparse.ArgumentParser:
         p = sub.add_parser(name, help=help_)
         p.add_argument("--profile", choices=sorted(PROFILES), default="quick")
         p.add_argument("--results", type=Path, default=None,
-                       help="results directory (default: results/<profile> in the checkout)")
+                       help="results directory (default: experiments/results/<profile>, git-ignored)")
         p.add_argument("--methods", nargs="+", choices=sorted(METHOD_BY_SLUG), default=None)
         p.add_argument("--backends", nargs="+", choices=["asp", "search"], default=None)
         p.add_argument("--plan-modes", nargs="+", choices=["first", "all"], default=None)
@@ -51,7 +51,7 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     profile = PROFILES[args.profile]
-    results = args.results or ROOT / "results" / profile.name
+    results = args.results or ROOT / "experiments" / "results" / profile.name
     store = Store(results)
     grid = build_grid(profile, methods=args.methods, backends=args.backends, plan_modes=args.plan_modes,
                       domains=args.domains, peers=args.peers)

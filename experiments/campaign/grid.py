@@ -156,9 +156,9 @@ PROFILES: dict[str, Profile] = {
     "quick": Profile(
         "quick",
         (_domain("legged", "Legged Locomotion", 2), _domain("manipulation", "Robotic Manipulation", 2)),
-        timeout_s=10.0,
+        timeout_s=15.0,
         memory_mb=3072,
-        description="the two easiest instances of each domain, 10 s and 3 GB per run (minutes on 2 cores)",
+        description="the two easiest instances of each domain, 15 s and 3 GB per run (minutes on 2 cores)",
     ),
     "full": Profile(
         "full",

@@ -103,7 +103,8 @@ def facts(task: Task, names: Names) -> list[str]:
 RULES = """\
 step(0..{h1}). time(0..{h}).
 % actions (place and move-cm only where their static and check preconditions can hold)
-{{ occ(lift(L,C),T) : leg(L), cell(C) ; occ(place(L,C,M),T) : pl(L,C,M) ; occ(movecm(A,B),T) : mv(A,B) }} = 1 :- step(T).
+{{ occ(lift(L,C),T) : leg(L), cell(C) ; occ(place(L,C,M),T) : pl(L,C,M) ;
+   occ(movecm(A,B),T) : mv(A,B) }} = 1 :- step(T).
 pl(L,C,M) :- leg(L), near(C,M), not occupied(C), &reachable[L,C,M]().
 mv(A,B) :- adjacent(A,B), not occupied(B).
 % preconditions
