@@ -58,27 +58,57 @@ class _StderrProgress:
             _err(f"attachplan: {message}")
 
 
+STREAM_PREFIXES = ("/dev/", "/proc/")
+_OWN_STREAMS = {
+    f"{prefix}{n}": name
+    for n, name in ((1, "stdout"), (2, "stderr"))
+    for prefix in ("/dev/fd/", "/proc/self/fd/")
+} | {"/dev/stdout": "stdout", "/dev/stderr": "stderr"}
+
+
 def write_atomic(path: str | Path, text: str) -> None:
     """Write ``text`` to ``path`` via a temporary file and a rename.
 
-    Existing paths that are not plain regular files — symbolic links (such as
-    ``/dev/stderr``), devices, pipes — are written through directly: replacing
-    them would destroy the link or device instead of writing to it.
+    ``/dev/stdout`` and ``/dev/stderr`` (also as ``/dev/fd/1``, ``/dev/fd/2``)
+    are written to this process's own streams; other streams — devices,
+    pipes, anything under /dev or /proc — are appended to, never replaced.  A symbolic link to a
+    regular file has its target replaced, so the link survives.
     """
     target = Path(path)
-    if target.is_symlink() or (target.exists() and not target.is_file()):
-        with open(target, "w", encoding="utf-8") as fh:
-            fh.write(text)
+    absolute = str(target.absolute())
+    own = _OWN_STREAMS.get(absolute)
+    if own is not None:  # our own stdout/stderr: share the stream (and its file offset)
+        stream = getattr(sys, own)
+        stream.write(text)
+        stream.flush()
         return
-    directory = target.parent if str(target.parent) else Path(".")
+    is_stream = absolute.startswith(STREAM_PREFIXES) or (target.exists() and not target.is_file())
+    if is_stream:
+        try:
+            with open(target, "a", encoding="utf-8") as fh:
+                fh.write(text)
+        except OSError as exc:
+            raise _cannot_write(target, exc) from None
+        return
+    if target.is_symlink():
+        target = target.resolve()
+    directory = target.parent
     try:
         directory.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{target.name}.", suffix=".tmp")
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, target)
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as fh:
+                fh.write(text)
+            os.replace(tmp, target)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
     except OSError as exc:
-        raise AttachplanError(f"cannot write {target}: {exc.strerror or exc}", errors.Span(str(target), 0, 0)) from None
+        raise _cannot_write(target, exc) from None
+
+
+def _cannot_write(target: Path, exc: OSError) -> AttachplanError:
+    return AttachplanError(f"cannot write {target}: {exc.strerror or exc}", errors.Span(str(target), 0, 0))
 
 
 def _print_warnings(warnings: Sequence[Any]) -> None:

@@ -358,6 +358,16 @@ def test_solve_backend_missing(bypass: tuple[Path, Path], monkeypatch: pytest.Mo
     assert "backend 'asp' is not available (attachplan.no_such_backend is missing)" in result.err
 
 
+def test_write_to_own_stderr(capsys: pytest.CaptureFixture[str]) -> None:
+    """--stats /dev/stderr writes into this process's stderr stream, in order (no device is touched)."""
+    import sys as _sys
+
+    print("before", file=_sys.stderr)
+    cli.write_atomic("/dev/stderr", "STATS\n")
+    print("after", file=_sys.stderr)
+    assert capsys.readouterr().err == "before\nSTATS\nafter\n"
+
+
 def test_write_atomic_keeps_links(tmp_path: Path) -> None:
     """A symbolic link (as /dev/stderr is) is written through, never replaced by a file."""
     target = write(tmp_path / "real.txt", "old")
