@@ -262,6 +262,10 @@ def cmd_solve(args: argparse.Namespace) -> int:
         stopped = SolveResult(Status.LIMIT, message="interrupted")
         _write_stats(args.stats, stopped, task, kb, options, args.backend, deadline.elapsed())
         raise
+    except MemoryError:
+        exhausted = SolveResult(Status.LIMIT, message="out of memory")
+        _write_stats(args.stats, exhausted, task, kb, options, args.backend, deadline.elapsed())
+        raise
     # The statistics are those of planning: fixed before the plans are re-simulated for their costs.
     stats = result.stats_json(task, kb, options, args.backend, deadline.elapsed())
     try:
@@ -655,6 +659,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return exc.exit_code
     except KeyboardInterrupt:
         _err("attachplan: interrupted")
+        return errors.EXIT_LIMIT
+    except MemoryError:
+        _err("attachplan: out of memory")
         return errors.EXIT_LIMIT
     except BrokenPipeError:
         # stdout closed early (attachplan solve ... | head): not an error of ours.

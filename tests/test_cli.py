@@ -338,6 +338,19 @@ def test_solve_interrupted_writes_stats(
     assert not out.exists()  # nothing half-written
 
 
+def test_solve_out_of_memory_is_a_limit(
+    bypass: tuple[Path, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch, run_cli: RunCli
+) -> None:
+    def backend(*args: Any) -> Any:
+        raise MemoryError
+
+    _fake_backend(monkeypatch, backend)
+    stats = tmp_path / "s.json"
+    result = run_cli("solve", *bypass, "--stats", stats)
+    assert result.code == 11 and "out of memory" in result.err
+    assert json.loads(stats.read_text())["status"] == "limit"
+
+
 def test_solve_usage_errors(bypass: tuple[Path, Path], run_cli: RunCli) -> None:
     result = run_cli("solve", *bypass, "--mode", "safe=pre")
     assert result.code == 2 and "cannot be precomputed" in result.err
