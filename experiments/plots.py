@@ -7,8 +7,8 @@ Per domain:
   limit with an ``x``;
 - ``cactus_<domain>``: instances solved against time per method (the usual
   cactus plot: the k-th point is the k-th fastest solved instance);
-- ``checks_<domain>``: distinct check evaluations of the all-plans runs, per
-  method and backend (log scale), split by check.
+- ``checks_<domain>``: distinct check evaluations of the all-plans runs (mean
+  over instances), one bar per method, backend and check (log scale).
 """
 
 from __future__ import annotations
@@ -131,19 +131,19 @@ def checks_plot(records: Sequence[Record], domain: str, out: Path) -> list[Path]
         for c in checks:
             sums[(str(r["method"]), str(r["backend"]), c)].append(
                 float(stats_of(r)["checks"].get(c, {}).get("distinct") or 0))
-    fig, ax = plt.subplots(figsize=(1.3 * len(methods) * len(backends) + 2, 3.4))
-    width = 0.8 / max(1, len(backends))
-    for bi, backend in enumerate(backends):
-        bottoms = [0.0] * len(methods)
-        for ci, c in enumerate(checks):
-            vals = [(sum(v) / len(v)) if (v := sums.get((m, backend, c))) else 0.0 for m in methods]
-            xs = [i + (bi - (len(backends) - 1) / 2) * width for i in range(len(methods))]
-            ax.bar(xs, vals, width * 0.95, bottom=bottoms, label=f"{c} ({backend})",
-                   hatch=("" if bi == 0 else "//"), color=f"C{ci}", alpha=0.85 if bi == 0 else 0.55)
-            bottoms = [b + v for b, v in zip(bottoms, vals)]
+    series = [(b, c) for b in backends for c in checks]
+    fig, ax = plt.subplots(figsize=(0.5 * len(methods) * len(series) + 2.5, 3.4))
+    width = 0.8 / max(1, len(series))
+    for si, (backend, c) in enumerate(series):
+        vals = [(sum(v) / len(v)) if (v := sums.get((m, backend, c))) else 0.0 for m in methods]
+        xs = [i + (si - (len(series) - 1) / 2) * width for i in range(len(methods))]
+        ax.bar(xs, vals, width * 0.92, label=f"{c} ({backend})", color=f"C{checks.index(c)}",
+               hatch=("" if backends.index(backend) == 0 else "//"), alpha=0.9 if backends.index(backend) == 0 else 0.5,
+               edgecolor="black", linewidth=0.3)
     ax.set_xticks(range(len(methods)))
     ax.set_xticklabels([_label(m) for m in methods], fontsize=8)
     ax.set_yscale("symlog", linthresh=1)
+    ax.set_ylim(0, max([1.0, *[sum(v) / len(v) for v in sums.values() if v]]) * 3)
     ax.set_ylabel("distinct checks, all plans (mean)")
     ax.legend(fontsize=7)
     ax.grid(True, axis="y", alpha=0.3)

@@ -53,7 +53,7 @@ class Limits:
     timeout_s: float
     memory_mb: int
     max_plans: int = 10000
-    grace_s: float = 5.0
+    grace_s: float = 10.0
     """Time past ``timeout_s`` before the campaign kills a run that did not stop itself."""
 
 
