@@ -405,6 +405,17 @@ def test_render_errors(bypass: tuple[Path, Path], tmp_path: Path, run_cli: RunCl
     assert "Traceback" not in result.err
 
 
+def test_render_legged(tmp_path: Path, run_cli: RunCli) -> None:
+    """Where the renderer and the legged domain exist, render writes a PNG of the plan."""
+    legged = ROOT / "pddl" / "legged"
+    if importlib.util.find_spec("attachplan.render") is None or not (legged / "p01.plan").is_file():
+        pytest.skip("no renderer or no legged domain in this checkout")
+    out = tmp_path / "p01.png"
+    result = run_cli("render", legged / "domain.pddl", legged / "p01.pddl", legged / "p01.plan", "-o", out)
+    assert result.code == 0, result.err
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 # ---------------------------------------------------------------- solve end to end (real backends)
 
 
