@@ -155,6 +155,16 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must not be negative: {value}")
+    return value
+
+
 def _plans_arg(text: str) -> int | None:
     if text.lower() == "all":
         return None
@@ -526,7 +536,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="cap on the number of plans returned (default: 10000)",
     )
     s.add_argument(
-        "--horizon", metavar="H", type=int, default=None,
+        "--horizon", metavar="H", type=_non_negative_int, default=None,
         help="plan length: look only for plans of exactly H steps (default: the shortest feasible length)",
     )
     s.add_argument(
@@ -603,7 +613,7 @@ def build_parser() -> argparse.ArgumentParser:
     _mode_option(c)
     _pre_scope_option(c)
     c.add_argument(
-        "--horizon", metavar="H", type=int, default=None,
+        "--horizon", metavar="H", type=_non_negative_int, default=None,
         help="asp: the horizon to compile for (default: the backend's choice)",
     )
     c.add_argument("--parallel", action="store_true", help="asp: parallel (forall-step) encoding (default: off)")
