@@ -89,6 +89,8 @@ class _Session:
         except RuntimeError as exc:
             raise UsageError(f"internal error: the compiled ASP program does not parse: {self.messages}") from exc
         if run.propagator is not None:
+            run.propagator.reset_program()
+            self.ctl.register_observer(run.propagator)
             self.ctl.register_propagator(run.propagator)
         self.ctl.configuration.solve.models = 0  # type: ignore[union-attr]
         self.ctl.configuration.solve.project = "auto"  # type: ignore[union-attr]

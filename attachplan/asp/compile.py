@@ -107,6 +107,9 @@ class Compiler:
         self._aux = 0
         self._vars = 0
         self._either: set[tuple[str, ...]] = set()
+        self._ctx: list[tuple[list[str], list[_Var]]] = []
+        """Literals under which the formula being compiled matters (sibling conditions)."""
+        self._time = "t"
         self._register_names()
 
     # ---------------------------------------------------------------- names
@@ -184,6 +187,7 @@ class Compiler:
 
     def body(self, f: m.Formula, scope: Scope, site: _Site, positive: bool = True) -> list[str]:
         """Body literals whose conjunction holds iff ``f`` (or ``not f``) holds at ``site``."""
+        self._time = site.time
         if isinstance(f, m.Atom):
             lit = self.literal(f, scope, site)
             return [lit] if positive else [f"not {lit}"]
@@ -196,14 +200,23 @@ class Compiler:
             return self.body(m.Or((m.Not(f.left), f.right)), scope, site, positive)
         if isinstance(f, (m.And, m.Or)):
             conj = isinstance(f, m.And) == positive
+            parts: list[list[str]] = []
+            for i, g in enumerate(f.args):
+                # a check atom inside g matters only if the siblings do not decide the junction alone
+                pushed = 0
+                for j, h in enumerate(f.args):
+                    if j != i:
+                        ctx = self.simple(h, scope, positive if conj else not positive)
+                        if ctx is not None:
+                            self._ctx.append(ctx)
+                            pushed += 1
+                parts.append(self.body(g, scope, site, positive))
+                del self._ctx[len(self._ctx) - pushed :]
             if conj:
-                out: list[str] = []
-                for g in f.args:
-                    out += self.body(g, scope, site, positive)
-                return out
+                return [lit for part in parts for lit in part]
             if not f.args:
                 return ["#false"]
-            return [self.aux(f, scope, site, [self.body(g, scope, site, positive) for g in f.args])]
+            return [self.aux(f, scope, site, parts)]
         if isinstance(f, (m.Exists, m.Forall)):
             existential = isinstance(f, m.Exists) == positive
             inner, fresh = self.bind(scope, f.params)
@@ -213,6 +226,33 @@ class Compiler:
             counter = self.aux(f, scope, site, [guards + self.body(f.body, inner, site, not positive)])
             return [f"not {counter}"]
         raise TypeError(f"not a formula: {f!r}")
+
+    def simple(self, f: m.Formula, scope: Scope, positive: bool) -> tuple[list[str], list[_Var]] | None:
+        """Body literals of a check-free literal conjunction (for need contexts), else None."""
+        if isinstance(f, m.Atom):
+            if f.pred in self.task.checks:
+                return None
+            term = self.atom_term(f.pred, f.args, scope)
+            lit = f"holds({term},{self._time})" if f.pred in self.task.fluent_predicates else f"static({term})"
+            vs = [scope[t.name] for t in f.args if isinstance(t, m.Var)]
+            return ([lit] if positive else [f"not {lit}"]), vs
+        if isinstance(f, m.Equals):
+            vs = [scope[t.name] for t in (f.left, f.right) if isinstance(t, m.Var)]
+            op = "=" if positive else "!="
+            return [f"{self.term(f.left, scope)}{op}{self.term(f.right, scope)}"], vs
+        if isinstance(f, m.Not):
+            return self.simple(f.arg, scope, not positive)
+        if isinstance(f, (m.And, m.Or)) and (isinstance(f, m.And) == positive):
+            lits: list[str] = []
+            vs2: list[_Var] = []
+            for g in f.args:
+                sub = self.simple(g, scope, positive)
+                if sub is None:
+                    return None
+                lits += sub[0]
+                vs2 += sub[1]
+            return lits, vs2
+        return None
 
     def aux(self, f: m.Formula, scope: Scope, site: _Site, bodies: list[list[str]]) -> str:
         """A new atom ``auxN(FreeVars,T)`` defined by one rule per body."""
@@ -248,15 +288,16 @@ class Compiler:
         if a.pred not in self.config.need_checks:
             return
         body: list[str] = []
+        context = [lit for lits, _ in self._ctx for lit in lits]
+        all_vars = vars_ + [v for _, vs in self._ctx for v in vs]
         if site.action_term:
             body.append(f"occurs({site.action_term},t)")
-            local = [v for v in vars_ if v.asp not in site.action_params]
-        elif site.kind == "g":
-            body.append("query(t)")
-            local = vars_
+            local = [v for v in all_vars if v.asp not in site.action_params]
         else:
-            local = vars_
-        body += [self.guard(v) for v in _unique(local)]
+            if site.kind == "g":
+                body.append("query(t)")
+            local = all_vars
+        body += [self.guard(v) for v in _unique(local)] + context
         self.emit(site.part, rule(f"need({term},{site.time},{site.kind})", body))
 
     def fluent_occurrence(self, a: m.Atom, scope: Scope, site: _Site) -> None:
@@ -277,6 +318,8 @@ class Compiler:
         self.goal()
         self.constraints()
         reads = self.parallel_reads()
+        if self.config.need_checks:
+            self.emit("base", "#show need/3.")
         facts += self.either_facts()
         return Program(self.names, facts, self.rules, reads)
 

@@ -37,6 +37,8 @@ class Group:
     predicate: str
     fixed: tuple[int, ...]
     """Argument positions that identify a partition."""
+    guard: str | None = None
+    """A fluent ``g`` over the fixed arguments with ``p(f,*) true → g(f) true`` (proved together)."""
 
     def partition(self, atom: m.GroundAtom) -> tuple[str, ...]:
         return tuple(atom[1 + i] for i in self.fixed)
@@ -58,6 +60,8 @@ def _holds_for(task: Task, group: Group) -> bool:
             key = group.partition(atom)
             if key in seen:
                 return False
+            if group.guard is not None and (group.guard, *key) not in task.fluent_init:
+                return False
             seen.add(key)
     for action in task.domain.actions:
         if not _action_keeps(action, group):
@@ -65,36 +69,53 @@ def _holds_for(task: Task, group: Group) -> bool:
     return True
 
 
+def _guard_atom(group: Group, a: m.Atom) -> m.Atom:
+    assert group.guard is not None
+    return m.Atom(group.guard, tuple(a.args[i] for i in group.fixed))
+
+
 def _action_keeps(action: m.Action, group: Group) -> bool:
-    p = group.predicate
-    top = [e for e in action.effects if isinstance(e, m.Literal) and e.atom.pred == p]
-    nested = [
-        e
-        for e in action.effects
-        if isinstance(e, (m.When, m.ForallEffect)) and _mentions_add(e.effects, p)
-    ]
-    if nested:
+    """The induction step for one action (see the module docstring)."""
+    p, g = group.predicate, group.guard
+    watched = {p} if g is None else {p, g}
+    if any(isinstance(e, (m.When, m.ForallEffect)) and _mentions(e.effects, watched) for e in action.effects):
         return False
-    adds = [e for e in top if e.positive]
-    if not adds:
-        return True
+    top = [e for e in action.effects if isinstance(e, m.Literal) and e.atom.pred == p]
+    adds = [e.atom for e in top if e.positive]
+    conj = _conjuncts(action.precondition)
+    required = {c for c in conj if isinstance(c, m.Atom)}
+    forbidden = {c.arg for c in conj if isinstance(c, m.Not) and isinstance(c.arg, m.Atom)}
+    deleted = {e.atom for e in action.effects if isinstance(e, m.Literal) and not e.positive}
+    added = {e.atom for e in action.effects if isinstance(e, m.Literal) and e.positive}
     if len(adds) > 1:
         return False
-    add = adds[0].atom
-    required = {c for c in _conjuncts(action.precondition) if isinstance(c, m.Atom) and c.pred == p}
-    for e in top:
-        if e.positive or e.atom not in required:
-            continue
-        if all(e.atom.args[i] == add.args[i] for i in group.fixed):
-            return True
-    return False
+    replaced = [d for d in deleted if d.pred == p and d in required]
+    for add in adds:
+        same_partition = [d for d in replaced if all(d.args[i] == add.args[i] for i in group.fixed)]
+        empty = g is not None and _guard_atom(group, add) in forbidden
+        if not same_partition and not empty:
+            return False
+        if g is not None:
+            ga = _guard_atom(group, add)
+            if ga not in added and not (ga in required and ga not in deleted):
+                return False
+    if g is not None:
+        for d in deleted:
+            if d.pred != g:
+                continue
+            # the guard goes: the partition's (only) atom must go too, and none may come
+            if not any(_guard_atom(group, r) == d for r in replaced) or any(
+                _guard_atom(group, a) == d for a in adds
+            ):
+                return False
+    return True
 
 
-def _mentions_add(effects: tuple[m.Effect, ...], p: str) -> bool:
+def _mentions(effects: tuple[m.Effect, ...], preds: set[str]) -> bool:
     for e in effects:
-        if isinstance(e, m.Literal) and e.positive and e.atom.pred == p:
+        if isinstance(e, m.Literal) and e.atom.pred in preds:
             return True
-        if isinstance(e, (m.When, m.ForallEffect)) and _mentions_add(e.effects, p):
+        if isinstance(e, (m.When, m.ForallEffect)) and _mentions(e.effects, preds):
             return True
     return False
 
@@ -108,11 +129,20 @@ def find_groups(task: Task) -> dict[str, Group]:
         if arity == 0:
             continue
         candidates = [()] + [c for c in itertools.combinations(range(arity), arity - 1) if c]
-        for fixed in candidates:
-            g = Group(p, tuple(fixed))
-            if _holds_for(task, g):
-                out[p] = g
-                break
+        guards = [None] + sorted(task.fluent_predicates - {p})
+        found = next(
+            (
+                grp
+                for fixed in candidates
+                for guard in guards
+                if guard is None or len(task.info.predicates[guard].params) == len(fixed)
+                for grp in (Group(p, tuple(fixed), guard),)
+                if _holds_for(task, grp)
+            ),
+            None,
+        )
+        if found is not None:
+            out[p] = found
     return out
 
 

@@ -47,6 +47,8 @@ class _Pure:
     chk: int | None
     """Solver literal of chk(X); None if the atom does not exist (it is false)."""
     needs: list[int] = field(default_factory=list)
+    early: bool = False
+    """Some need atom may be true before search (a fact, or the goal's query)."""
 
 
 @dataclass
@@ -72,7 +74,7 @@ class _Group:
     unassigned: dict[int, int] = field(default_factory=dict)
 
 
-class CheckPropagator(clingo.Propagator):
+class CheckPropagator(clingo.Propagator, clingo.Observer):
     """Lazy evaluation of ``int`` checks with clauses fixing their atoms."""
 
     def __init__(
@@ -89,7 +91,15 @@ class CheckPropagator(clingo.Propagator):
         self.error: AttachplanError | None = None
         self.clauses = 0
         self.horizon = 0
+        self.pending: list[tuple[clingo.Symbol, int]] = []
+        self.records: dict[clingo.Symbol, _Pure | _StateCheck | None] = {}
+        """Program-level records (program atoms; 0 = fact) of every need atom grounded so far."""
         self._reset()
+
+    def reset_program(self) -> None:
+        """Forget the program-level records (a new control is being built)."""
+        self.pending.clear()
+        self.records.clear()
 
     def _reset(self) -> None:
         self.pure_by_need: dict[int, list[_Pure]] = {}
@@ -102,44 +112,75 @@ class CheckPropagator(clingo.Propagator):
         self.failed_states: set[tuple[str, tuple[str, ...], frozenset[m.GroundAtom]]] = set()
 
     # ---------------------------------------------------------------- init
+    def output_atom(self, symbol: clingo.Symbol, atom: int) -> None:
+        """Observer callback: a ``need`` atom was grounded (``atom`` 0: a fact)."""
+        if symbol.name == "need":
+            self.pending.append((symbol, atom))
+
+    def _index_pending(self, init: clingo.PropagateInit) -> None:
+        """Program-level records of the need atoms grounded since the last solve."""
+        sa = init.symbolic_atoms
+        for sym, atom in self.pending:
+            x, t_sym, _ = sym.arguments
+            rec = self.records.get(x)
+            if rec is None:
+                name, args = self.names.decode(x)
+                if name not in self.checks:
+                    self.records[x] = None
+                    continue
+                if self.kb.task.checks[name].reads is None:
+                    c = sa[clingo.Function("chk", [x])]
+                    rec = _Pure(name, args, None if c is None else c.literal)
+                else:
+                    rec = _StateCheck(name, args, x)
+                self.records[x] = rec
+            if rec is None:
+                continue
+            if isinstance(rec, _Pure):
+                rec.needs.append(atom)
+                rec.early = rec.early or atom == 0 or sym.arguments[2].name == "g"
+            else:
+                t = t_sym.number
+                rec.needs.setdefault(t, []).append(atom)
+                if t not in rec.chks:
+                    c = sa[clingo.Function("chks", [x, t_sym])]
+                    rec.chks[t] = 0 if c is None else c.literal
+        self.pending.clear()
+
     def init(self, init: clingo.PropagateInit) -> None:
         self._reset()
-        sa = init.symbolic_atoms
-        state_checks: dict[clingo.Symbol, _StateCheck] = {}
-        pure: dict[clingo.Symbol, _Pure] = {}
-        for atom in sa.by_signature("need", 3):
-            x, t_sym, _ = atom.symbol.arguments
-            name, args = self.names.decode(x)
-            if name not in self.checks:
+        self._index_pending(init)
+        true_lit = self._true_literal(init)
+
+        def solver(prog: int) -> int:
+            return true_lit if prog == 0 else init.solver_literal(prog)
+
+        for rec in self.records.values():
+            if rec is None:
                 continue
-            lit = init.solver_literal(atom.literal)
-            decl = self.kb.task.checks[name]
-            if decl.reads is None:
-                p = pure.get(x)
-                if p is None:
-                    c = sa[clingo.Function("chk", [x])]
-                    p = _Pure(name, args, None if c is None else init.solver_literal(c.literal))
-                    pure[x] = p
-                p.needs.append(lit)
+            if isinstance(rec, _Pure):
+                p = _Pure(rec.name, rec.args, None if rec.chk is None else solver(rec.chk), early=rec.early)
+                p.needs = [solver(n) for n in rec.needs]
+                self.pure.append(p)
             else:
-                s = state_checks.get(x)
-                if s is None:
-                    s = state_checks[x] = _StateCheck(name, args, x)
-                    group = self.groups.setdefault(frozenset(decl.reads), _Group(frozenset(decl.reads)))
-                    group.checks.append(s)
-                s.needs.setdefault(t_sym.number, []).append(lit)
-        for s in state_checks.values():
-            for t in s.needs:
-                c = sa[clingo.Function("chks", [s.term, clingo.Number(t)])]
-                if c is not None:
-                    s.chks[t] = init.solver_literal(c.literal)
-        self.pure = list(pure.values())
+                sc = _StateCheck(rec.name, rec.args, rec.term)
+                sc.needs = {t: [solver(n) for n in ns] for t, ns in rec.needs.items()}
+                sc.chks = {t: solver(c) for t, c in rec.chks.items() if c != 0}
+                reads = frozenset(self.kb.task.checks[rec.name].reads or ())
+                self.groups.setdefault(reads, _Group(reads)).checks.append(sc)
         for p in self.pure:
             for n in p.needs:
                 self.pure_by_need.setdefault(n, []).append(p)
                 init.add_watch(n)
         self._init_groups(init)
         self._init_fixed(init)
+
+    @staticmethod
+    def _true_literal(init: clingo.PropagateInit) -> int:
+        """A solver literal that is always true (for need atoms that are facts)."""
+        lit = init.add_literal()
+        init.add_clause([lit])
+        return lit
 
     def _init_groups(self, init: clingo.PropagateInit) -> None:
         if not self.groups:
@@ -182,7 +223,7 @@ class CheckPropagator(clingo.Propagator):
         for p in self.pure:
             key = self.kb.key(p.name, p.args)
             value = self.kb.known(key)
-            if value is None and any(ass.is_true(n) for n in p.needs):
+            if value is None and p.early and any(ass.is_true(n) for n in p.needs):
                 value = self._evaluate(key)
             if value is None:
                 continue
