@@ -219,3 +219,48 @@ def test_quick_profile_structural_facts(tmp_path: Path) -> None:
     before = {r["key"]: r["finished_at"] for r in records}
     assert main(["run", "--profile", profile, "--results", str(tmp_path), "--no-report", "--peers"]) == 0
     assert {r["key"]: r["finished_at"] for r in Store(tmp_path).load()} == before
+
+
+# ---------------------------------------------------------------- peers
+
+
+def test_hexlite_encoding_facts_and_goal_of_legged_p01() -> None:
+    from attachplan.checker import load_task
+    from experiments.peers import hexlite_peer as hp
+
+    d = ROOT / "pddl" / "legged"
+    if not (d / "p01.pddl").is_file():
+        pytest.skip("pddl/legged is not there")
+    task = load_task(d / "domain.pddl", d / "p01.pddl")
+    hp.check_domain(task)
+    names = hp.Names(sorted(task.object_types))
+    goal = hp.ground_goal(task, task.problem.goal)
+    # (cm-at c4_3) and (on-ground ?l) for the four legs
+    assert sorted(goal) == sorted([(True, ("cm-at", "c4_3"))] + [(True, ("on-ground", leg)) for leg in
+                                                               task.objects("leg")])
+    text = hp.program(task, names, goal, 3)
+    assert ":- not cmat(c4_3,3)." in text and text.count("&balanced[") == 4
+    assert "legat(lf,c2_4,0)." in text
+
+
+def test_peer_registry_skips_with_reasons() -> None:
+    from experiments.peers import PEERS
+
+    assert PEERS["fd-oracle"].unsupported("legged", {"reachable": False, "balanced": True})
+    assert PEERS["hexlite"].unsupported("manipulation", {"a": False}) is not None
+    assert PEERS["up-if"].unsupported("manipulation", {"a": False})  # UP 1.3.0 has no InterpretedFunction
+
+
+@pytest.mark.slow
+def test_hexlite_peer_finds_the_shortest_plan_set_of_p01(tmp_path: Path) -> None:
+    """The HEX encoding and attachplan agree: p01 has 4 feasible plans of length H* = 3 (pddl/legged/README.md)."""
+    pytest.importorskip("hexlite")
+    from experiments.peers import hexlite_peer
+
+    d = ROOT / "pddl" / "legged"
+    stats = tmp_path / "s.json"
+    code = hexlite_peer.main([str(d / "domain.pddl"), str(d / "p01.pddl"), "--plans", "all", "--timeout", "600",
+                              "--stats", str(stats)])
+    data = json.loads(stats.read_text())
+    assert code == 0 and data["horizon"] == 3 and data["plans_found"] == 4
+    assert data["checks"]["balanced"]["distinct"] > 0
