@@ -160,6 +160,13 @@ PROFILES: dict[str, Profile] = {
         memory_mb=3072,
         description="the two easiest instances of each domain, 15 s and 3 GB per run (minutes on 2 cores)",
     ),
+    "medium": Profile(
+        "medium",
+        (_domain("legged", "Legged Locomotion", 5), _domain("manipulation", "Robotic Manipulation", 3)),
+        timeout_s=30.0,
+        memory_mb=4096,
+        description="the 5 easiest legged and 3 easiest manipulation instances, 30 s and 4 GB per run (~30-60 min)",
+    ),
     "full": Profile(
         "full",
         (_domain("legged", "Legged Locomotion", None), _domain("manipulation", "Robotic Manipulation", None)),
