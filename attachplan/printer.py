@@ -109,14 +109,36 @@ def _typed_list(entries: list[tuple[str, tuple[str, ...]]]) -> list[str]:
     Untyped lists (every name of type ``object``) print as bare names.
     """
     if all(types == (m.OBJECT,) for _, types in entries):
-        return [" ".join(name for name, _ in entries)] if entries else []
+        return _wrap([name for name, _ in entries], "")
     groups: list[tuple[list[str], tuple[str, ...]]] = []
     for name, types in entries:
         if groups and groups[-1][1] == types:
             groups[-1][0].append(name)
         else:
             groups.append(([name], types))
-    return [" ".join(names) + " - " + _type_spec(types) for names, types in groups]
+    return [line for names, types in groups for line in _wrap(names, " - " + _type_spec(types))]
+
+
+def _wrap(names: list[str], suffix: str) -> list[str]:
+    """Names in lines of at most about WIDTH characters, ``suffix`` (a type marker) after the last.
+
+    A type marker types every name before it back to the previous marker, so
+    breaking a group across lines does not change its meaning.
+    """
+    lines: list[str] = []
+    current: list[str] = []
+    length = 0
+    for name in names:
+        if current and length + 1 + len(name) > WIDTH - 8:
+            lines.append(" ".join(current))
+            current, length = [], 0
+        current.append(name)
+        length += len(name) + (1 if length else 0)
+    if current:
+        lines.append(" ".join(current))
+    if lines:
+        lines[-1] += suffix
+    return lines
 
 
 def _type_spec(types: tuple[str, ...]) -> str:
