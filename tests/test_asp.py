@@ -223,3 +223,36 @@ def test_name_map_is_injective_and_refuses_clashes() -> None:
     assert names.add("not") != "not"
     with pytest.raises(UsageError, match="both map"):
         names.add("can_hop")
+
+
+BROKEN_DOMAIN = """
+(define (domain broken)
+  (:requirements :typing :attachments)
+  (:types cell)
+  (:predicates (at ?c - cell))
+  (:attachments (:check (ok ?a ?b - cell) :python "brokenchecks:ok"))
+  (:action go :parameters (?a ?b - cell) :precondition (and (at ?a) (ok ?a ?b))
+     :effect (and (not (at ?a)) (at ?b))))
+"""
+BROKEN_PROBLEM = """
+(define (problem broken-1) (:domain broken)
+  (:objects c0 c1 - cell) (:init (at c0)) (:goal (at c1)))
+"""
+BROKEN_CHECKS = """
+from attachplan import check
+
+@check
+def ok(world, a, b):
+    raise ValueError("no geometry today")
+"""
+
+
+@pytest.mark.parametrize("modes", [["int"], ["filt"], ["repl"], ["pre"]])
+def test_failing_attachment_stops_the_run(tmp_path: Path, modes: list[str]) -> None:
+    from attachplan.errors import AttachmentFailure
+
+    (tmp_path / "domain.pddl").write_text(BROKEN_DOMAIN)
+    (tmp_path / "p.pddl").write_text(BROKEN_PROBLEM)
+    (tmp_path / "brokenchecks.py").write_text(BROKEN_CHECKS)
+    with pytest.raises(AttachmentFailure, match="no geometry today"):
+        run(tmp_path / "domain.pddl", tmp_path / "p.pddl", modes)

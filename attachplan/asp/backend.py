@@ -217,8 +217,6 @@ class _Run:
             for h in range(first, last + 1):
                 if self.deadline.expired():
                     raise _Interrupted
-                if opts.restart and self.post is Level.REPL and h > first:
-                    session = self._restart()
                 session.extend(h)
                 if self.post is Level.REPL:
                     session = self._replan(session, h)
@@ -233,7 +231,11 @@ class _Run:
                     status = Status.SOLVED
                     break
             else:
-                message = f"no feasible plan up to horizon {last}"
+                message = (
+                    f"no feasible plan of length {last}"
+                    if opts.horizon is not None
+                    else f"no feasible plan up to horizon {last}"
+                )
         except _Interrupted:
             status = Status.LIMIT
             horizon = session.horizon if session.horizon >= 0 else None
