@@ -51,7 +51,7 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     profile = PROFILES[args.profile]
-    results = args.results or ROOT / "experiments" / "results" / profile.name
+    results = (args.results or ROOT / "experiments" / "results" / profile.name).resolve()
     store = Store(results)
     grid = build_grid(profile, methods=args.methods, backends=args.backends, plan_modes=args.plan_modes,
                       domains=args.domains, peers=args.peers)

@@ -287,7 +287,7 @@ def run_all(runs: Sequence[RunSpec], limits: Limits, store: Store, jobs: int,
             progress: ProgressBar | None = None) -> list[Record]:
     """Run ``runs`` on ``jobs`` worker slots, saving each record as soon as it ends."""
     _STOP.clear()
-    scratch = store.directory / "tmp"
+    scratch = store.directory.resolve() / "tmp"
     scratch.mkdir(parents=True, exist_ok=True)
     bar = progress or ProgressBar(len(runs))
     records: list[Record] = []
