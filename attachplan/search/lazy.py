@@ -50,7 +50,7 @@ from typing import Any, cast
 
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
-from attachplan.grounding import GTRUE, GAnd, GCheck, GFormula, GLit, GOr, Grounding, GroundOperator
+from attachplan.grounding import GTRUE, GAnd, GCheck, GEffect, GFormula, GLit, GOr, Grounding, GroundOperator
 from attachplan.solving import Deadline, Level, Progress, Status, quiet
 from attachplan.task import Task
 
@@ -164,14 +164,18 @@ class _Compiled:
 _DNF_CAP = 16
 
 
-def _dnf(f: GFormula) -> list[frozenset[m.GroundAtom]] | None:
-    """Positive-atom DNF of the relaxation of ``f`` (checks and negative literals true); None if too big."""
+_Lit = tuple[m.GroundAtom, bool]
+"""A relaxed literal: a fluent atom and its required polarity."""
+
+
+def _dnf(f: GFormula) -> list[frozenset[_Lit]] | None:
+    """DNF over fluent literals of ``f`` with check literals true; None if bigger than the cap."""
     if isinstance(f, GLit):
-        return [frozenset({f.atom})] if f.positive else [frozenset()]
+        return [frozenset({(f.atom, f.positive)})]
     if isinstance(f, GCheck):
         return [frozenset()]
     if isinstance(f, GOr):
-        out: list[frozenset[m.GroundAtom]] = []
+        out: list[frozenset[_Lit]] = []
         for g in f.args:
             d = _dnf(g)
             if d is None:
@@ -180,7 +184,7 @@ def _dnf(f: GFormula) -> list[frozenset[m.GroundAtom]] | None:
             if len(out) > _DNF_CAP:
                 return None
         return _minimal(out)
-    clauses: list[frozenset[m.GroundAtom]] = [frozenset()]
+    clauses: list[frozenset[_Lit]] = [frozenset()]
     for g in f.args:
         d = _dnf(g)
         if d is None:
@@ -191,7 +195,7 @@ def _dnf(f: GFormula) -> list[frozenset[m.GroundAtom]] | None:
     return _minimal(clauses)
 
 
-def _minimal(clauses: list[frozenset[m.GroundAtom]]) -> list[frozenset[m.GroundAtom]]:
+def _minimal(clauses: list[frozenset[_Lit]]) -> list[frozenset[_Lit]]:
     uniq = list(dict.fromkeys(clauses))
     if frozenset() in uniq:
         return [frozenset()]
@@ -199,76 +203,126 @@ def _minimal(clauses: list[frozenset[m.GroundAtom]]) -> list[frozenset[m.GroundA
 
 
 class _Relaxation:
-    """Relaxed operators (pre atoms, add atoms, source operator) and the relaxed goal."""
+    """The delete relaxation over literals, with check literals true.
 
-    def __init__(self, comp: _Compiled, grounding: Grounding):
+    As Fast Downward's translator compiles negative conditions away, a fluent
+    atom that some condition needs *false* gets a second, "negated" fact,
+    true initially where the atom is false and added by the operators that
+    delete the atom; relaxed operators (one per precondition-DNF clause ×
+    effect-condition clause) have pre facts, add facts and their source
+    operator.  Conditions too large to expand into DNF are dropped, which
+    keeps this a relaxation (h_max stays admissible).
+    """
+
+    def __init__(self, comp: _Compiled, grounding: Grounding, negative_facts: bool = True):
         idx = comp.index
+        n = len(comp.atoms)
+        negated: dict[int, int] = {}
+        dnfs: list[tuple[list[frozenset[_Lit]], list[tuple[list[frozenset[_Lit]], GEffect]]]] = []
+        for o in grounding.operators:
+            pre = _dnf(o.precondition) or [frozenset((a, True) for a in o.pre_pos)]
+            dnfs.append((pre, [(_dnf(e.condition) or [frozenset()], e) for e in o.effects]))
+        goal = _dnf(grounding.goal)
+        goal_clauses = goal if goal is not None else [frozenset()]
+        clauses = [c for pre, effs in dnfs for c in [*pre, *(c for cond, _ in effs for c in cond)]] + goal_clauses
+        for c in clauses if negative_facts else []:
+            for a, positive in c:
+                if not positive and a in idx:
+                    negated.setdefault(idx[a], n + len(negated))
+
+        def fact(lit: _Lit) -> int | None:
+            a, positive = lit
+            if a not in idx:
+                return None if positive else -1  # an unreachable atom: false / its negation true
+            return idx[a] if positive else negated.get(idx[a], -1)
+
+        def facts(clause: frozenset[_Lit]) -> tuple[int, ...] | None:
+            out = [fact(x) for x in clause]
+            if any(x is None for x in out):
+                return None
+            return tuple(sorted({x for x in out if x is not None and x >= 0}))
+
         pres: list[tuple[int, ...]] = []
         adds: list[tuple[int, ...]] = []
         source: list[int] = []
-        for i, o in enumerate(grounding.operators):
-            pre = _dnf(o.precondition) or [frozenset(o.pre_pos)]
-            for e in o.effects:
-                cond = _dnf(e.condition) or [frozenset()]
-                add = tuple(sorted(idx[a] for a in e.adds if a in idx))
+        for i, (pre, effs) in enumerate(dnfs):
+            for cond, e in effs:
+                add = {idx[a] for a in e.adds if a in idx} | {negated[idx[a]] for a in e.dels if idx.get(a) in negated}
                 if not add:
                     continue
                 for p in pre:
                     for c in cond:
-                        pres.append(tuple(sorted(idx[a] for a in p | c if a in idx)))
-                        adds.append(add)
-                        source.append(i)
+                        pf = facts(p | c)
+                        if pf is not None:
+                            pres.append(pf)
+                            adds.append(tuple(sorted(add)))
+                            source.append(i)
         self.pres, self.adds, self.source = pres, adds, source
-        self.n_atoms = len(comp.atoms)
+        self.negated = sorted(negated.items())
+        self.n_atoms = n + len(negated)
         self.triggers: list[list[int]] = [[] for _ in range(self.n_atoms)]
         for r, pre_ids in enumerate(pres):
             for atom_id in pre_ids:
                 self.triggers[atom_id].append(r)
         self.pre_len = [len(x) for x in pres]
         self.free = [r for r, x in enumerate(pres) if not x]
-        goal = _dnf(grounding.goal)
-        # None: too big a DNF, relax the goal to true; atoms outside idx are unreachable
-        self.goal: list[tuple[int, ...]] = (
-            [tuple(sorted(idx[a] for a in c)) for c in goal if all(a in idx for a in c)] if goal is not None else [()]
-        )
+        self.goal: list[tuple[int, ...]] = [g for g in (facts(c) for c in goal_clauses) if g is not None]
+
+    def start(self, state: IState) -> list[int]:
+        """The relaxed facts true in ``state``: its atoms and the negated facts of absent atoms."""
+        return [*state, *(nid for aid, nid in self.negated if aid not in state)]
 
     def costs(self, state: IState, use_max: bool) -> tuple[list[float], list[int]]:
-        """Atom costs (h_add or h_max, unit costs) and best supporters from ``state``."""
-        cost = [INF] * self.n_atoms
+        """Atom costs (h_add or h_max, unit operator costs) and best supporters from ``state``.
+
+        Costs are integers, so a bucket queue replaces the heap of Dijkstra's
+        algorithm; exploration stops once a single goal clause is fully costed.
+        """
+        cost: list[float] = [INF] * self.n_atoms
         supporter = [-1] * self.n_atoms
+        closed = bytearray(self.n_atoms)
         unsat = self.pre_len.copy()
-        acc = [0.0] * len(self.pres)
-        heap: list[tuple[float, int]] = []
-        for a in state:
-            cost[a] = 0.0
-            heap.append((0.0, a))
-        heapq.heapify(heap)
-
-        def fire(r: int, c: float) -> None:
-            for b in self.adds[r]:
-                if c < cost[b]:
-                    cost[b] = c
-                    supporter[b] = r
-                    heapq.heappush(heap, (c, b))
-
+        acc = [0] * len(self.pres)
+        adds, triggers = self.adds, self.triggers
+        initial = self.start(state)
+        buckets: list[list[int]] = [initial, []]
+        for a in initial:
+            cost[a] = 0
         for r in self.free:
-            fire(r, 1.0)
+            for b in adds[r]:
+                if 1 < cost[b]:
+                    cost[b] = 1
+                    supporter[b] = r
+                    buckets[1].append(b)
         goal_atoms = set(self.goal[0]) if len(self.goal) == 1 else None
         pending = len(goal_atoms) if goal_atoms is not None else -1
-        while heap:
-            c, a = heapq.heappop(heap)
-            if c > cost[a]:
-                continue
-            if goal_atoms is not None and a in goal_atoms:
-                goal_atoms.discard(a)
-                pending -= 1
-                if pending == 0:
-                    break
-            for r in self.triggers[a]:
-                unsat[r] -= 1
-                acc[r] = max(acc[r], c) if use_max else acc[r] + c
-                if unsat[r] == 0:
-                    fire(r, acc[r] + 1.0)
+        c = 0
+        while c < len(buckets) and pending != 0:
+            for a in buckets[c]:
+                if closed[a] or cost[a] != c:
+                    continue
+                closed[a] = 1
+                if goal_atoms is not None and a in goal_atoms:
+                    pending -= 1
+                    if pending == 0:
+                        break
+                for r in triggers[a]:
+                    unsat[r] -= 1
+                    if use_max:
+                        if c > acc[r]:
+                            acc[r] = c
+                    else:
+                        acc[r] += c
+                    if unsat[r] == 0:
+                        nc = acc[r] + 1
+                        for b in adds[r]:
+                            if nc < cost[b]:
+                                cost[b] = nc
+                                supporter[b] = r
+                                while len(buckets) <= nc:
+                                    buckets.append([])
+                                buckets[nc].append(b)
+            c += 1
         return cost, supporter
 
     def h_max(self, state: IState) -> float:
@@ -287,7 +341,7 @@ class _Relaxation:
             return INF, set()
         marked: set[int] = set()
         seen: set[int] = set()
-        stack = [a for a in best_g if a not in state]
+        stack = [a for a in best_g if cost[a] != 0]
         while stack:
             a = stack.pop()
             if a in seen:
@@ -297,9 +351,9 @@ class _Relaxation:
             if r < 0 or r in marked:
                 continue
             marked.add(r)
-            stack.extend(b for b in self.pres[r] if b not in state and b not in seen)
+            stack.extend(b for b in self.pres[r] if cost[b] != 0 and b not in seen)
         ops = {self.source[r] for r in marked}
-        helpful = {self.source[r] for r in marked if all(b in state for b in self.pres[r])}
+        helpful = {self.source[r] for r in marked if all(cost[b] == 0 for b in self.pres[r])}
         return float(len(ops)), helpful
 
 
@@ -346,10 +400,14 @@ class LazySearch:
     deadline: Deadline = field(default_factory=lambda: Deadline(None))
     progress: Progress = quiet
     progress_every_s: float = 5.0
+    greedy: str = "lazy"
+    negative_facts: bool = True
+    """Whether the relaxation gives atoms needed false a fact of their own (see :class:`_Relaxation`)."""
+    """First-plan strategy when not optimal: ``lazy`` (deferred evaluation) or ``eager`` GBFS."""
 
     def __post_init__(self) -> None:
         self.comp = _Compiled(self.task, self.grounding)
-        self.relax = _Relaxation(self.comp, self.grounding)
+        self.relax = _Relaxation(self.comp, self.grounding, self.negative_facts)
         self.counters = _Counters()
         self._read_ids: dict[str, frozenset[int]] = {}
         for name, decl in self.task.checks.items():
@@ -542,10 +600,14 @@ class LazySearch:
         return self.relax.h_max(state)
 
     def _gbfs(self, max_length: int | None) -> _Node | None:
-        """Greedy best-first search, h_FF, with a second open list of helpful successors."""
+        """Greedy best-first search with h_FF and helpful actions (see :attr:`greedy`)."""
         root = _Node(self.comp.init, None, None, 0, 0.0)
         if self.is_goal(root.state):
             return root
+        return self._lazy_gbfs(root, max_length) if self.greedy == "lazy" else self._eager_gbfs(root, max_length)
+
+    def _eager_gbfs(self, root: _Node, max_length: int | None) -> _Node | None:
+        """Eager GBFS: h_FF computed for each generated state; helpful successors in a second list."""
         h0, helpful0 = self._h_ff(root.state)
         if h0 == INF:
             return None
@@ -553,28 +615,84 @@ class LazySearch:
         opens: list[list[tuple[float, int, _Node, set[int]]]] = [[], []]
         heapq.heappush(opens[0], (h0, next(counter), root, helpful0))
         best_g: dict[IState, int] = {root.state: 0}
+        expanded: set[tuple[IState, int]] = set()
         turn = 0
         while opens[0] or opens[1]:
             turn = 1 - turn
             q = opens[turn] if opens[turn] else opens[1 - turn]
             _, _, node, helpful = heapq.heappop(q)
-            if best_g.get(node.state, -1) < node.g:
+            if best_g.get(node.state, -1) < node.g or (node.state, node.g) in expanded:
                 continue
+            expanded.add((node.state, node.g))
             if max_length is not None and node.g >= max_length:
                 continue
             for op, succ, cost in self.successors(node.state):
-                g = node.g + 1
-                old = best_g.get(succ)
-                if old is not None and old <= g:
+                child = self._visit(best_g, node, op, succ, cost, max_length)
+                if child is None:
                     continue
-                best_g[succ] = g
-                child = _Node(succ, node, op, g, node.cost + cost)
                 if self.is_goal(succ):
                     return child
                 h, child_helpful = self._h_ff(succ)
                 if h == INF:
                     continue
                 entry = (h, next(counter), child, child_helpful)
+                heapq.heappush(opens[0], entry)
+                if op.index in helpful:
+                    heapq.heappush(opens[1], entry)
+        return None
+
+    @staticmethod
+    def _visit(
+        best_g: dict[IState, int], node: _Node, op: _Op, succ: IState, cost: float, max_length: int | None
+    ) -> _Node | None:
+        """The child node if ``succ`` is new (or, under a length bound, reached by a shorter path)."""
+        g = node.g + 1
+        old = best_g.get(succ)
+        if old is not None and (max_length is None or old <= g):
+            return None
+        best_g[succ] = g
+        return _Node(succ, node, op, g, node.cost + cost)
+
+    def _lazy_gbfs(self, root: _Node, max_length: int | None) -> _Node | None:
+        """Lazy GBFS (deferred evaluation, as Fast Downward's ``lazy_greedy`` with preferred operators).
+
+        Successors enter the open lists with their parent's h_FF and are
+        evaluated when popped; successors by helpful actions also enter the
+        preferred list, which gets 1000 extra turns whenever h improves.
+        Successors (and so their checks) are still generated eagerly at
+        expansion.
+        """
+        counter = itertools.count()
+        opens: list[list[tuple[float, int, _Node]]] = [[(0.0, next(counter), root)], []]
+        best_g: dict[IState, int] = {root.state: 0}
+        expanded: set[tuple[IState, int]] = set()
+        best_h, boost, turn = INF, 0, 0
+        while opens[0] or opens[1]:
+            if boost > 0 and opens[1]:
+                boost -= 1
+                q = opens[1]
+            else:
+                turn = 1 - turn
+                q = opens[turn] if opens[turn] else opens[1 - turn]
+            _, _, node = heapq.heappop(q)
+            if best_g.get(node.state, -1) < node.g or (node.state, node.g) in expanded:
+                continue
+            expanded.add((node.state, node.g))
+            h, helpful = self._h_ff(node.state)
+            if h == INF:
+                continue
+            if h < best_h:
+                best_h, boost = h, boost + 1000
+            if max_length is not None and node.g >= max_length:
+                continue
+            succs = self.successors(node.state)
+            for op, succ, cost in sorted(succs, key=lambda x: x[0].index not in helpful):
+                child = self._visit(best_g, node, op, succ, cost, max_length)
+                if child is None:
+                    continue
+                if self.is_goal(succ):
+                    return child
+                entry = (h, next(counter), child)
                 heapq.heappush(opens[0], entry)
                 if op.index in helpful:
                     heapq.heappush(opens[1], entry)
