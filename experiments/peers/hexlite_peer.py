@@ -16,8 +16,9 @@ default) whose external atoms call ``domains/legged.py`` through
   that step's atoms only) -- the ``(always (balanced))`` constraint.
 
 ``--plans 1`` tries H = 0, 1, 2, ... (one hexlite process each, ``-n 1``)
-until a model exists; ``--plans all`` then enumerates the models at that H*
-(``-n N``).  Time is the sum over every hexlite process.  The encoding is
+until a model exists; ``--plans all`` does the same with ``-n N``, so the
+first horizon with a model, H*, yields every model at H* (at most N).  Time
+is the sum over every hexlite process.  The encoding is
 written for the legged domain's three actions and two checks; another domain
 is skipped.
 """
@@ -41,6 +42,7 @@ from experiments.peers.common import EXIT_LIMIT, EXIT_OK, EXIT_UNSOLVABLE, PeerA
 PLUGIN_DIR = Path(__file__).resolve().parent
 EXPECTED_ACTIONS = {"lift", "place", "move-cm"}
 EXPECTED_CHECKS = {"reachable", "balanced"}
+MAX_HORIZON = 100
 
 
 class Names:
@@ -208,16 +210,13 @@ def body(args: PeerArgs, stats: dict[str, Any]) -> int:
         try:
             h, found = 0, 0
             while found == 0:
-                found = solve_at(args, task, names, goal, h, 1, work, checks)
+                found = solve_at(args, task, names, goal, h, args.plan_cap, work, checks)
                 if found == 0:
                     h += 1
-                    if h > 100:
+                    if h > MAX_HORIZON:
                         return EXIT_UNSOLVABLE
-            stats["time_first_s"] = round(time.monotonic() - start, 6)
             stats["horizon"] = h
-            if args.all_plans:
-                found = solve_at(args, task, names, goal, h, args.max_plans, work, checks)
-                stats["time_all_s"] = round(time.monotonic() - start, 6)
+            stats["time_all_s" if args.all_plans else "time_first_s"] = round(time.monotonic() - start, 6)
         except TimeoutError as exc:
             print(f"hexlite: {exc}", file=sys.stderr)
             return EXIT_LIMIT
