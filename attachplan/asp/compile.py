@@ -282,9 +282,12 @@ class Compiler:
             return
         term = self.atom_term(a.pred, a.args, scope)
         vars_ = [scope[t.name] for t in a.args if isinstance(t, m.Var)]
-        guards = [self.guard(v) for v in _unique(vars_)]
         sd = self.task.checks[a.pred].state_dependent
-        self.emit("base", rule(f"cdoms({term})" if sd else f"cdom({term})", guards))
+        # the instance exists where the static part of its context holds (a smaller choice domain)
+        static_ctx = [(lits, vs) for lits, vs in self._ctx if all(_is_static_literal(x) for x in lits)]
+        dom_vars = _unique(vars_ + [v for _, vs in static_ctx for v in vs])
+        dom_body = [self.guard(v) for v in dom_vars] + [x for lits, _ in static_ctx for x in lits]
+        self.emit("base", rule(f"cdoms({term})" if sd else f"cdom({term})", dom_body))
         if a.pred not in self.config.need_checks:
             return
         body: list[str] = []
@@ -405,6 +408,11 @@ class Compiler:
             for head in ("addby", "delby"):
                 self.emit("step", f":- {head}({term},A,t), readsp(B,{self.names.asp(p)},t), A != B.")
         return frozenset(preds)
+
+
+def _is_static_literal(lit: str) -> bool:
+    """Whether a body literal built by :meth:`Compiler.simple` reads no state."""
+    return "holds(" not in lit and "chk" not in lit
 
 
 def rule(head: str, body: list[str]) -> str:
