@@ -355,14 +355,10 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
             same = self.shorten(g.reads)(state, atoms)
         else:
             same = [atoms[a] if a in state else -atoms[a] for a in atoms]
-        clause = [-lit for lit in same]
         chk = s.chks.get(t)
         if chk is None:
-            if value:
-                return None
-        else:
-            clause.append(chk if value else -chk)
-        return clause
+            return None  # no chks atom at t: the compiled program never relies on the instance there
+        return [-lit for lit in same] + [chk if value else -chk]
 
     def _evaluate(self, key: CheckKey) -> bool | None:
         """The value of an instance through K; None (and the error kept) if the check failed."""
