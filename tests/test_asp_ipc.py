@@ -87,3 +87,21 @@ def test_ipc_first_problem_slow(domain: str) -> None:
     assert status in (Status.SOLVED, Status.LIMIT)
     if status is Status.SOLVED:
         assert len(plans) == 1
+
+
+PARALLEL = {"gripper": 7, "depot": 5, "driverlog": 6, "logistics00": 9}
+
+
+@pytest.mark.parametrize("domain", sorted(PARALLEL))
+def test_ipc_parallel_plans_validate(domain: str) -> None:
+    from attachplan.validate import validate_plan
+
+    task = load_task(IPC / domain / "domain.pddl", IPC / domain / "p01.pddl")
+    kb = KnowledgeBase(task, bind_checks(task))
+    result = solve(task, kb, SolveOptions(parallel=True, max_horizon=PARALLEL[domain]), quiet, Deadline(120))
+    assert result.status is Status.SOLVED and result.horizon == PARALLEL[domain]
+    plan = result.plans[0]
+    assert plan.parallel and len(plan.steps) == PARALLEL[domain]
+    assert len(plan.actions) > len(plan.steps)  # some step really has several actions
+    report = validate_plan(task, plan, kb)
+    assert report.feasible, report.text()

@@ -222,10 +222,7 @@ class _Run:
                     session = self._replan(session, h)
                 else:
                     self._enumerate(session, h)
-                self.progress(
-                    f"asp: horizon {h}: {self.counts.candidates} candidates, {self.counts.infeasible} infeasible, "
-                    f"{len(self.plans)} plans"
-                )
+                self._report(h)
                 if self.plans:
                     horizon = h
                     status = Status.SOLVED
@@ -243,6 +240,13 @@ class _Run:
                 f" with {len(self.plans)} plans found" if self.plans else " before the first plan"
             )
         return self._finish(status, horizon, message)
+
+    def _report(self, h: int) -> None:
+        distinct = sum(st.distinct for st in self.kb.stats.values())
+        self.progress(
+            f"asp: horizon {h}: {self.counts.candidates} candidates, {self.counts.infeasible} infeasible, "
+            f"{len(self.plans)} plans, {distinct} distinct checks"
+        )
 
     def _finish(self, status: Status, horizon: int | None, message: str) -> SolveResult:
         r = self.result
@@ -278,6 +282,8 @@ class _Run:
         sim = self.sem.simulate(plan, self.oracle)
         c = self.counts
         c.candidates += 1
+        if c.candidates % 1000 == 0:
+            self.progress(f"asp: {c.candidates} candidates so far, {c.infeasible} infeasible, {len(self.plans)} plans")
         if sim.ok:
             self.plans.append(plan)
             self.costs.append(sim.cost if self.task.uses_costs else float(len(plan.actions)))
