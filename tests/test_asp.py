@@ -256,3 +256,18 @@ def test_failing_attachment_stops_the_run(tmp_path: Path, modes: list[str]) -> N
     (tmp_path / "brokenchecks.py").write_text(BROKEN_CHECKS)
     with pytest.raises(AttachmentFailure, match="no geometry today"):
         run(tmp_path / "domain.pddl", tmp_path / "p.pddl", modes)
+
+
+@pytest.mark.parametrize("modes", [["int"], ["filt"], ["repl"]])
+def test_goal_true_initially_gives_the_empty_plan(modes: list[str]) -> None:
+    result, _, _ = run(HOP, DATA / "asp_hop" / "p-trivial.pddl", modes)
+    assert result.status is Status.SOLVED and result.horizon == 0
+    assert result.plans == [m.Plan(())]
+
+
+def test_progress_reports_horizons_and_checks() -> None:
+    task = load_task(FEAT, FEAT_P1)
+    kb = KnowledgeBase(task, bind_checks(task))
+    lines: list[str] = []
+    solve(task, kb, SolveOptions(modes=parse_modes(["filt"], task)), lines.append, Deadline(None))
+    assert any("horizon 5" in line and "distinct checks" in line for line in lines)
