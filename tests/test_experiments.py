@@ -114,6 +114,7 @@ def test_classify_outcomes() -> None:
     assert classify(11, False, None, "", 1.0, lim) == "memout"
     assert classify(-9, True, None, "", 25.0, lim) == "timeout"
     assert classify(1, False, None, "Traceback...\nMemoryError\n", 1.0, lim) == "memout"
+    assert classify(70, False, None, "RuntimeError: can't start new thread\n", 3.0, lim) == "memout"
     assert classify(2, False, None, "d.pddl:1:1: error: x", 1.0, lim) == "error"
     assert classify(12, False, None, "hexlite missing", 0.1, lim) == "skipped"
 

@@ -42,6 +42,9 @@ EXIT_SKIPPED = 12
 """Exit code of a peer runner whose peer is not installed (or cannot run this instance)."""
 
 
+MEMORY_SIGNS = ("MemoryError", "std::bad_alloc", "can't start new thread", "Cannot allocate memory")
+"""What a run that hit RLIMIT_AS prints (Python, C++, thread stacks, mmap)."""
+
 _STOP = threading.Event()
 """Set on interruption: running children are killed and their runs are not recorded."""
 
@@ -122,7 +125,7 @@ def classify(exit_code: int | None, killed: bool, stats: dict[str, Any] | None, 
         return "unsolvable"
     if exit_code == EXIT_SKIPPED:
         return "skipped"
-    if "MemoryError" in stderr or "std::bad_alloc" in stderr or "memory" in stderr.lower() and exit_code == EXIT_LIMIT:
+    if any(sign in stderr for sign in MEMORY_SIGNS) or ("memory" in stderr.lower() and exit_code == EXIT_LIMIT):
         return "memout"
     if exit_code == EXIT_LIMIT:
         return "timeout" if wall_s >= 0.8 * limits.timeout_s else "memout"
