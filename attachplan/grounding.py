@@ -30,6 +30,7 @@ parameter types (``--pre-scope all``).
 from __future__ import annotations
 
 import itertools
+import operator
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Union
@@ -419,35 +420,59 @@ def _solve_relaxed(text: str, program: _RelaxedProgram) -> tuple[list[GroundActi
 # ---------------------------------------------------------------- instantiation into NNF
 
 
-def _eval_order(f: GFormula) -> int:
-    """Fluent literals first, checks last: evaluation asks for a check only when needed."""
-    return 0 if isinstance(f, GLit) else 2 if isinstance(f, GCheck) else 1
-
-
 def _and(parts: list[GFormula]) -> GFormula:
+    """Conjunction, flattened, TRUE parts dropped, evaluation order (literals first)."""
     out: list[GFormula] = []
     for p in parts:
-        if p == GFALSE:
+        if p is GFALSE:
             return GFALSE
         if isinstance(p, GAnd):
             out.extend(p.args)
         else:
             out.append(p)
-    out = sorted(dict.fromkeys(out), key=_eval_order)
-    return out[0] if len(out) == 1 else GAnd(tuple(out))
+    return _junction_of(out, GAnd, GTRUE)
 
 
 def _or(parts: list[GFormula]) -> GFormula:
+    """Disjunction, flattened, FALSE parts dropped, evaluation order (literals first)."""
     out: list[GFormula] = []
     for p in parts:
-        if p == GTRUE:
+        if p is GTRUE:
             return GTRUE
         if isinstance(p, GOr):
             out.extend(p.args)
         else:
             out.append(p)
-    out = sorted(dict.fromkeys(out), key=_eval_order)
-    return out[0] if len(out) == 1 else GOr(tuple(out))
+    return _junction_of(out, GOr, GFALSE)
+
+
+def _junction_of(out: list[GFormula], kind: type[GAnd] | type[GOr], empty: GFormula) -> GFormula:
+    if not out:
+        return empty
+    if len(out) == 1:
+        return out[0]
+    lits = [p for p in out if type(p) is GLit]
+    if len(lits) < len(out):
+        checks = [p for p in out if type(p) is GCheck]
+        other = [p for p in out if type(p) is not GLit and type(p) is not GCheck]
+        out = [*lits, *other, *checks]
+    return kind(tuple(out))
+
+
+_Grounder = Callable[[dict[str, str]], GFormula]
+
+
+def _args_getter(terms: tuple[m.Term, ...]) -> Callable[[dict[str, str]], tuple[str, ...]]:
+    """A fast function binding -> ground argument tuple for ``terms``."""
+    if not terms:
+        return lambda b: ()
+    if all(isinstance(t, m.Var) for t in terms):
+        getter = operator.itemgetter(*(t.name for t in terms))
+        if len(terms) == 1:
+            return lambda b: (getter(b),)
+        return getter
+    spec = [(isinstance(t, m.Var), t.name) for t in terms]
+    return lambda b: tuple([b[n] if v else n for v, n in spec])
 
 
 class _Instantiator:
@@ -459,42 +484,118 @@ class _Instantiator:
         self.fluents = task.fluent_predicates
         self.reachable = reachable
         self.checks = task.checks
+        self._compiled: dict[tuple[int, bool], _Grounder] = {}
+        self._lits: dict[bool, dict[GroundAtom, GFormula]] = {True: {}, False: {}}
+        self._keep: list[m.Formula] = []  # keeps compiled formulas alive, so their ids stay unique
 
     def formula(self, f: m.Formula, binding: Mapping[str, str], positive: bool = True) -> GFormula:
         """``f`` (negated if not ``positive``) ground under ``binding``, in NNF, simplified."""
+        key = (id(f), positive)
+        grounder = self._compiled.get(key)
+        if grounder is None:
+            grounder = self._compile(f, positive)
+            self._compiled[key] = grounder
+            self._keep.append(f)
+        return grounder(dict(binding))
+
+    def _compile(self, f: m.Formula, positive: bool) -> _Grounder:
+        """A closure grounding ``f`` under a (mutable, restored) binding dict."""
         if isinstance(f, m.Atom):
-            args = tuple(binding[t.name] if isinstance(t, m.Var) else t.name for t in f.args)
-            if f.pred in self.checks:
-                return GCheck(f.pred, args, positive)
-            atom = (f.pred, *args)
-            if f.pred in self.fluents and atom in self.reachable:
-                return GLit(atom, positive)
-            value = atom in self.static if f.pred not in self.fluents else False
-            return GTRUE if value == positive else GFALSE
+            return self._compile_atom(f, positive)
         if isinstance(f, m.Equals):
-            same = self._term(f.left, binding) == self._term(f.right, binding)
-            return GTRUE if same == positive else GFALSE
+            left, right = f.left, f.right
+
+            def equals(b: dict[str, str]) -> GFormula:
+                same = self._term(left, b) == self._term(right, b)
+                return GTRUE if same == positive else GFALSE
+
+            return equals
         if isinstance(f, m.Not):
-            return self.formula(f.arg, binding, not positive)
+            return self._compile(f.arg, not positive)
         if isinstance(f, m.Imply):
-            return self.formula(m.Or((m.Not(f.left), f.right)), binding, positive)
+            return self._compile(m.Or((m.Not(f.left), f.right)), positive)
         if isinstance(f, (m.And, m.Or)):
             conj = isinstance(f, m.And) == positive
-            return self._junction([(g, binding) for g in f.args], positive, conj)
+            children = [self._compile(g, positive) for g in f.args]
+            return self._compile_junction(children, conj)
         if isinstance(f, (m.Exists, m.Forall)):
             conj = isinstance(f, m.Forall) == positive
-            return self._junction([(f.body, b) for b in self.bindings(f.params, binding)], positive, conj)
+            body = self._compile(f.body, positive)
+            names = [p.name for p in f.params]
+            tuples = list(itertools.product(*(self.task.objects_of(p.types) for p in f.params)))
+            join = _and if conj else _or
+            stop = GFALSE if conj else GTRUE
+
+            def quantified(b: dict[str, str]) -> GFormula:
+                saved = [b.get(n) for n in names]
+                parts: list[GFormula] = []
+                result: GFormula | None = None
+                for values in tuples:
+                    b.update(zip(names, values))
+                    p = body(b)
+                    if p is stop:
+                        result = stop
+                        break
+                    parts.append(p)
+                for n, v in zip(names, saved):
+                    if v is None:
+                        b.pop(n, None)
+                    else:
+                        b[n] = v
+                return result if result is not None else join(parts)
+
+            return quantified
         raise TypeError(f"not a formula: {f!r}")
 
-    def _junction(self, items: list[tuple[m.Formula, Mapping[str, str]]], positive: bool, conj: bool) -> GFormula:
-        parts: list[GFormula] = []
+    def _compile_atom(self, f: m.Atom, positive: bool) -> _Grounder:
+        pred = f.pred
+        args_of = _args_getter(f.args)
+        if pred in self.checks:
+            checks: dict[tuple[str, ...], GFormula] = {}
+
+            def check(b: dict[str, str]) -> GFormula:
+                args = args_of(b)
+                c = checks.get(args)
+                if c is None:
+                    c = checks[args] = GCheck(pred, args, positive)
+                return c
+
+            return check
+        true, false = (GTRUE, GFALSE) if positive else (GFALSE, GTRUE)
+        if pred not in self.fluents:
+            static = self.static
+
+            def static_atom(b: dict[str, str]) -> GFormula:
+                return true if (pred, *args_of(b)) in static else false
+
+            return static_atom
+        reachable = self.reachable
+        lits = self._lits[positive]
+
+        def fluent(b: dict[str, str]) -> GFormula:
+            atom = (pred, *args_of(b))
+            lit = lits.get(atom)
+            if lit is None:
+                lit = lits[atom] = GLit(atom, positive) if atom in reachable else false
+            return lit
+
+        return fluent
+
+    @staticmethod
+    def _compile_junction(children: list[_Grounder], conj: bool) -> _Grounder:
+        join = _and if conj else _or
         stop = GFALSE if conj else GTRUE
-        for g, b in items:
-            p = self.formula(g, b, positive)
-            if p == stop:
-                return stop
-            parts.append(p)
-        return _and(parts) if conj else _or(parts)
+
+        def junction(b: dict[str, str]) -> GFormula:
+            parts: list[GFormula] = []
+            for c in children:
+                p = c(b)
+                if p is stop:
+                    return stop
+                parts.append(p)
+            return join(parts)
+
+        return junction
 
     @staticmethod
     def _term(t: m.Term, binding: Mapping[str, str]) -> str:

@@ -46,7 +46,7 @@ import itertools
 import time
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
-from typing import Any, cast
+from typing import cast
 
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
@@ -91,9 +91,6 @@ class SearchOutcome:
 
 # ---------------------------------------------------------------- the compiled ground task
 
-_F = tuple[Any, ...]
-"""A compiled formula: ("l", atom id, positive) | ("c", GCheck) | ("b", value) | ("and"|"or", (_F, ...))."""
-
 
 @dataclass(frozen=True)
 class _Op:
@@ -101,12 +98,12 @@ class _Op:
     step: m.PlanStep
     pre_pos: frozenset[int]
     pre_neg: frozenset[int]
-    rest: tuple[_F, ...]
+    rest: tuple[GFormula, ...]
     checks: tuple[GCheck, ...]
     uncond_adds: frozenset[int]
     uncond_dels: frozenset[int]
     uncond_cost: float
-    cond: tuple[tuple[_F, frozenset[int], frozenset[int], float], ...]
+    cond: tuple[tuple[GFormula, frozenset[int], frozenset[int], float], ...]
 
 
 class _Compiled:
@@ -118,8 +115,8 @@ class _Compiled:
         self.index: dict[m.GroundAtom, int] = {a: i for i, a in enumerate(self.atoms)}
         self.init: IState = frozenset(self.index[a] for a in task.fluent_init)
         self.ops = [self._op(i, o) for i, o in enumerate(grounding.operators)]
-        self.goal = self.formula(grounding.goal)
-        self.constraints = tuple(self.formula(c) for c in grounding.constraints)
+        self.goal = grounding.goal
+        self.constraints = grounding.constraints
         self.goal_g = grounding.goal
         self.by_atom: dict[int, list[_Op]] = {}
         self.free_ops: list[_Op] = []
@@ -129,28 +126,18 @@ class _Compiled:
             else:
                 self.free_ops.append(op)
 
-    def formula(self, f: GFormula) -> _F:
-        if isinstance(f, GLit):
-            return ("l", self.index[f.atom], f.positive) if f.atom in self.index else ("b", not f.positive)
-        if isinstance(f, GCheck):
-            return ("c", f)
-        kind = "and" if isinstance(f, GAnd) else "or"
-        return (kind, tuple(self.formula(g) for g in f.args))
-
     def _op(self, i: int, o: GroundOperator) -> _Op:
         def ids(atoms: frozenset[m.GroundAtom]) -> frozenset[int]:
             return frozenset(self.index[a] for a in atoms if a in self.index)
 
         uncond = [e for e in o.effects if e.condition == GTRUE]
-        cond = tuple(
-            (self.formula(e.condition), ids(e.adds), ids(e.dels), e.cost) for e in o.effects if e.condition != GTRUE
-        )
+        cond = tuple((e.condition, ids(e.adds), ids(e.dels), e.cost) for e in o.effects if e.condition != GTRUE)
         return _Op(
             index=i,
             step=m.PlanStep(o.action.name, o.action.args),
             pre_pos=ids(o.pre_pos),
             pre_neg=ids(o.pre_neg),
-            rest=tuple(self.formula(g) for g in o.pre_rest),
+            rest=o.pre_rest,
             checks=o.pre_checks,
             uncond_adds=frozenset().union(*(ids(e.adds) for e in uncond)) if uncond else frozenset(),
             uncond_dels=frozenset().union(*(ids(e.dels) for e in uncond)) if uncond else frozenset(),
@@ -166,6 +153,7 @@ _DNF_CAP = 16
 
 _Lit = tuple[m.GroundAtom, bool]
 """A relaxed literal: a fluent atom and its required polarity."""
+_EMPTY: frozenset[_Lit] = frozenset()
 
 
 def _dnf(f: GFormula) -> list[frozenset[_Lit]] | None:
@@ -175,6 +163,8 @@ def _dnf(f: GFormula) -> list[frozenset[_Lit]] | None:
     if isinstance(f, GCheck):
         return [frozenset()]
     if isinstance(f, GOr):
+        if any(type(g) is GCheck for g in f.args):
+            return [_EMPTY]  # a check literal is true in the relaxation
         out: list[frozenset[_Lit]] = []
         for g in f.args:
             d = _dnf(g)
@@ -184,10 +174,12 @@ def _dnf(f: GFormula) -> list[frozenset[_Lit]] | None:
             if len(out) > _DNF_CAP:
                 return None
         return _minimal(out)
-    clauses: list[frozenset[_Lit]] = [frozenset()]
+    clauses: list[frozenset[_Lit]] = [_EMPTY]
     for g in f.args:
+        if type(g) is GCheck:
+            continue
         d = _dnf(g)
-        if d is None:
+        if d is None or d == [_EMPTY]:
             continue  # dropping a conjunct keeps it a relaxation
         clauses = [c | e for c in clauses for e in d]
         if len(clauses) > _DNF_CAP:
@@ -415,6 +407,7 @@ class LazySearch:
                 reads = set(decl.reads)
                 self._read_ids[name] = frozenset(i for i, a in enumerate(self.comp.atoms) if a[0] in reads)
         self._succ: dict[IState, list[tuple[_Op, IState, float]]] = {}
+        self._atom_id = self.comp.index.get
         self._last_report = time.monotonic()
         self._start = time.monotonic()
         self._pruned_now = False
@@ -439,21 +432,19 @@ class LazySearch:
         atoms = self.comp.atoms
         return self.kb.key(c.name, c.args, [atoms[i] for i in state & ids])
 
-    def _holds(self, f: _F, state: IState) -> bool:
-        kind = f[0]
-        if kind == "l":
-            return (f[1] in state) == f[2]
-        if kind == "c":
-            c: GCheck = f[1]
-            ok = self.check_value(c, state) == c.positive
+    def _holds(self, f: GFormula, state: IState) -> bool:
+        """Truth of a ground NNF formula in ``state``, checks by level, short-circuit left to right."""
+        if isinstance(f, GLit):
+            i = self._atom_id(f.atom)
+            return (i is not None and i in state) == f.positive
+        if isinstance(f, GCheck):
+            ok = self.check_value(f, state) == f.positive
             if not ok:
                 self._pruned_now = True
             return ok
-        if kind == "b":
-            return bool(f[1])
-        if kind == "and":
-            return all(self._holds(g, state) for g in f[1])
-        return any(self._holds(g, state) for g in f[1])
+        if isinstance(f, GAnd):
+            return all(self._holds(g, state) for g in f.args)
+        return any(self._holds(g, state) for g in f.args)
 
     # -- successors
     def _candidates(self, state: IState) -> Iterator[_Op]:
