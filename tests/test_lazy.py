@@ -287,3 +287,55 @@ def test_ipc_all_plans_equal_brute_force(domain: str, horizon: int | None) -> No
     assert len(got) == len(set(got)) and set(got) == expected and expected
     if horizon is None:
         assert bfs_length(task, g, optimistic) == out.horizon
+
+
+# ---------------------------------------------------------------- legged (the paper's domain)
+
+LEGGED = Path(__file__).resolve().parent.parent / "pddl" / "legged"
+
+
+def _header(problem: Path) -> tuple[int, int]:
+    """(H*, number of shortest plans) from the generator's header comment (its own exact BFS)."""
+    import re
+
+    first = problem.read_text().splitlines()[0]
+    found = re.search(r"shortest plan (\d+) steps, (\d+) shortest plans", first)
+    assert found, first
+    return int(found.group(1)), int(found.group(2))
+
+
+def _legged(problem: str) -> tuple[Task, KnowledgeBase, Grounding]:
+    task = load_task(LEGGED / "domain.pddl", LEGGED / f"{problem}.pddl")
+    return task, KnowledgeBase(task, bind_checks(task)), ground(task)
+
+
+@pytest.mark.skipif(not (LEGGED / "p01.pddl").is_file(), reason="legged instances not generated")
+@pytest.mark.parametrize(
+    "problem", ["p01", pytest.param("p02", marks=pytest.mark.slow), pytest.param("p04", marks=pytest.mark.slow)]
+)
+def test_legged_all_plans_match_generator(problem: str) -> None:
+    """int: H* and the number of shortest plans agree with the generator's exact BFS."""
+    task, kb, g = _legged(problem)
+    h_star, count = _header(LEGGED / f"{problem}.pddl")
+    out = LazySearch(task, kb, g, {c: Level.INT for c in task.checks}).all_plans(horizon=None, cap=10000)
+    assert out.status is Status.SOLVED and out.horizon == h_star and len(out.plans) == count
+    assert len({_steps(p) for p in out.plans}) == count
+    for p in out.plans:
+        assert Semantics(task).simulate(p, _real(kb)).ok
+    first = LazySearch(task, kb, g, {c: Level.INT for c in task.checks}).first_plan()
+    assert first.status is Status.SOLVED and Semantics(task).simulate(first.plans[0], _real(kb)).ok
+
+
+@pytest.mark.skipif(not (LEGGED / "p01.pddl").is_file(), reason="legged instances not generated")
+def test_legged_same_set_at_every_level() -> None:
+    """filt candidates filtered by Semantics == int == pre/int == pre/repl (after learning) at H*."""
+    task, kb, g = _legged("p01")
+    h_star, _ = _header(LEGGED / "p01.pddl")
+    real = _real(kb)
+    at_int = {_steps(p) for p in LazySearch(task, kb, g, {c: Level.INT for c in task.checks}).all_plans(h_star).plans}
+    filt = LazySearch(task, kb, g, {c: Level.FILT for c in task.checks}).all_plans(h_star).plans
+    assert {_steps(p) for p in filt if Semantics(task).simulate(p, real).ok} == at_int
+    pre_int = LazySearch(task, kb, g, {"reachable": Level.PRE, "balanced": Level.INT}).all_plans(h_star).plans
+    assert {_steps(p) for p in pre_int} == at_int
+    pre_repl = LazySearch(task, kb, g, {"reachable": Level.PRE, "balanced": Level.REPL}).all_plans(h_star).plans
+    assert {_steps(p) for p in pre_repl} == at_int

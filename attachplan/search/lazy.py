@@ -408,6 +408,7 @@ class LazySearch:
                 self._read_ids[name] = frozenset(i for i, a in enumerate(self.comp.atoms) if a[0] in reads)
         self._succ: dict[IState, list[tuple[_Op, IState, float]]] = {}
         self._atom_id = self.comp.index.get
+        self._reopen, self._cut = False, False
         self._last_report = time.monotonic()
         self._start = time.monotonic()
         self._pruned_now = False
@@ -595,7 +596,15 @@ class LazySearch:
         root = _Node(self.comp.init, None, None, 0, 0.0)
         if self.is_goal(root.state):
             return root
-        return self._lazy_gbfs(root, max_length) if self.greedy == "lazy" else self._eager_gbfs(root, max_length)
+        search = self._lazy_gbfs if self.greedy == "lazy" else self._eager_gbfs
+        self._reopen, self._cut = False, False
+        node = search(root, max_length)
+        if node is None and self._cut:
+            # the bound cut some path: search again, reopening states reached by shorter paths,
+            # so that "no plan" means none of length <= max_length
+            self._reopen = True
+            node = search(root, max_length)
+        return node
 
     def _eager_gbfs(self, root: _Node, max_length: int | None) -> _Node | None:
         """Eager GBFS: h_FF computed for each generated state; helpful successors in a second list."""
@@ -616,6 +625,7 @@ class LazySearch:
                 continue
             expanded.add((node.state, node.g))
             if max_length is not None and node.g >= max_length:
+                self._cut = True
                 continue
             for op, succ, cost in self.successors(node.state):
                 child = self._visit(best_g, node, op, succ, cost, max_length)
@@ -632,14 +642,13 @@ class LazySearch:
                     heapq.heappush(opens[1], entry)
         return None
 
-    @staticmethod
     def _visit(
-        best_g: dict[IState, int], node: _Node, op: _Op, succ: IState, cost: float, max_length: int | None
+        self, best_g: dict[IState, int], node: _Node, op: _Op, succ: IState, cost: float, max_length: int | None
     ) -> _Node | None:
-        """The child node if ``succ`` is new (or, under a length bound, reached by a shorter path)."""
+        """The child node if ``succ`` is new (or, when reopening, reached by a shorter path)."""
         g = node.g + 1
         old = best_g.get(succ)
-        if old is not None and (max_length is None or old <= g):
+        if old is not None and (not self._reopen or old <= g):
             return None
         best_g[succ] = g
         return _Node(succ, node, op, g, node.cost + cost)
@@ -675,6 +684,7 @@ class LazySearch:
             if h < best_h:
                 best_h, boost = h, boost + 1000
             if max_length is not None and node.g >= max_length:
+                self._cut = True
                 continue
             succs = self.successors(node.state)
             for op, succ, cost in sorted(succs, key=lambda x: x[0].index not in helpful):
