@@ -36,7 +36,7 @@ from attachplan.asp.compile import Program, compile_program, config_for, precomp
 from attachplan.asp.groups import Shortener, find_groups
 from attachplan.asp.propagator import CheckPropagator
 from attachplan.attachments import KnowledgeBase, State
-from attachplan.errors import AttachplanError, UsageError
+from attachplan.errors import UsageError
 from attachplan.semantics import Semantics, Simulation
 from attachplan.solving import Deadline, Level, Progress, SolveOptions, SolveResult, Status
 from attachplan.task import Task
@@ -110,7 +110,10 @@ class _Session:
                 parts = [("base", []), ("state", [n]), ("check", [n])]
             else:
                 parts = [("step", [n]), ("state", [n]), ("check", [n])]
-            self.ctl.ground(parts)
+            try:
+                self.ctl.ground(parts)
+            except RuntimeError as exc:
+                raise UsageError(f"internal error: grounding the ASP program failed: {self.messages}") from exc
             self.horizon = t
             self._index_reads(t)
             self.run.apply_learned_step(self, t)
@@ -188,6 +191,9 @@ class _Run:
         self.costs: list[float] = []
         self.post = options.post_level
         self.restarts = 0
+        self._new_pure: list[tuple[str, tuple[str, ...]]] = []
+        self._new_state: list[_StateLearned] = []
+        """What the last call of :meth:`_learn` added (applied to the running control)."""
         pre_start = time.perf_counter()
         pre_true = precompute(task, kb, options) if options.levels(Level.PRE) else {}
         if options.levels(Level.PRE):
@@ -333,22 +339,20 @@ class _Run:
             else:
                 self._block(session, self.learned.blocked[-1])
 
-    def _restart(self, h: int | None = None) -> _Session:
+    def _restart(self, h: int) -> _Session:
+        """The paper's variant: a new control, grounded to ``h``, with everything learned so far."""
         self.restarts += 1
         session = _Session(self)
-        if h is not None:
-            session.extend(h)
-            for plan in self.learned.blocked:
-                self._block(session, plan)
-        else:
-            self.learned.blocked.clear()
+        session.extend(h)
+        for plan in self.learned.blocked:
+            self._block(session, plan)
         return session
 
     def _learn(self, model: clingo.Model, plan: m.Plan, sim: Simulation) -> bool:
         """Record the check values the candidate assumed wrongly; True if anything is new."""
         names = self.program.names
-        self._new_pure: list[tuple[str, tuple[str, ...]]] = []
-        self._new_state: list[_StateLearned] = []
+        self._new_pure.clear()
+        self._new_state.clear()
         for name, args, state, value in sim.checks_used:
             if self.options.modes.get(name) is not Level.REPL:
                 continue
@@ -438,9 +442,9 @@ class _Run:
 
 
 def solve(task: Task, kb: KnowledgeBase, options: SolveOptions, progress: Progress, deadline: Deadline) -> SolveResult:
-    """The asp backend (SPEC §4/§5): plans of length H* with every check at its level."""
-    try:
-        run = _Run(task, kb, options, progress, deadline)
-        return run.execute()
-    except AttachplanError:
-        raise
+    """The asp backend (SPEC §4/§5): plans of length H* with every check at its level.
+
+    Raises AttachmentFailure when a check fails at run time (the propagator
+    stops the solver and re-raises it after the solve call).
+    """
+    return _Run(task, kb, options, progress, deadline).execute()
