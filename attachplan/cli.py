@@ -448,7 +448,11 @@ def cmd_render(args: argparse.Namespace) -> int:
     plan = read_plan(args.plan)
     render_plan = _import_target("attachplan.render:render_plan", "rendering")
     out.parent.mkdir(parents=True, exist_ok=True)
-    render_plan(task, plan, functions, out)
+    try:
+        render_plan(task, plan, functions, out)
+    except ImportError as exc:  # the drawing code's optional dependencies (matplotlib, pillow)
+        missing = getattr(exc, "name", None) or str(exc)
+        raise UsageError(f"rendering needs the optional package '{missing}': pip install -e \".[render]\"") from None
     _err(f"attachplan: wrote {out}")
     return errors.EXIT_OK
 

@@ -410,10 +410,29 @@ def test_render_legged(tmp_path: Path, run_cli: RunCli) -> None:
     legged = ROOT / "pddl" / "legged"
     if importlib.util.find_spec("attachplan.render") is None or not (legged / "p01.plan").is_file():
         pytest.skip("no renderer or no legged domain in this checkout")
+    pytest.importorskip("matplotlib")  # the [render] extra
     out = tmp_path / "p01.png"
     result = run_cli("render", legged / "domain.pddl", legged / "p01.pddl", legged / "p01.plan", "-o", out)
     assert result.code == 0, result.err
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_render_missing_optional_dependency(
+    bypass: tuple[Path, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch, run_cli: RunCli
+) -> None:
+    """Without matplotlib (the [render] extra), render says what to install: exit 2, no traceback."""
+    if importlib.util.find_spec("attachplan.render") is None:
+        pytest.skip("no renderer in this checkout")
+    import attachplan.render
+
+    def render_plan(*args: Any) -> None:
+        raise ModuleNotFoundError("No module named 'matplotlib'", name="matplotlib")
+
+    monkeypatch.setattr(attachplan.render, "render_plan", render_plan)
+    plan = write(tmp_path / "p.plan", "(hop c0 c1)\n")
+    result = run_cli("render", *bypass, plan, "-o", tmp_path / "x.png")
+    assert result.code == 2 and "rendering needs the optional package 'matplotlib'" in result.err
+    assert ".[render]" in result.err and "Traceback" not in result.err
 
 
 # ---------------------------------------------------------------- solve end to end (real backends)
