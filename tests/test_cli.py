@@ -205,6 +205,32 @@ def test_compiled_pddl_solved_by_fast_downward(pure: tuple[Path, Path], tmp_path
 TARGETS = [("asp", "attachplan.asp.compile"), ("up", "attachplan.search.up_compile")]
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("instance", ["p01", "p02"])
+def test_compiled_manipulation_solved_by_fast_downward(instance: str, tmp_path: Path, run_cli: RunCli) -> None:
+    """The manipulation domain's pure checks compile to classical PDDL; FD's plan is feasible."""
+    domain, problem = ROOT / "pddl" / "manipulation" / "domain.pddl", ROOT / "pddl" / "manipulation" / f"{instance}.pddl"
+    if not problem.is_file():
+        pytest.skip("no manipulation instances in this checkout")
+    up = pytest.importorskip("unified_planning.shortcuts")
+    from unified_planning.io import PDDLReader
+
+    out = tmp_path / "compiled"
+    compiled = run_cli("compile", domain, problem, "--to", "pddl", "--out", out)
+    assert compiled.code == 0, compiled.err
+    up.get_environment().credits_stream = None
+    up_problem = PDDLReader().parse_problem(str(out / "domain.pddl"), str(out / "problem.pddl"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with up.OneshotPlanner(name="fast-downward") as planner:
+            result = planner.solve(up_problem)
+    assert result.plan is not None
+    lines = [f"({a.action.name} {' '.join(str(p) for p in a.actual_parameters)})" for a in result.plan.actions]
+    plan = write(tmp_path / "fd.plan", "\n".join(lines) + "\n")
+    validated = run_cli("validate", domain, problem, plan)
+    assert validated.code == 0, validated.out
+
+
 @pytest.mark.parametrize(("target", "module"), TARGETS)
 def test_compile_other_targets(target: str, module: str, pure: tuple[Path, Path], run_cli: RunCli) -> None:
     result = run_cli("compile", *pure, "--to", target)
