@@ -209,7 +209,8 @@ TARGETS = [("asp", "attachplan.asp.compile"), ("up", "attachplan.search.up_compi
 @pytest.mark.parametrize("instance", ["p01", "p02"])
 def test_compiled_manipulation_solved_by_fast_downward(instance: str, tmp_path: Path, run_cli: RunCli) -> None:
     """The manipulation domain's pure checks compile to classical PDDL; FD's plan is feasible."""
-    domain, problem = ROOT / "pddl" / "manipulation" / "domain.pddl", ROOT / "pddl" / "manipulation" / f"{instance}.pddl"
+    here = ROOT / "pddl" / "manipulation"
+    domain, problem = here / "domain.pddl", here / f"{instance}.pddl"
     if not problem.is_file():
         pytest.skip("no manipulation instances in this checkout")
     up = pytest.importorskip("unified_planning.shortcuts")
