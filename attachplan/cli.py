@@ -14,13 +14,16 @@ half-written.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import json
 import os
+import signal
 import sys
 import tempfile
+import threading
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -263,7 +266,14 @@ def cmd_solve(args: argparse.Namespace) -> int:
     if options.modes:
         progress("modes " + " ".join(f"{c}={lv}" for c, lv in sorted(options.modes.items())))
     try:
-        result = backend(task, kb, options, progress, deadline)
+        with _watchdog(args.timeout):
+            result = backend(task, kb, options, progress, deadline)
+    except HardTimeout:
+        overrun = f"timeout: the backend was stopped {HARD_TIMEOUT_GRACE:g} s after the {args.timeout:g} s limit"
+        late = SolveResult(Status.LIMIT, message=overrun)
+        _write_stats(args.stats, late, task, kb, options, args.backend, deadline.elapsed())
+        _err(f"attachplan: {late.message}")
+        return errors.EXIT_LIMIT
     except AttachmentFailure as exc:
         failed = SolveResult(Status.ERROR, message=exc.message)
         _write_stats(args.stats, failed, task, kb, options, args.backend, deadline.elapsed())
@@ -290,6 +300,38 @@ def cmd_solve(args: argparse.Namespace) -> int:
         sys.stdout.write("".join(texts))
         sys.stdout.flush()
     return _solve_exit(result, args, texts)
+
+
+HARD_TIMEOUT_GRACE = 2.0
+"""Seconds past ``--timeout`` after which the CLI stops a backend that has not stopped itself."""
+
+
+class HardTimeout(BaseException):
+    """Raised by the watchdog when a backend overruns ``--timeout`` (a BaseException, so
+    that no ``except Exception`` in planning code swallows it)."""
+
+
+@contextlib.contextmanager
+def _watchdog(timeout: float | None) -> Iterator[None]:
+    """Interrupt the enclosed code with HardTimeout at ``timeout`` + grace (main thread, POSIX only).
+
+    Backends watch the Deadline themselves and return status ``limit``; this
+    is the safety net for one that does not.
+    """
+    if timeout is None or not hasattr(signal, "SIGALRM") or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def fire(signum: int, frame: Any) -> None:
+        raise HardTimeout
+
+    previous = signal.signal(signal.SIGALRM, fire)
+    signal.setitimer(signal.ITIMER_REAL, timeout + HARD_TIMEOUT_GRACE)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
 
 
 def _solve_exit(result: Any, args: argparse.Namespace, texts: list[str]) -> int:

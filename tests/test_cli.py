@@ -365,6 +365,24 @@ def test_solve_interrupted_writes_stats(
     assert not out.exists()  # nothing half-written
 
 
+def test_solve_backend_overrunning_timeout_is_stopped(
+    bypass: tuple[Path, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch, run_cli: RunCli
+) -> None:
+    """A backend that ignores the deadline is stopped by the CLI's watchdog: exit 11, stats 'limit'."""
+    import time
+
+    def backend(*args: Any) -> Any:
+        while True:
+            time.sleep(0.05)
+
+    _fake_backend(monkeypatch, backend)
+    monkeypatch.setattr(cli, "HARD_TIMEOUT_GRACE", 0.3)
+    stats = tmp_path / "s.json"
+    result = run_cli("solve", *bypass, "--stats", stats, "--timeout", "0.2")
+    assert result.code == 11 and "timeout" in result.err
+    assert json.loads(stats.read_text())["status"] == "limit"
+
+
 def test_solve_out_of_memory_is_a_limit(
     bypass: tuple[Path, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch, run_cli: RunCli
 ) -> None:
