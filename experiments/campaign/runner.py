@@ -132,7 +132,21 @@ def classify(exit_code: int | None, killed: bool, stats: dict[str, Any] | None, 
     return "error"
 
 
-def execute(spec: RunSpec, limits: Limits, scratch: Path) -> Record | None:
+def checkout_state() -> str:
+    """``git describe``-like id of the checkout the runs use (``<commit>`` plus ``-dirty`` if modified)."""
+    import subprocess
+
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
+                              timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", "attachplan", "domains",
+                                "pddl"], cwd=ROOT, capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return (head or "unknown") + ("-dirty" if dirty else "")
+
+
+def execute(spec: RunSpec, limits: Limits, scratch: Path, commit: str = "") -> Record | None:
     """Run one spec in a child process and return its record (never raises for run failures).
 
     Returns None when the campaign was interrupted meanwhile (the run is not recorded).
@@ -182,6 +196,7 @@ def execute(spec: RunSpec, limits: Limits, scratch: Path) -> Record | None:
             "stderr_tail": stderr if outcome not in ("solved", "unsolvable") else stderr[-300:],
             "limits": asdict(limits),
             "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            "commit": commit,
         }
 
 
@@ -294,12 +309,13 @@ def run_all(runs: Sequence[RunSpec], limits: Limits, store: Store, jobs: int,
     scratch.mkdir(parents=True, exist_ok=True)
     bar = progress or ProgressBar(len(runs))
     records: list[Record] = []
+    commit = checkout_state()
 
     def one(spec: RunSpec) -> Record | None:
         if _STOP.is_set():
             return None
         bar.started(spec)
-        rec = execute(spec, limits, scratch)
+        rec = execute(spec, limits, scratch, commit)
         if rec is not None:
             store.save(rec)
         return rec
