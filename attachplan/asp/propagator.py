@@ -120,8 +120,9 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
     def _index_pending(self, init: clingo.PropagateInit) -> None:
         """Program-level records of the need atoms grounded since the last solve."""
         sa = init.symbolic_atoms
+        goal_kind = clingo.Function("g")
         for sym, atom in self.pending:
-            x, t_sym, _ = sym.arguments
+            x, t_sym, kind = sym.arguments
             rec = self.records.get(x)
             if rec is None:
                 name, args = self.names.decode(x)
@@ -138,7 +139,8 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
                 continue
             if isinstance(rec, _Pure):
                 rec.needs.append(atom)
-                rec.early = rec.early or atom == 0 or sym.arguments[2].name == "g"
+                if not rec.early and (atom == 0 or kind == goal_kind):
+                    rec.early = True
             else:
                 t = t_sym.number
                 rec.needs.setdefault(t, []).append(atom)
