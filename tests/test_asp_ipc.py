@@ -105,3 +105,13 @@ def test_ipc_parallel_plans_validate(domain: str) -> None:
     assert len(plan.actions) > len(plan.steps)  # some step really has several actions
     report = validate_plan(task, plan, kb)
     assert report.feasible, report.text()
+
+
+@pytest.mark.parametrize("domain", sorted(p.name for p in IPC.iterdir() if (p / "p01.pddl").is_file()))
+def test_ipc_every_domain_compiles_and_grounds(domain: str) -> None:
+    # every construct of every IPC domain compiles to a program gringo grounds; horizon 1 is cheap
+    task = load_task(IPC / domain / "domain.pddl", IPC / domain / "p01.pddl")
+    kb = KnowledgeBase(task, bind_checks(task))
+    result = solve(task, kb, SolveOptions(horizon=1), quiet, Deadline(120))
+    assert result.status in (Status.SOLVED, Status.UNSOLVABLE)
+    assert (result.status is Status.SOLVED) == (FAST.get(domain) == 1)
