@@ -48,6 +48,8 @@ from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import cast
 
+import numpy as np
+
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
 from attachplan.grounding import GTRUE, GAnd, GCheck, GEffect, GFormula, GLit, GOr, Grounding, GroundOperator
@@ -259,6 +261,94 @@ class _Relaxation:
         self.pre_len = [len(x) for x in pres]
         self.free = [r for r, x in enumerate(pres) if not x]
         self.goal: list[tuple[int, ...]] = [g for g in (facts(c) for c in goal_clauses) if g is not None]
+        self._init_rpg()
+
+    def _init_rpg(self) -> None:
+        """Arrays for the vectorised relaxed planning graph (see :meth:`layers`)."""
+        nonempty = [r for r, p in enumerate(self.pres) if p]
+        self._nonempty = np.array(nonempty, dtype=np.int64)
+        flat = [a for r in nonempty for a in self.pres[r]]
+        self._flat_pre = np.array(flat, dtype=np.int64)
+        lens = [len(self.pres[r]) for r in nonempty]
+        self._seg = np.array(np.cumsum([0, *lens[:-1]]) if lens else [], dtype=np.int64)
+        self._pre_len = np.array(lens, dtype=np.int64)
+        self._free_ops = np.array(self.free, dtype=np.int64)
+        self._add_op = np.array([r for r, a in enumerate(self.adds) for _ in a], dtype=np.int64)
+        self._add_fact = np.array([b for a in self.adds for b in a], dtype=np.int64)
+        self._goal_arrays = [np.array(g, dtype=np.int64) for g in self.goal]
+        self.achievers: list[list[int]] = [[] for _ in range(self.n_atoms)]
+        for r, a in enumerate(self.adds):
+            for b in a:
+                self.achievers[b].append(r)
+
+    def layers(self, state: IState) -> tuple[np.ndarray, np.ndarray, int, int]:
+        """The relaxed planning graph from ``state``, built layer by layer with numpy.
+
+        Returns (first layer of each fact, first layer each relaxed operator
+        is applicable, the layer where a goal clause is first complete — or
+        -1 —, and that clause's index).  With unit costs, a fact's layer is its
+        h_max value.
+        """
+        nf, nr = self.n_atoms, len(self.pres)
+        never = np.iinfo(np.int32).max
+        fact_layer = np.full(nf, never, dtype=np.int32)
+        op_layer = np.full(nr, never, dtype=np.int32)
+        reached = np.zeros(nf, dtype=np.int64)
+        start = np.array(self.start(state), dtype=np.int64)
+        fact_layer[start] = 0
+        reached[start] = 1
+        layer = 0
+        while True:
+            for i, g in enumerate(self._goal_arrays):
+                if g.size == 0 or reached[g].all():
+                    return fact_layer, op_layer, layer, i
+            ready = np.zeros(nr, dtype=bool)
+            if self._flat_pre.size:
+                counts = np.add.reduceat(reached[self._flat_pre], self._seg)
+                ready[self._nonempty] = counts == self._pre_len
+            ready[self._free_ops] = True
+            new_ops = ready & (op_layer == never)
+            if not new_ops.any():
+                return fact_layer, op_layer, -1, -1
+            op_layer[new_ops] = layer
+            facts = self._add_fact[new_ops[self._add_op]]
+            facts = facts[fact_layer[facts] == never]
+            if facts.size == 0:
+                return fact_layer, op_layer, -1, -1
+            layer += 1
+            fact_layer[facts] = layer
+            reached[facts] = 1
+
+    def h_max_rpg(self, state: IState) -> float:
+        _, _, layer, _ = self.layers(state)
+        return INF if layer < 0 else float(layer)
+
+    def h_ff_rpg(self, state: IState) -> tuple[float, set[int]]:
+        """FF's heuristic on the relaxed planning graph: a relaxed plan by backchaining, and helpful ops."""
+        fact_layer_a, op_layer_a, layer, clause = self.layers(state)
+        if layer < 0:
+            return INF, set()
+        fact_layer = fact_layer_a.tolist()
+        op_layer = op_layer_a.tolist()
+        marked: set[int] = set()
+        achieved: set[int] = set()
+        agenda = [a for a in self.goal[clause] if fact_layer[a] > 0]
+        while agenda:
+            f = agenda.pop()
+            if f in achieved:
+                continue
+            want = fact_layer[f] - 1
+            best, best_cost = -1, INF
+            for r in self.achievers[f]:
+                if op_layer[r] == want:
+                    c = sum(fact_layer[b] for b in self.pres[r])
+                    if c < best_cost:
+                        best, best_cost = r, c
+            marked.add(best)
+            achieved.update(self.adds[best])
+            agenda.extend(b for b in self.pres[best] if fact_layer[b] > 0 and b not in achieved)
+        helpful = {self.source[r] for r in marked if op_layer[r] == 0}
+        return float(len({self.source[r] for r in marked})), helpful
 
     def start(self, state: IState) -> list[int]:
         """The relaxed facts true in ``state``: its atoms and the negated facts of absent atoms."""
@@ -394,6 +484,8 @@ class LazySearch:
     progress_every_s: float = 5.0
     greedy: str = "lazy"
     negative_facts: bool = True
+    heuristic: str = "rpg"
+    """``rpg``: h_max and h_FF on a numpy relaxed planning graph; ``dijkstra``: h_max and h_add-based h_FF."""
     """Whether the relaxation gives atoms needed false a fact of their own (see :class:`_Relaxation`)."""
     """First-plan strategy when not optimal: ``lazy`` (deferred evaluation) or ``eager`` GBFS."""
 
@@ -585,11 +677,11 @@ class LazySearch:
 
     def _h_ff(self, state: IState) -> tuple[float, set[int]]:
         self.counters.evaluations += 1
-        return self.relax.h_ff(state)
+        return self.relax.h_ff_rpg(state) if self.heuristic == "rpg" else self.relax.h_ff(state)
 
     def _h_max(self, state: IState) -> float:
         self.counters.evaluations += 1
-        return self.relax.h_max(state)
+        return self.relax.h_max_rpg(state) if self.heuristic == "rpg" else self.relax.h_max(state)
 
     def _gbfs(self, max_length: int | None) -> _Node | None:
         """Greedy best-first search with h_FF and helpful actions (see :attr:`greedy`)."""
