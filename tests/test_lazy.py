@@ -339,3 +339,29 @@ def test_legged_same_set_at_every_level() -> None:
     assert {_steps(p) for p in pre_int} == at_int
     pre_repl = LazySearch(task, kb, g, {"reachable": Level.PRE, "balanced": Level.REPL}).all_plans(h_star).plans
     assert {_steps(p) for p in pre_repl} == at_int
+
+
+@pytest.mark.parametrize("domain", ["gripper", "blocks", "miconic-simpleadl", "briefcaseworld", "tidybot-opt11-strips"])
+def test_relaxed_planning_graph_h_max_equals_dijkstra(domain: str) -> None:
+    """The numpy RPG and the Dijkstra exploration give the same h_max; h_FF is finite where h_max is."""
+    task, kb, g = _ipc(domain)
+    search = LazySearch(task, kb, g, {})
+    states = [search.comp.init]
+    seen = set(states)
+    for s in states:
+        if len(states) >= 60:
+            break
+        for _, t, _ in search.successors(s):
+            if t not in seen:
+                seen.add(t)
+                states.append(t)
+    for s in states:
+        h = search.relax.h_max(s)
+        assert search.relax.h_max_rpg(s) == h
+        assert (search.relax.h_ff_rpg(s)[0] == float("inf")) == (h == float("inf"))
+
+
+def test_h_max_admissible_on_hop(hop2: tuple[Path, Path]) -> None:
+    task, kb, g, search = _setup(*hop2)
+    assert search.relax.h_max_rpg(search.comp.init) <= 4  # H* = 4
+    assert search.relax.h_ff_rpg(search.comp.init)[0] >= 1

@@ -25,10 +25,17 @@ Search modes:
 
 - :meth:`LazySearch.first_plan` ``optimal=False``: greedy best-first search
   with h_FF (unit costs) on the delete relaxation with optimistic checks, and
-  helpful actions in a second open list (alternating, as Fast Downward's
-  ``lazy_greedy`` with preferred operators); duplicate states are pruned.
-- ``optimal=True``: A* with h_max (admissible: checks, negative literals and
+  helpful actions in a second open list (``greedy="lazy"``: deferred
+  evaluation with preferred-operator boosts, as Fast Downward's
+  ``lazy_greedy``; ``"eager"``: evaluation at generation); duplicate states
+  are pruned.
+- ``optimal=True``: A* with h_max (admissible: checks, delete effects and
   ``always`` constraints relaxed) — a shortest plan in number of steps.
+
+The relaxation (:class:`_Relaxation`) gives atoms that conditions need false a
+fact of their own, and computes h_max and h_FF on a relaxed planning graph
+built with numpy (``heuristic="rpg"``, the default) or by Dijkstra's
+algorithm in Python (``"dijkstra"``: h_max and the h_add-based h_FF).
 - :meth:`LazySearch.all_plans`: every feasible plan of length exactly H (the
   given horizon, or H* = the shortest feasible length found by A*), each once,
   up to ``cap``: depth-first enumeration with a memo of "the goal is reachable
