@@ -179,12 +179,14 @@ def render(world: World, states: list[frozenset[tuple[str, ...]]], plan: Any, ou
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from attachplan.render import draw_frames, step_label
+
     cells = world.objects("cell")
     xs = [world.value("x", c) for c in cells]
     ys = [world.value("y", c) for c in cells]
     occupied = [c for c in cells if world.holds("occupied", c)]
     goal_cells = _goal_cells(world)
-    labels = ["initial state"] + [_step_label(plan, i) for i in range(len(states) - 1)]
+    labels = ["initial state"] + [step_label(plan, i) for i in range(len(states) - 1)]
     legs = world.objects("leg")
     colours = dict(zip(legs, ["tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink"]))
 
@@ -227,48 +229,8 @@ def render(world: World, states: list[frozenset[tuple[str, ...]]], plan: Any, ou
             ax.plot(cx, cy, "X", color="black", markersize=8)
         ax.set_title(title, fontsize=6)
 
-    _draw_frames(states, labels, draw, out)
+    draw_frames(states, labels, draw, out)
 
 
 def _goal_cells(world: World) -> list[str]:
     return [c for c in world.objects("cell") if world.holds("goal-cell", c)]
-
-
-def _step_label(plan: Any, i: int) -> str:
-    steps = getattr(plan, "steps", ())
-    if i < len(steps):
-        return f"{i + 1}: " + " ".join("(" + " ".join((s.name, *s.args)) + ")" for s in steps[i])
-    return f"step {i + 1}"
-
-
-def _draw_frames(states: list[Any], labels: list[str], draw: Any, out: Path) -> None:
-    """Draw states as gif frames (``.gif``) or as panels of one image."""
-    import matplotlib.pyplot as plt
-
-    out = Path(out)
-    if out.suffix.lower() == ".gif":
-        from matplotlib.animation import FuncAnimation, PillowWriter
-
-        fig, ax = plt.subplots(figsize=(4, 4), dpi=100)
-
-        def frame(i: int) -> None:
-            ax.clear()
-            draw(ax, states[i], labels[i])
-
-        anim = FuncAnimation(fig, frame, frames=len(states))
-        anim.save(str(out), writer=PillowWriter(fps=2))
-        plt.close(fig)
-        return
-    n = len(states)
-    cols = min(n, 6)
-    rows = (n + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(2.2 * cols, 2.3 * rows), dpi=120, squeeze=False)
-    for i, ax in enumerate(axes.flat):
-        if i < n:
-            draw(ax, states[i], labels[i])
-        else:
-            ax.axis("off")
-    fig.tight_layout()
-    fig.savefig(str(out))
-    plt.close(fig)
-

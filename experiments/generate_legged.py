@@ -3,7 +3,8 @@
 Each instance is a 10x10 grid with occupied cells, a start stance (CM cell and
 four grounded feet) and a goal cell.  Difficulty grows with the instance
 number: obstacle density from 0 to 25 %, start-to-goal (Manhattan) distance
-from 1 to 5, and a target shortest-plan length H* from 3 to 20 (scenarios
+from 1 to 4, and a target shortest-plan length H* from 3 to 13 (kept
+moderate: the ASP backend grounds every step over the horizon) (scenarios
 are drawn until H* is within one of the target).  Every instance is proven solvable before it is written, by an
 exact breadth-first search over the domain's state space that uses the very
 geometry of ``domains/legged.py`` (the check functions' pure cores).  The same
@@ -247,7 +248,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=ROOT / "pddl" / "legged")
     ap.add_argument("--count", type=int, default=20)
     ap.add_argument("--min-length", type=int, default=3, help="target H* of the first instance")
-    ap.add_argument("--max-length", type=int, default=20, help="target H* of the last instance")
+    ap.add_argument("--max-length", type=int, default=13, help="target H* of the last instance")
     args = ap.parse_args(argv)
     rng = random.Random(args.seed)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -255,7 +256,7 @@ def main(argv: list[str] | None = None) -> int:
     print("instance obstacles distance H* shortest-plans explored")
     for k in range(args.count):
         n_obstacles = round(25 * k / max(1, args.count - 1))
-        distance = 1 + (5 * k) // args.count
+        distance = 1 + (4 * k) // args.count
         name = f"legged-p{k + 1:02d}"
         target = round(args.min_length + (args.max_length - args.min_length) * k / max(1, args.count - 1))
         sc, sol = make_scenario(rng, name, n_obstacles, distance, (target - 1 if k else target, target + 1))
