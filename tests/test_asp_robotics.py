@@ -83,3 +83,13 @@ def test_manipulation_cross_level_oracle() -> None:
     for modes in (["pre"] if len(pure) == len(task.checks) else [f"{c}=pre" for c in pure], ["filt"], ["repl"]):
         r, _, _ = run(MANIP / "domain.pddl", MANIP / "p01.pddl", modes, timeout=600)
         assert set(r.plans) == set(base.plans), modes
+
+
+@pytest.mark.slow
+def test_int_never_yields_an_infeasible_candidate_legged_regression() -> None:
+    # A frozen legged instance (and its check module) on which an early version of the
+    # propagator lost clauses after a conflict and produced an infeasible plan at int.
+    d = DATA / "asp_legged"
+    r, _, _ = run(d / "domain.pddl", d / "p03.pddl", ["int"])
+    assert r.status is Status.SOLVED and r.horizon == 5
+    assert r.infeasible_all == 0 and r.candidates_all == len(r.plans) == 1

@@ -26,6 +26,7 @@ atom, as a safety net; on a correct run it adds nothing.
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -108,6 +109,7 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
         self.state_by_need: dict[int, list[tuple[_StateCheck, _Group, int]]] = {}
         self.read_vars: dict[int, list[tuple[_Group, int]]] = {}
         self.done_pure: set[int] = set()
+        self.queue: deque[list[int]] = deque()
         self.done_state: set[tuple[int, int, frozenset[m.GroundAtom]]] = set()
         self.failed_states: set[tuple[str, tuple[str, ...], frozenset[m.GroundAtom]]] = set()
 
@@ -270,6 +272,8 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
                 g.unassigned[t] -= 1
                 if g.unassigned[t] == 0:
                     complete.append((g, t))
+        if self.queue and not self._flush(control):
+            return
         for lit in changes:
             for p in self.pure_by_need.get(lit, ()):
                 if not self._fix_pure(control, p):
@@ -289,6 +293,8 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
 
     def check(self, control: clingo.PropagateControl) -> None:
         ass = control.assignment
+        if self.queue and not self._flush(control):
+            return
         for p in self.pure:
             if any(ass.is_true(n) for n in p.needs) and not self._fix_pure(control, p):
                 return
@@ -298,49 +304,56 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
                     if any(ass.is_true(n) for n in lits) and not self._fix_state(control, g, s, t, ass):
                         return
 
-    def _fix_pure(self, control: clingo.PropagateControl, p: _Pure) -> bool:
-        if id(p) in self.done_pure:
-            return True
-        self.done_pure.add(id(p))
-        value = self._evaluate(self.kb.key(p.name, p.args))
-        if value is None:
-            return control.add_clause([], lock=True) and False
-        for n in p.needs:
-            if p.chk is None:
-                if not value:
-                    continue  # an absent chk atom is false, as it should be
-                clause = [-n]
-            else:
-                clause = [-n, p.chk if value else -p.chk]
+    def _flush(self, control: clingo.PropagateControl) -> bool:
+        """Add the queued clauses; False (and the rest kept) on a conflict.
+
+        Every clause is a permanent fact about real check values, so a clause
+        not added because an earlier one conflicted stays queued for the next
+        call instead of being lost.
+        """
+        while self.queue:
+            clause = self.queue.popleft()
             self.clauses += 1
-            if not control.add_clause(clause, lock=True) or not control.propagate():
+            if not control.add_clause(clause, lock=True):
                 return False
-        return True
+        return control.propagate()
+
+    def _fix_pure(self, control: clingo.PropagateControl, p: _Pure) -> bool:
+        if id(p) not in self.done_pure:
+            self.done_pure.add(id(p))
+            value = self._evaluate(self.kb.key(p.name, p.args))
+            if value is None:
+                self.queue.append([])
+            else:
+                for n in p.needs:
+                    if p.chk is None:
+                        if value:
+                            self.queue.append([-n])
+                        # an absent chk atom is false: nothing to fix when the value is false
+                    else:
+                        self.queue.append([-n, p.chk if value else -p.chk])
+        return self._flush(control)
 
     def _fix_state(
         self, control: clingo.PropagateControl, g: _Group, s: _StateCheck, t: int, ass: clingo.Assignment
     ) -> bool:
         state = self._read_state(g, t, ass)
         mark = (id(s), t, state)
-        if mark in self.done_state:
-            return True
-        self.done_state.add(mark)
-        value = self._evaluate(self.kb.key(s.name, s.args, state))
-        if value is None:
-            control.add_clause([], lock=True)
-            return False
-        steps = [t]
-        if not value and (s.name, s.args, state) not in self.failed_states:
-            self.failed_states.add((s.name, s.args, state))
-            steps = [t] + [u for u in s.needs if u != t]
-        for u in steps:
-            clause = self._state_clause(g, s, u, state, value)
-            if clause is None:
-                continue
-            self.clauses += 1
-            if not control.add_clause(clause, lock=True) or not control.propagate():
-                return False
-        return True
+        if mark not in self.done_state:
+            self.done_state.add(mark)
+            value = self._evaluate(self.kb.key(s.name, s.args, state))
+            if value is None:
+                self.queue.append([])
+                return self._flush(control)
+            steps = [t]
+            if not value and (s.name, s.args, state) not in self.failed_states:
+                self.failed_states.add((s.name, s.args, state))
+                steps = [t] + [u for u in s.needs if u != t]
+            for u in steps:
+                clause = self._state_clause(g, s, u, state, value)
+                if clause is not None:
+                    self.queue.append(clause)
+        return self._flush(control)
 
     # ---------------------------------------------------------------- helpers
     def _read_state(self, g: _Group, t: int, ass: clingo.Assignment) -> frozenset[m.GroundAtom]:

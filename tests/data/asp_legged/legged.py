@@ -1,0 +1,275 @@
+# Frozen copy (commit 3710455) of domains/legged.py for the asp regression test in tests/test_asp_robotics.py.
+"""Checks of the legged-locomotion domain (paper §5, DESIGN §4).
+
+A four-legged robot stands on a grid; cell centres are at the static numeric
+values ``(x ?c)``, ``(y ?c)``.  Every leg has a nominal direction ``(sx ?l)``,
+``(sy ?l)`` (each ±1: front/hind, left/right), the diagonal of its corner of
+the body.
+
+- ``reachable ?l ?foot ?cm`` (pure): the foot lies in the leg's workspace
+  relative to the centre of mass: its distance from the CM is within
+  ``[R_MIN, R_MAX]`` and its direction is within ``SECTOR_HALF_ANGLE`` degrees
+  of the leg's nominal diagonal, so each leg keeps to its side of the body.
+- ``balanced`` (state-dependent, reads ``leg-at on-ground cm-at``): the CM lies
+  inside the support polygon, the convex hull of the grounded feet, at least
+  ``MARGIN`` away from its boundary.  Fewer than three grounded feet, or
+  collinear feet (a hull without area), are unbalanced.
+
+The geometry is in plain functions (:func:`foot_reachable`,
+:func:`support_balanced`) that take coordinates; the ``@check`` wrappers only
+look the coordinates up in the world.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from shapely.geometry import MultiPoint, Point
+
+from attachplan import State, World, check
+
+R_MIN = 1.0
+"""Shortest foot-to-CM distance (cell units): a foot never stands under the body."""
+R_MAX = 2.5
+"""Longest foot-to-CM distance (cell units): the leg's length."""
+SECTOR_HALF_ANGLE = 50.0
+"""Degrees a foot may deviate from its leg's nominal diagonal direction."""
+MARGIN = 0.2
+"""Stability margin: the CM must be at least this far inside the support polygon."""
+
+Point2 = tuple[float, float]
+
+
+# ---------------------------------------------------------------- pure geometry
+
+
+def foot_reachable(
+    dx: float,
+    dy: float,
+    sx: float,
+    sy: float,
+    r_min: float = R_MIN,
+    r_max: float = R_MAX,
+    half_angle_deg: float = SECTOR_HALF_ANGLE,
+) -> bool:
+    """Whether a foot at offset ``(dx, dy)`` from the CM is in the workspace
+    of a leg with nominal direction ``(sx, sy)``: distance within
+    ``[r_min, r_max]`` and angle to the nominal direction at most
+    ``half_angle_deg`` (both bounds inclusive, up to 1e-9)."""
+    r = math.hypot(dx, dy)
+    if r < r_min - 1e-9 or r > r_max + 1e-9:
+        return False
+    norm = math.hypot(sx, sy)
+    if r == 0.0 or norm == 0.0:
+        return False
+    cos_angle = (dx * sx + dy * sy) / (r * norm)
+    return cos_angle >= math.cos(math.radians(half_angle_deg)) - 1e-9
+
+
+def feet_reachable_many(offsets: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """Vectorised :func:`foot_reachable` with the module's constants.
+
+    ``offsets`` and ``directions`` are ``(n, 2)`` arrays; returns ``n`` bools.
+    """
+    r = np.hypot(offsets[:, 0], offsets[:, 1])
+    norm = np.hypot(directions[:, 0], directions[:, 1])
+    in_ring = (r >= R_MIN - 1e-9) & (r <= R_MAX + 1e-9)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cos_angle = (offsets * directions).sum(axis=1) / (r * norm)
+    in_sector = cos_angle >= math.cos(math.radians(SECTOR_HALF_ANGLE)) - 1e-9
+    return in_ring & in_sector & (r > 0) & (norm > 0)
+
+
+def support_polygon(feet: Sequence[Point2]) -> Any:
+    """The convex hull of the grounded feet (a shapely geometry: Polygon,
+    LineString or Point, or an empty geometry for no feet)."""
+    return MultiPoint([tuple(map(float, f)) for f in feet]).convex_hull
+
+
+def support_balanced(feet: Sequence[Point2], cm: Point2, margin: float = MARGIN) -> bool:
+    """Whether ``cm`` is balanced over ``feet``: at least three feet, a hull
+    with area (collinear feet give a LineString: unbalanced), and ``cm``
+    inside the hull at distance >= ``margin`` from its boundary (a CM on an
+    edge is unbalanced for any positive margin)."""
+    if len(set(map(tuple, feet))) < 3:
+        return False
+    hull = support_polygon(feet)
+    if hull.geom_type != "Polygon" or hull.area <= 1e-12:
+        return False
+    p = Point(float(cm[0]), float(cm[1]))
+    if not hull.covers(p):
+        return False
+    return bool(hull.exterior.distance(p) >= margin - 1e-9)
+
+
+# ---------------------------------------------------------------- world lookups
+
+
+def cell_xy(world: World, cell: str) -> Point2:
+    """The coordinates of a cell's centre."""
+    return (world.value("x", cell), world.value("y", cell))
+
+
+def leg_direction(world: World, leg: str) -> Point2:
+    """A leg's nominal direction (sx, sy)."""
+    return (world.value("sx", leg), world.value("sy", leg))
+
+
+def grounded_feet(state: State | frozenset[tuple[str, ...]]) -> dict[str, str]:
+    """leg -> cell for every leg that is on the ground in ``state``."""
+    atoms = state.atoms_ if isinstance(state, State) else state
+    on_ground = {a[1] for a in atoms if a[0] == "on-ground"}
+    return {a[1]: a[2] for a in atoms if a[0] == "leg-at" and a[1] in on_ground}
+
+
+def cm_cell(state: State | frozenset[tuple[str, ...]]) -> str | None:
+    """The cell under the CM, or None if there is not exactly one."""
+    atoms = state.atoms_ if isinstance(state, State) else state
+    cells = [a[1] for a in atoms if a[0] == "cm-at"]
+    return cells[0] if len(cells) == 1 else None
+
+
+# ---------------------------------------------------------------- checks
+
+
+@check
+def reachable(world: World, leg: str, foot: str, cm: str) -> bool:
+    """The leg can put its foot on cell ``foot`` with the CM over cell ``cm``."""
+    fx, fy = cell_xy(world, foot)
+    cx, cy = cell_xy(world, cm)
+    sx, sy = leg_direction(world, leg)
+    return foot_reachable(fx - cx, fy - cy, sx, sy)
+
+
+@reachable.batch
+def reachable_many(world: World, args: list[tuple[str, ...]]) -> list[bool]:
+    """All instances at once, vectorised with numpy (used by precomputation)."""
+    if not args:
+        return []
+    offsets = np.array(
+        [[world.value("x", f) - world.value("x", m), world.value("y", f) - world.value("y", m)] for _, f, m in args]
+    )
+    directions = np.array([leg_direction(world, leg) for leg, _, _ in args])
+    return [bool(v) for v in feet_reachable_many(offsets, directions)]
+
+
+@check
+def balanced(world: World, *, state: State) -> bool:
+    """The CM is inside the support polygon of the grounded feet (with margin)."""
+    cm = cm_cell(state)
+    if cm is None:
+        return False
+    feet = [cell_xy(world, c) for c in grounded_feet(state).values()]
+    return support_balanced(feet, cell_xy(world, cm))
+
+
+# ---------------------------------------------------------------- pictures
+
+
+def render(world: World, states: list[frozenset[tuple[str, ...]]], plan: Any, out: Path) -> None:
+    """Draw the plan: grid, obstacles, feet, support polygon and CM per state.
+
+    ``.gif`` gives one frame per state; anything else a multi-panel image.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cells = world.objects("cell")
+    xs = [world.value("x", c) for c in cells]
+    ys = [world.value("y", c) for c in cells]
+    occupied = [c for c in cells if world.holds("occupied", c)]
+    goal_cells = _goal_cells(world)
+    labels = ["initial state"] + [_step_label(plan, i) for i in range(len(states) - 1)]
+    legs = world.objects("leg")
+    colours = dict(zip(legs, ["tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink"]))
+
+    def draw(ax: Any, state: frozenset[tuple[str, ...]], title: str) -> None:
+        ax.set_xlim(min(xs) - 0.5, max(xs) + 0.5)
+        ax.set_ylim(min(ys) - 0.5, max(ys) + 0.5)
+        ax.set_aspect("equal")
+        ax.set_xticks(sorted(set(xs)))
+        ax.set_yticks(sorted(set(ys)))
+        ax.tick_params(labelsize=5)
+        ax.grid(True, linewidth=0.3, color="0.85")
+        for c in occupied:
+            x, y = cell_xy(world, c)
+            ax.add_patch(plt.Rectangle((x - 0.5, y - 0.5), 1, 1, color="0.35"))
+        for c in goal_cells:
+            x, y = cell_xy(world, c)
+            ax.add_patch(plt.Rectangle((x - 0.5, y - 0.5), 1, 1, fill=False, edgecolor="red", linewidth=1.5))
+        feet = grounded_feet(state)
+        pts = [cell_xy(world, c) for c in feet.values()]
+        hull = support_polygon(pts) if pts else None
+        cm = cm_cell(state)
+        ok = cm is not None and support_balanced(pts, cell_xy(world, cm))
+        if hull is not None and hull.geom_type == "Polygon":
+            hx, hy = hull.exterior.xy
+            ax.fill(hx, hy, color="tab:green" if ok else "tab:red", alpha=0.25)
+        elif hull is not None and hull.geom_type == "LineString":
+            hx, hy = hull.xy
+            ax.plot(hx, hy, color="tab:red")
+        if cm is not None:
+            cx, cy = cell_xy(world, cm)
+            for leg, c in feet.items():
+                fx, fy = cell_xy(world, c)
+                ax.plot([cx, fx], [cy, fy], color=colours.get(leg, "k"), linewidth=1.2)
+                ax.plot(fx, fy, "o", color=colours.get(leg, "k"), markersize=5)
+                ax.annotate(leg, (fx, fy), fontsize=5, xytext=(2, 2), textcoords="offset points")
+            for leg in legs:
+                if leg not in feet:
+                    sx, sy = leg_direction(world, leg)
+                    ax.plot(cx + 0.6 * sx, cy + 0.6 * sy, "^", color=colours.get(leg, "k"), markersize=5)
+            ax.plot(cx, cy, "X", color="black", markersize=8)
+        ax.set_title(title, fontsize=6)
+
+    _draw_frames(states, labels, draw, out)
+
+
+def _goal_cells(world: World) -> list[str]:
+    return [c for c in world.objects("cell") if world.holds("goal-cell", c)]
+
+
+def _step_label(plan: Any, i: int) -> str:
+    steps = getattr(plan, "steps", ())
+    if i < len(steps):
+        return f"{i + 1}: " + " ".join("(" + " ".join((s.name, *s.args)) + ")" for s in steps[i])
+    return f"step {i + 1}"
+
+
+def _draw_frames(states: list[Any], labels: list[str], draw: Any, out: Path) -> None:
+    """Draw states as gif frames (``.gif``) or as panels of one image."""
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    if out.suffix.lower() == ".gif":
+        from matplotlib.animation import FuncAnimation, PillowWriter
+
+        fig, ax = plt.subplots(figsize=(4, 4), dpi=100)
+
+        def frame(i: int) -> None:
+            ax.clear()
+            draw(ax, states[i], labels[i])
+
+        anim = FuncAnimation(fig, frame, frames=len(states))
+        anim.save(str(out), writer=PillowWriter(fps=2))
+        plt.close(fig)
+        return
+    n = len(states)
+    cols = min(n, 6)
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(2.2 * cols, 2.3 * rows), dpi=120, squeeze=False)
+    for i, ax in enumerate(axes.flat):
+        if i < n:
+            draw(ax, states[i], labels[i])
+        else:
+            ax.axis("off")
+    fig.tight_layout()
+    fig.savefig(str(out))
+    plt.close(fig)
+
