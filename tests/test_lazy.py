@@ -29,7 +29,7 @@ HOP = Path(__file__).parent / "data" / "hop"
 DOMAINS = sorted(p.name for p in IPC.iterdir() if (p / "domain.pddl").is_file()) if IPC.is_dir() else []
 UP_UNREADABLE = {"floortile-opt11-strips", "logistics00", "tidybot-opt11-strips", "tyreworld", "storage"}
 """IPC domains unified-planning's PDDLReader rejects (LIBRARIES.md)."""
-SLOW = {"barman-opt14-strips", "fridge", "floortile-opt11-strips", "childsnack-opt14-strips"}
+SLOW = {"fridge", "floortile-opt11-strips", "termes-opt18"}
 
 HOP2 = """(define (problem hop-2) (:domain hop)
   (:objects c0 c1 c2 c3 - cell)
@@ -252,7 +252,7 @@ def _up_validate(domain: str, problem: str, plan: m.Plan) -> bool | None:
 @pytest.mark.parametrize("domain", [pytest.param(d, marks=pytest.mark.slow) if d in SLOW else d for d in DOMAINS])
 def test_ipc_p01_solved_and_valid(domain: str) -> None:
     task, kb, g = _ipc(domain)
-    out = LazySearch(task, kb, g, {}, Deadline(600)).first_plan()
+    out = LazySearch(task, kb, g, {}, Deadline(180)).first_plan()
     if domain == "fridge" and out.status is Status.LIMIT:
         pytest.xfail("fridge p01: a wide h_FF plateau (unfasten/fasten), known weakness of the greedy search")
     assert out.status is Status.SOLVED and len(out.plans) == 1
