@@ -178,7 +178,8 @@ def _up_problem_and_plan(domain: str, problem: str) -> tuple[Any, list[m.PlanSte
         warnings.simplefilter("ignore")
         with up.OneshotPlanner(name="fast-downward") as planner:
             result = planner.solve(up_problem)
-    assert result.plan is not None, f"Fast Downward found no plan for {domain}/{problem}"
+    why = f"{result.status} {result.log_messages}"
+    assert result.plan is not None, f"Fast Downward found no plan for {domain}/{problem}: {why}"
     steps = [
         m.PlanStep(a.action.name.lower(), tuple(str(p).lower() for p in a.actual_parameters))
         for a in result.plan.actions
