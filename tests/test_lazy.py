@@ -365,3 +365,18 @@ def test_h_max_admissible_on_hop(hop2: tuple[Path, Path]) -> None:
     task, kb, g, search = _setup(*hop2)
     assert search.relax.h_max_rpg(search.comp.init) <= 4  # H* = 4
     assert search.relax.h_ff_rpg(search.comp.init)[0] >= 1
+
+
+def test_all_plans_long_horizon_no_recursion_limit(hop2: tuple[Path, Path]) -> None:
+    """Exact-length enumeration is iterative: a horizon beyond Python's recursion limit works."""
+    import sys
+
+    task, kb, g, search = _setup(*hop2)
+    horizon = sys.getrecursionlimit() + 500
+    horizon += horizon % 2  # plans have length 4 + 2n
+    out = search.all_plans(horizon=horizon, cap=3)
+    assert out.status is Status.SOLVED and len(out.plans) == 3 and out.capped
+    for p in out.plans:
+        assert len(p) == horizon and Semantics(task).simulate(p, _real(kb)).ok
+    odd = _fresh(task, kb, g).all_plans(horizon=horizon + 1, cap=3)
+    assert odd.status is Status.UNSOLVABLE and not odd.plans

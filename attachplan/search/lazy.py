@@ -53,7 +53,7 @@ import itertools
 import time
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
-from typing import cast
+from typing import Any, cast
 
 import numpy as np
 
@@ -884,27 +884,72 @@ class LazySearch:
         return h
 
     def reachable_in(self, state: IState, k: int) -> bool:
-        """Whether some feasible path of exactly ``k`` steps leads from ``state`` to a goal state."""
-        key = (state, k)
-        cached = self._reach.get(key)
+        """Whether some feasible path of exactly ``k`` steps leads from ``state`` to a goal state.
+
+        Memoised on (state, k); iterative (an explicit stack), so long
+        horizons never hit Python's recursion limit.
+        """
+        memo = self._reach
+        cached = memo.get((state, k))
         if cached is not None:
             return cached
-        if k == 0:
-            result = self.is_goal(state)
-        elif self._bound(state) > k:
-            result = False
-        else:
-            result = any(self.reachable_in(s, k - 1) for _, s, _ in self.successors(state))
-        self._reach[key] = result
-        return result
+        # frames: [state, steps left, successor states or None (not yet expanded), next index]
+        stack: list[list[Any]] = [[state, k, None, 0]]
+        ret = False
+        while stack:
+            frame = stack[-1]
+            s, j, succs = frame[0], frame[1], frame[2]
+            if succs is None:
+                known = memo.get((s, j))
+                if known is None and j == 0:
+                    known = memo[(s, j)] = self.is_goal(s)
+                elif known is None and self._bound(s) > j:
+                    known = memo[(s, j)] = False
+                if known is not None:
+                    stack.pop()
+                    ret = known
+                    continue
+                frame[2] = succs = [t for _, t, _ in self.successors(s)]
+            elif ret:
+                memo[(s, j)] = True
+                stack.pop()
+                continue
+            else:
+                frame[3] += 1
+            if frame[3] < len(succs):
+                stack.append([succs[frame[3]], j - 1, None, 0])
+            else:
+                memo[(s, j)] = False
+                stack.pop()
+                ret = False
+        return memo[(state, k)]
+
+    def _viable(self, state: IState, k: int) -> list[tuple[_Op, IState, float]]:
+        """Successors of ``state`` from which the goal is reachable in exactly ``k - 1`` steps."""
+        return [x for x in self.successors(state) if self.reachable_in(x[1], k - 1)]
 
     def _enumerate(self, state: IState, k: int) -> Iterator[tuple[list[_Op], float]]:
+        """Every feasible path of exactly ``k`` steps from ``state`` to a goal, depth first, iteratively."""
         if not self.reachable_in(state, k):
             return
         if k == 0:
             yield [], 0.0
             return
-        for op, succ, cost in self.successors(state):
-            if self.reachable_in(succ, k - 1):
-                for ops, c in self._enumerate(succ, k - 1):
-                    yield [op, *ops], cost + c
+        path: list[tuple[_Op, float]] = []
+        frames: list[list[Any]] = [[self._viable(state, k), 0]]
+        while frames:
+            frame = frames[-1]
+            succs, i = frame
+            if i >= len(succs):
+                frames.pop()
+                if frames:
+                    path.pop()
+                continue
+            frame[1] += 1
+            op, succ, cost = succs[i]
+            path.append((op, cost))
+            if len(path) == k:
+                yield [o for o, _ in path], sum(c for _, c in path)
+                path.pop()
+                continue
+            frames.append([self._viable(succ, k - len(path)), 0])
