@@ -364,9 +364,12 @@ class Compiler:
     def effects(self, effects: tuple[m.Effect, ...], scope: Scope, site: _Site, cond: list[str]) -> None:
         for e in effects:
             if isinstance(e, m.Literal):
-                head = "addby" if e.positive else "delby"
                 term = self.atom_term(e.atom.pred, e.atom.args, scope)
-                self.emit("step", rule(f"{head}({term},{site.action_term},t)", cond))
+                if self.config.parallel:  # interference constraints need to know which action
+                    head = "addby" if e.positive else "delby"
+                    self.emit("step", rule(f"{head}({term},{site.action_term},t)", cond))
+                else:
+                    self.emit("step", rule(f"{'add' if e.positive else 'del'}({term},t)", cond))
             elif isinstance(e, m.When):
                 self.effects(e.effects, scope, site, cond + self.body(e.condition, scope, site))
             elif isinstance(e, m.ForallEffect):

@@ -3,7 +3,8 @@
 % The generated part (attachplan/asp/compile.py) adds, per task:
 %   base:     type(K,O)  init(F)  static(F)  mode(seq|par)  cdom(X)  cdoms(X)  chk(X) (pre facts)
 %   state(t): always constraints at state t, need(X,t,a)
-%   step(t):  poss(A,t) (preconditions in state t-1), addby(F,A,t), delby(F,A,t),
+%   step(t):  poss(A,t) (preconditions in state t-1), add(F,t), del(F,t) (sequential) or
+%             addby(F,A,t), delby(F,A,t) (parallel),
 %             need(X,t-1,p), reads(A,F,t) (parallel only)
 %   check(t): goal(t), need(X,t,g)
 % State t is the state after t actions; action occurrences at step t lead from

@@ -237,6 +237,7 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
                         self._add_init(init, [-n])
             else:
                 self._add_init(init, [p.chk if value else -p.chk])
+            self.done_pure.add(id(p))  # fixed for this whole solve call
         # remembered failures of state-dependent checks: forbid their read state at every step
         for key, value in list(self.kb.results.items()):
             if len(key) == 3 and key[0] in self.checks and not value:
