@@ -274,3 +274,29 @@ def test_check_instances_pruned_by_statics(tmp_path: Path) -> None:
     op = g.operators[g.actions.index(GroundAction("go", ("b", "a")))]
     assert any(e.condition == GCheck("good", ("a",)) for e in op.effects)
     assert isinstance(op.precondition, GAnd) and any(isinstance(c, GOr) for c in op.precondition.args)
+
+
+def test_either_types_constants_and_equality(tmp_path: Path) -> None:
+    """`either` parameter types, domain constants in conditions, (= ?x const), pure checks on constants."""
+    dom = tmp_path / "d.pddl"
+    dom.write_text("""(define (domain d) (:requirements :adl :attachments) (:types a b c)
+      (:constants home - c)
+      (:predicates (at ?x - (either a b) ?y - c) (done ?x - (either a b)))
+      (:attachments (:check (ok ?x - (either a b) ?y - c) :python "m:ok"))
+      (:action go :parameters (?x - (either a b) ?y - c)
+        :precondition (and (at ?x home) (not (= ?y home)) (ok ?x ?y))
+        :effect (and (not (at ?x home)) (at ?x ?y)))
+      (:action finish :parameters (?x - (either a b))
+        :precondition (exists (?y - c) (and (at ?x ?y) (not (= ?y home)) (ok ?x home)))
+        :effect (done ?x)))""")
+    prob = tmp_path / "p.pddl"
+    prob.write_text("""(define (problem x) (:domain d) (:objects a1 - a b1 - b c1 c2 - c)
+      (:init (at a1 home)) (:goal (done a1)))""")
+    task = load_task(dom, prob)
+    g = ground(task)
+    gos = {a.args for a in g.actions if a.name == "go"}
+    assert gos == {("a1", "c1"), ("a1", "c2")}  # b1 is never at home: not relevant
+    assert {a.args for a in g.actions if a.name == "finish"} == {("a1",)}
+    assert g.check_instances["ok"] == frozenset({("a1", "c1"), ("a1", "c2"), ("a1", "home")})
+    assert set(all_check_instances(task, "ok")) == {(x, y) for x in ("a1", "b1") for y in ("home", "c1", "c2")}
+    assert g.goal_reachable and ("done", "a1") in g.reachable_atoms
