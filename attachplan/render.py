@@ -57,14 +57,14 @@ def render_plan(task: Task, plan: m.Plan, functions: Mapping[str, CheckFunction]
     UsageError naming the first failure.  The drawing gets the full states
     S0 ... Sn (frozensets of fluent atoms) and the plan.
     """
+    out = Path(out)
+    if out.suffix.lower() not in {".png", ".gif", ".pdf", ".svg"}:
+        raise UsageError(f"render: output '{out}' must end in .png, .gif, .pdf or .svg")
     render = find_renderer(task, functions)
     kb = KnowledgeBase(task, functions)
     sim = Semantics(task).simulate(plan, lambda n, a, s: kb.holds(n, a, s))
     if sim.failure is not None:
         raise UsageError(f"render: the plan is not feasible: {sim.failure.message}", _span(task))
-    out = Path(out)
-    if out.suffix.lower() not in {".png", ".gif", ".pdf", ".svg"}:
-        raise UsageError(f"render: output '{out}' must end in .png, .gif, .pdf or .svg")
     render(kb.world, list(sim.states), plan, out)
 
 

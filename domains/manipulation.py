@@ -303,28 +303,63 @@ def arms_clear_many(world: World, args: list[tuple[str, ...]]) -> list[bool]:
     return result
 
 
+def rod_footprint_overlaps(segments: list[Segment], boxes: Sequence[Box]) -> np.ndarray:
+    """A conservative broad phase: ``(n_rods, n_boxes)`` bools, true where the
+    rod's oriented bounding box may touch the box.
+
+    Rods are horizontal (both grasp points at carrying height), so the test is
+    the z-interval test plus a 2D separating-axis test of the rod's oriented
+    rectangle (length + 2 radius by 2 radius, which contains the capsule's
+    footprint) against the box's footprint, on the axes x, y, the rod's
+    direction and its normal.  False means certainly apart; true goes to fcl.
+    """
+    if not segments or not boxes:
+        return np.zeros((len(segments), len(boxes)), dtype=bool)
+    a = np.array([s[0] for s in segments])
+    b = np.array([s[1] for s in segments])
+    r = np.array([s[2] for s in segments])
+    centre = (a[:, :2] + b[:, :2]) / 2.0
+    v = b[:, :2] - a[:, :2]
+    length = np.linalg.norm(v, axis=1)
+    safe = np.where(length > 1e-12, length, 1.0)
+    u = np.where(length[:, None] > 1e-12, v / safe[:, None], np.array([1.0, 0.0]))
+    n = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    hl, hw = length / 2.0 + r, r
+    bx = np.array(boxes)
+    bc, hx, hy, top = bx[:, :2], bx[:, 2] / 2.0, bx[:, 3] / 2.0, bx[:, 4]
+    d = centre[:, None, :] - bc[None, :, :]
+    ok = (np.minimum(a[:, 2], b[:, 2]) - r)[:, None] <= top[None, :] + 1e-9
+    ext_x = np.abs(u[:, 0]) * hl + np.abs(n[:, 0]) * hw
+    ext_y = np.abs(u[:, 1]) * hl + np.abs(n[:, 1]) * hw
+    ok &= np.abs(d[:, :, 0]) <= ext_x[:, None] + hx[None, :] + 1e-9
+    ok &= np.abs(d[:, :, 1]) <= ext_y[:, None] + hy[None, :] + 1e-9
+    proj_u = np.abs(u[:, None, 0]) * hx[None, :] + np.abs(u[:, None, 1]) * hy[None, :]
+    proj_n = np.abs(n[:, None, 0]) * hx[None, :] + np.abs(n[:, None, 1]) * hy[None, :]
+    ok &= np.abs((d * u[:, None, :]).sum(axis=2)) <= hl[:, None] + proj_u + 1e-9
+    ok &= np.abs((d * n[:, None, :]).sum(axis=2)) <= hw[:, None] + proj_n + 1e-9
+    return ok
+
+
 @payload_free.batch
 def payload_free_many(world: World, args: list[tuple[str, ...]]) -> list[bool]:
-    """Obstacle geometry once; per pose an AABB filter, then fcl on the
-    obstacles whose boxes overlap the rod's (a rod and its reverse are the
-    same body, computed once)."""
+    """Obstacle geometry once; every pose through the vectorised broad phase
+    (:func:`rod_footprint_overlaps`), then fcl on the remaining rod-box pairs.
+    A rod and its reverse are the same body, computed once."""
     boxes = obstacles(world)
     objs = [box_object(b) for b in boxes]
-    aabbs = np.array([box_aabb(b) for b in boxes]).reshape(-1, 6)
-    memo: dict[frozenset[str], bool] = {}
-    result: list[bool] = []
-    for p1, p2 in args:
-        key = frozenset((p1, p2))
-        if key not in memo:
-            seg = rod_segment(cell_xy(world, p1), cell_xy(world, p2))
-            hits = np.nonzero(_overlaps(segment_aabb(seg)[None, :], aabbs)[0])[0] if len(boxes) else []
-            if len(hits) == 0:
-                memo[key] = True
-            else:
-                rod = capsule_object(seg)
-                memo[key] = not any(collide(rod, objs[i]) for i in hits)
-        result.append(memo[key])
-    return result
+    poses = list(dict.fromkeys(frozenset(p) if p[0] != p[1] else frozenset((p[0],)) for p in args))
+    ends = [sorted(p) * (2 if len(p) == 1 else 1) for p in poses]
+    segments = [rod_segment(cell_xy(world, e[0]), cell_xy(world, e[1])) for e in ends]
+    maybe = rod_footprint_overlaps(segments, boxes)
+    free: dict[frozenset[str], bool] = {}
+    for k, (pose, seg) in enumerate(zip(poses, segments)):
+        hits = np.nonzero(maybe[k])[0]
+        if len(hits) == 0:
+            free[pose] = True
+        else:
+            rod = capsule_object(seg)
+            free[pose] = not any(collide(rod, objs[i]) for i in hits)
+    return [free[frozenset(p) if p[0] != p[1] else frozenset((p[0],))] for p in args]
 
 
 # ---------------------------------------------------------------- pictures

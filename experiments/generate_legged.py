@@ -159,7 +159,9 @@ def stances(cm: Cell, occupied: frozenset[Cell]) -> list[tuple[Cell, ...]]:
             (cm[0] + dx, cm[1] + dy)
             for dx in range(-BOX, BOX + 1)
             for dy in range(-BOX, BOX + 1)
-            if in_grid((cm[0] + dx, cm[1] + dy)) and (cm[0] + dx, cm[1] + dy) not in occupied and reachable(i, (cm[0] + dx, cm[1] + dy), cm)
+            if in_grid((cm[0] + dx, cm[1] + dy))
+            and (cm[0] + dx, cm[1] + dy) not in occupied
+            and reachable(i, (cm[0] + dx, cm[1] + dy), cm)
         ]
         for i in range(4)
     ]

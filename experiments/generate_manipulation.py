@@ -23,7 +23,7 @@ import random
 import sys
 from collections.abc import Iterator
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -71,7 +71,7 @@ def add(a: Cell, d: tuple[int, int]) -> Cell:
     return (a[0] + d[0], a[1] + d[1])
 
 
-@lru_cache(maxsize=None)
+@cache
 def arms_clear(p1: Cell, p2: Cell) -> bool:
     return geometry.arms_clear_at(p1, p2)
 
@@ -113,7 +113,10 @@ def successors(s: SearchState, sc: Scenario, checks: Checks) -> Iterator[tuple[S
     for name, d in DIRS.items():
         q1, q2 = add(p1, d), add(p2, d)
         if in_grid(q1) and in_grid(q2) and q1 not in occ and q2 not in occ and checks.ok(q1, q2):
-            yield ("carry", cell_name(p1), cell_name(p2), name, cell_name(q1), cell_name(q2)), with_pos(("held", q1, q2))
+            yield (
+                ("carry", cell_name(p1), cell_name(p2), name, cell_name(q1), cell_name(q2)),
+                with_pos(("held", q1, q2)),
+            )
     for pivot, moving, action in ((p1, p2, "turn-about-1"), (p2, p1, "turn-about-2")):
         v = (moving[0] - pivot[0], moving[1] - pivot[1])
         for w in ((-v[1], v[0]), (v[1], -v[0])):
@@ -187,7 +190,9 @@ def random_pose(rng: random.Random, taken: set[Cell], blocked: frozenset[Cell]) 
             return (a, b)
 
 
-def make_scenario(rng: random.Random, name: str, n_rods: int, n_boxes: int, lengths: tuple[int, int]) -> tuple[Scenario, Solution]:
+def make_scenario(
+    rng: random.Random, name: str, n_rods: int, n_boxes: int, lengths: tuple[int, int]
+) -> tuple[Scenario, Solution]:
     while True:
         boxes, blocked = random_boxes(rng, n_boxes)
         taken: set[Cell] = set()
@@ -223,11 +228,13 @@ def problem_text(sc: Scenario, note: str) -> str:
     lines.append(("    " + " ".join(obs) + " - obstacle)") if obs else "  )")
     init = ["  (:init", "    (hands-free)"]
     for r, (a, b) in zip(rods, sc.rods):
-        init.append(f"    (rod-end {r} {cell_name(a)}) (rod-end {r} {cell_name(b)}) (occ {cell_name(a)}) (occ {cell_name(b)})")
+        init.append(
+            f"    (rod-end {r} {cell_name(a)}) (rod-end {r} {cell_name(b)}) (occ {cell_name(a)}) (occ {cell_name(b)})"
+        )
     for r, (a, b) in zip(rods, sc.goals):
         init.append(f"    (goal-end {r} {cell_name(a)}) (goal-end {r} {cell_name(b)})")
-    for o, (cx, cy, w, d, h) in zip(obs, sc.boxes):
-        init.append(f"    (= (ox {o}) {cx}) (= (oy {o}) {cy}) (= (ow {o}) {w}) (= (od {o}) {d}) (= (oh {o}) {h})")
+    for o, (bx, by, bw, bd, bh) in zip(obs, sc.boxes):
+        init.append(f"    (= (ox {o}) {bx}) (= (oy {o}) {by}) (= (ow {o}) {bw}) (= (od {o}) {bd}) (= (oh {o}) {bh})")
     for c in sorted(sc.blocked):
         init.append(f"    (blocked {cell_name(c)})")
     for c in cells:
@@ -247,9 +254,7 @@ def problem_text(sc: Scenario, note: str) -> str:
                 if in_grid(frm) and in_grid(to) and in_grid(via):
                     facts.append(f"(corner {cell_name(pivot)} {cell_name(frm)} {cell_name(to)} {cell_name(via)})")
         init.append("    " + " ".join(facts))
-    goal = " ".join(
-        f"(rod-end {r} {cell_name(a)}) (rod-end {r} {cell_name(b)})" for r, (a, b) in zip(rods, sc.goals)
-    )
+    goal = " ".join(f"(rod-end {r} {cell_name(a)}) (rod-end {r} {cell_name(b)})" for r, (a, b) in zip(rods, sc.goals))
     lines += init + ["  )", f"  (:goal (and (hands-free) {goal})))", ""]
     return "\n".join(lines)
 
@@ -264,13 +269,14 @@ SCHEDULE: tuple[tuple[int, int, int], ...] = (
     (1, 20, 16),
     (2, 12, 6),
     (2, 16, 8),
-    (2, 20, 10),
+    (2, 20, 9),
 )
 """Per instance: rods, obstacles, target shortest plan length (within one step).
 
 Longer two-rod plans are out: the ASP backend's proofs that no shorter plan
 exists grow steeply with the number of movable rods (a two-rod instance with
-H* = 11 did not finish in 190 s of CPU even with both checks precomputed)."""
+H* = 11 did not finish in 190 s of CPU even with both checks precomputed;
+H* = 7 takes 8 s at int)."""
 
 
 def plan_text(plan: tuple[Step, ...]) -> str:

@@ -26,7 +26,7 @@ DOMAIN = PDDL / "domain.pddl"
 PROBLEMS = sorted(PDDL.glob("p[0-9][0-9].pddl"))
 sys.path.insert(0, str(ROOT / "domains"))
 
-import legged as L  # noqa: E402
+import legged as lg  # noqa: E402
 
 
 def read_plan(path: Path) -> Plan:
@@ -50,28 +50,28 @@ def header_counts(problem: Path) -> tuple[int, int]:
 
 
 def test_foot_on_nominal_diagonal_is_reachable() -> None:
-    assert L.foot_reachable(1, 1, 1, 1)
-    assert L.foot_reachable(-1, -2, -1, -1)
+    assert lg.foot_reachable(1, 1, 1, 1)
+    assert lg.foot_reachable(-1, -2, -1, -1)
 
 
 def test_foot_on_the_other_side_is_not_reachable() -> None:
     # the right-front leg cannot reach a foot to the left of the body
-    assert not L.foot_reachable(-1, 1, 1, 1)
-    assert not L.foot_reachable(-2, 0, 1, 1)
+    assert not lg.foot_reachable(-1, 1, 1, 1)
+    assert not lg.foot_reachable(-2, 0, 1, 1)
 
 
 def test_distance_ring_bounds() -> None:
-    assert not L.foot_reachable(0.5, 0.5, 1, 1)  # 0.71 < R_MIN
-    assert L.foot_reachable(1.0, 0.0, 1, 1)  # exactly R_MIN, 45 degrees off
-    assert not L.foot_reachable(2.0, 2.0, 1, 1)  # 2.83 > R_MAX
-    assert L.foot_reachable(2.5 / math.sqrt(2), 2.5 / math.sqrt(2), 1, 1)  # exactly R_MAX
+    assert not lg.foot_reachable(0.5, 0.5, 1, 1)  # 0.71 < R_MIN
+    assert lg.foot_reachable(1.0, 0.0, 1, 1)  # exactly R_MIN, 45 degrees off
+    assert not lg.foot_reachable(2.0, 2.0, 1, 1)  # 2.83 > R_MAX
+    assert lg.foot_reachable(2.5 / math.sqrt(2), 2.5 / math.sqrt(2), 1, 1)  # exactly R_MAX
 
 
 def test_sector_boundary_is_inclusive() -> None:
     inside = math.radians(45 + 50)
     outside = math.radians(45 + 51)
-    assert L.foot_reachable(2 * math.cos(inside), 2 * math.sin(inside), 1, 1)
-    assert not L.foot_reachable(2 * math.cos(outside), 2 * math.sin(outside), 1, 1)
+    assert lg.foot_reachable(2 * math.cos(inside), 2 * math.sin(inside), 1, 1)
+    assert not lg.foot_reachable(2 * math.cos(outside), 2 * math.sin(outside), 1, 1)
 
 
 # ---------------------------------------------------------------- balanced
@@ -80,40 +80,40 @@ SQUARE = [(0.0, 0.0), (2.0, 0.0), (2.0, 2.0), (0.0, 2.0)]
 
 
 def test_cm_in_the_middle_of_a_square_is_balanced() -> None:
-    assert L.support_balanced(SQUARE, (1.0, 1.0))
+    assert lg.support_balanced(SQUARE, (1.0, 1.0))
 
 
 def test_cm_on_the_hull_edge_is_unbalanced() -> None:
-    assert not L.support_balanced(SQUARE, (1.0, 0.0))
-    assert not L.support_balanced(SQUARE, (2.0, 2.0))  # on a vertex
+    assert not lg.support_balanced(SQUARE, (1.0, 0.0))
+    assert not lg.support_balanced(SQUARE, (2.0, 2.0))  # on a vertex
 
 
 def test_stability_margin() -> None:
-    assert not L.support_balanced(SQUARE, (1.0, 0.1))  # inside, 0.1 < MARGIN from the edge
-    assert L.support_balanced(SQUARE, (1.0, 0.25))
-    assert L.support_balanced(SQUARE, (1.0, 0.1), margin=0.05)
+    assert not lg.support_balanced(SQUARE, (1.0, 0.1))  # inside, 0.1 < MARGIN from the edge
+    assert lg.support_balanced(SQUARE, (1.0, 0.25))
+    assert lg.support_balanced(SQUARE, (1.0, 0.1), margin=0.05)
 
 
 def test_cm_outside_is_unbalanced() -> None:
-    assert not L.support_balanced(SQUARE, (3.0, 1.0))
+    assert not lg.support_balanced(SQUARE, (3.0, 1.0))
 
 
 def test_collinear_feet_are_unbalanced() -> None:
     line = [(0.0, 0.0), (1.0, 0.0), (2.0, 0.0), (3.0, 0.0)]
-    assert not L.support_balanced(line, (1.0, 0.0))
-    assert L.support_polygon(line).geom_type == "LineString"
+    assert not lg.support_balanced(line, (1.0, 0.0))
+    assert lg.support_polygon(line).geom_type == "LineString"
 
 
 def test_fewer_than_three_feet_are_unbalanced() -> None:
-    assert not L.support_balanced([(0.0, 0.0), (2.0, 0.0)], (1.0, 0.0))
-    assert not L.support_balanced([(0.0, 0.0), (0.0, 0.0), (2.0, 2.0), (2.0, 2.0)], (1.0, 1.0))
-    assert not L.support_balanced([], (1.0, 1.0))
+    assert not lg.support_balanced([(0.0, 0.0), (2.0, 0.0)], (1.0, 0.0))
+    assert not lg.support_balanced([(0.0, 0.0), (0.0, 0.0), (2.0, 2.0), (2.0, 2.0)], (1.0, 1.0))
+    assert not lg.support_balanced([], (1.0, 1.0))
 
 
 def test_triangle_diagonal_through_cm_is_unbalanced() -> None:
     # lifting one leg of a symmetric square stance puts the CM on the diagonal
-    assert not L.support_balanced([(-1.0, 1.0), (1.0, 1.0), (-1.0, -1.0)], (0.0, 0.0))
-    assert L.support_balanced([(-1.0, 2.0), (2.0, -1.0), (-1.0, -1.0)], (0.0, 0.0))
+    assert not lg.support_balanced([(-1.0, 1.0), (1.0, 1.0), (-1.0, -1.0)], (0.0, 0.0))
+    assert lg.support_balanced([(-1.0, 2.0), (2.0, -1.0), (-1.0, -1.0)], (0.0, 0.0))
 
 
 # ---------------------------------------------------------------- the check wrappers

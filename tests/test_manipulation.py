@@ -21,7 +21,7 @@ DOMAIN = PDDL / "domain.pddl"
 PROBLEMS = sorted(PDDL.glob("p[0-9][0-9].pddl"))
 sys.path.insert(0, str(ROOT / "domains"))
 
-import manipulation as M  # noqa: E402
+import manipulation as mp  # noqa: E402
 
 
 def read_plan(path: Path) -> Plan:
@@ -44,34 +44,38 @@ def header_counts(problem: Path) -> tuple[int, int]:
 
 
 def test_ik_reaches_its_target() -> None:
-    for arm, target in ((M.ARM1, (5.0, 5.0, M.Z_CARRY)), (M.ARM2, (3.0, 9.0, M.Z_CARRY)), (M.ARM1, (9.0, 1.0, 1.0))):
-        q = M.ik(arm, target)
+    for arm, target in (
+        (mp.ARM1, (5.0, 5.0, mp.Z_CARRY)),
+        (mp.ARM2, (3.0, 9.0, mp.Z_CARRY)),
+        (mp.ARM1, (9.0, 1.0, 1.0)),
+    ):
+        q = mp.ik(arm, target)
         assert q is not None
-        tip = M.forward(arm, q)[-1]
+        tip = mp.forward(arm, q)[-1]
         assert np.allclose(tip, target, atol=1e-9)
 
 
 def test_ik_out_of_reach_is_none() -> None:
     # arm 1's base is at (-1, 5): the far corner (10, 0) is sqrt(11^2 + 5^2) = 12.08 away,
     # more than upper + fore = 11.6 (the wrist is 1.0 above the target, the shoulder 1.5 up)
-    assert math.hypot(11, 5) > M.ARM1.upper + M.ARM1.fore
-    assert M.ik(M.ARM1, (10.0, 0.0, M.Z_CARRY)) is None
-    assert M.ik(M.ARM2, (0.0, 10.0, M.Z_CARRY)) is None
+    assert math.hypot(11, 5) > mp.ARM1.upper + mp.ARM1.fore
+    assert mp.ik(mp.ARM1, (10.0, 0.0, mp.Z_CARRY)) is None
+    assert mp.ik(mp.ARM2, (0.0, 10.0, mp.Z_CARRY)) is None
 
 
 def test_ik_respects_joint_limits() -> None:
     # straight behind the base: yaw 180 degrees > 100
-    assert M.ik(M.ARM1, (-3.0, 5.0, M.Z_CARRY)) is None
+    assert mp.ik(mp.ARM1, (-3.0, 5.0, mp.Z_CARRY)) is None
     # one cell in front of the base: the elbow would have to fold beyond -170 degrees
-    assert M.ik(M.ARM1, (0.0, 5.0, M.Z_CARRY)) is None
-    q = M.ik(M.ARM1, (1.0, 5.0, M.Z_CARRY))
-    assert q is not None and q[2] >= M.ARM1.elbow_limits[0]
+    assert mp.ik(mp.ARM1, (0.0, 5.0, mp.Z_CARRY)) is None
+    q = mp.ik(mp.ARM1, (1.0, 5.0, mp.Z_CARRY))
+    assert q is not None and q[2] >= mp.ARM1.elbow_limits[0]
 
 
 def test_elbow_up() -> None:
-    q = M.ik(M.ARM1, (5.0, 5.0, M.Z_CARRY))
+    q = mp.ik(mp.ARM1, (5.0, 5.0, mp.Z_CARRY))
     assert q is not None
-    _, shoulder, elbow, wrist, _ = M.forward(M.ARM1, q)
+    _, shoulder, elbow, wrist, _ = mp.forward(mp.ARM1, q)
     assert elbow[2] > max(shoulder[2], wrist[2])
 
 
@@ -79,20 +83,20 @@ def test_elbow_up() -> None:
 
 
 def test_arms_side_by_side_are_clear() -> None:
-    assert M.arms_clear_at((4.0, 5.0), (5.0, 5.0))
-    assert M.arms_clear_at((5.0, 2.0), (5.0, 3.0))
+    assert mp.arms_clear_at((4.0, 5.0), (5.0, 5.0))
+    assert mp.arms_clear_at((5.0, 2.0), (5.0, 3.0))
 
 
 def test_crossing_arms_collide() -> None:
     # both arms in the vertical plane y = 5, arm 1 (from the left) reaching past arm 2
-    assert M.ik(M.ARM1, (6.0, 5.0, M.Z_CARRY)) is not None
-    assert M.ik(M.ARM2, (4.0, 5.0, M.Z_CARRY)) is not None
-    assert not M.arms_clear_at((6.0, 5.0), (4.0, 5.0))
-    assert not M.arms_clear_at((5.0, 5.0), (4.0, 5.0))
+    assert mp.ik(mp.ARM1, (6.0, 5.0, mp.Z_CARRY)) is not None
+    assert mp.ik(mp.ARM2, (4.0, 5.0, mp.Z_CARRY)) is not None
+    assert not mp.arms_clear_at((6.0, 5.0), (4.0, 5.0))
+    assert not mp.arms_clear_at((5.0, 5.0), (4.0, 5.0))
 
 
 def test_unreachable_end_is_not_clear() -> None:
-    assert not M.arms_clear_at((10.0, 0.0), (10.0, 1.0))
+    assert not mp.arms_clear_at((10.0, 0.0), (10.0, 1.0))
 
 
 # ---------------------------------------------------------------- payload-free
@@ -104,27 +108,27 @@ def test_unreachable_end_is_not_clear() -> None:
 def test_rod_touching_an_obstacle_collides() -> None:
     face_at = 4.40
     box = (face_at + 0.15, 3.0, 0.3, 0.3, 2.0)
-    assert not M.payload_free_at((3.0, 3.0), (4.0, 3.0), [box])
+    assert not mp.payload_free_at((3.0, 3.0), (4.0, 3.0), [box])
 
 
 def test_rod_just_short_of_an_obstacle_is_free() -> None:
     face_at = 4.45
     box = (face_at + 0.15, 3.0, 0.3, 0.3, 2.0)
-    assert M.payload_free_at((3.0, 3.0), (4.0, 3.0), [box])
+    assert mp.payload_free_at((3.0, 3.0), (4.0, 3.0), [box])
 
 
 def test_low_obstacles_pass_under_the_rod() -> None:
     low = (3.5, 3.0, 0.9, 0.9, 0.8)
     high = (3.5, 3.0, 0.9, 0.9, 0.9)
-    assert M.payload_free_at((3.0, 3.0), (4.0, 3.0), [low])
-    assert not M.payload_free_at((3.0, 3.0), (4.0, 3.0), [high])
+    assert mp.payload_free_at((3.0, 3.0), (4.0, 3.0), [low])
+    assert not mp.payload_free_at((3.0, 3.0), (4.0, 3.0), [high])
 
 
 def test_orientation_matters() -> None:
     # a thin tall box across the centre line of cell (3,3) along y only
     box = (3.3, 3.0, 0.2, 0.2, 2.0)
-    assert not M.payload_free_at((3.0, 3.0), (4.0, 3.0), [box])
-    assert M.payload_free_at((3.0, 3.0), (3.0, 4.0), [box])
+    assert not mp.payload_free_at((3.0, 3.0), (4.0, 3.0), [box])
+    assert mp.payload_free_at((3.0, 3.0), (3.0, 4.0), [box])
 
 
 # ---------------------------------------------------------------- batch = single
