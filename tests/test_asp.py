@@ -271,3 +271,16 @@ def test_progress_reports_horizons_and_checks() -> None:
     lines: list[str] = []
     solve(task, kb, SolveOptions(modes=parse_modes(["filt"], task)), lines.append, Deadline(None))
     assert any("horizon 5" in line and "distinct checks" in line for line in lines)
+
+
+LAMP = DATA / "asp_when"
+LAMP_PLANS = {seq("walk c0 c1", "walk c1 c0", "walk c0 c3"), seq("walk c0 c3", "walk c3 c0", "walk c0 c1")}
+
+
+@pytest.mark.parametrize(
+    "modes", [["int"], ["pre"], ["filt"], ["repl"], ["bright=pre", "cursed=repl"], ["bright=filt", "cursed=int"]]
+)
+def test_checks_in_conditional_effects_and_pure_always(modes: list[str]) -> None:
+    result, _, _ = run(LAMP / "domain.pddl", LAMP / "p01.pddl", modes)
+    assert result.status is Status.SOLVED and result.horizon == 3
+    assert set(result.plans) == LAMP_PLANS
