@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import csv
 import io
+import re
 import statistics
 from collections import defaultdict
 from collections.abc import Iterable, Mapping, Sequence
@@ -349,7 +350,9 @@ def plan_count_disagreements(records: Iterable[Record]) -> list[str]:
     """Instances where two finished ``all`` runs (any method, backend) found different plan counts.
 
     Only runs that finished (``solved`` / ``unsolvable``) and stayed below the
-    plan cap are compared: they claim to have found every feasible plan.
+    plan cap are compared: they claim to have found every feasible plan.  The
+    count in a generated instance's header comment joins the comparison as
+    ``generator``.
     """
     counts: dict[tuple[str, str], dict[str, int]] = defaultdict(dict)
     for r in records:
@@ -359,7 +362,11 @@ def plan_count_disagreements(records: Iterable[Record]) -> list[str]:
         cap = r.get("limits", {}).get("max_plans")
         if n is None or (cap is not None and n >= cap):
             continue
-        counts[(str(r["domain"]), str(r["instance"]))][f"{r['method']}/{r['backend']}"] = n
+        by = counts[(str(r["domain"]), str(r["instance"]))]
+        by[f"{r['method']}/{r['backend']}"] = n
+        expected = generator_count(str(r.get("problem_file", "")))
+        if expected is not None and (cap is None or expected < cap):
+            by["generator"] = expected
     out = []
     for (dom, inst), by in sorted(counts.items()):
         if len(set(by.values())) > 1:
@@ -367,13 +374,32 @@ def plan_count_disagreements(records: Iterable[Record]) -> list[str]:
     return out
 
 
+def generator_count(problem_file: str) -> int | None:
+    """The number of shortest plans a generated instance's header comment states (``N shortest plans``)."""
+    try:
+        with open(problem_file, encoding="utf-8") as fh:
+            head = fh.readline()
+    except OSError:
+        return None
+    found = re.search(r"(\d+) shortest plans?", head) if head.lstrip().startswith(";") else None
+    return int(found.group(1)) if found else None
+
+
 def consistency_markdown(records: Sequence[Record]) -> str:
-    """Plans found per instance by every finished ``all`` run (the SPEC's same-set oracle, by count)."""
+    """Plans found per instance by every finished ``all`` run (the SPEC's same-set oracle, by count).
+
+    The ``generator`` column is the count stated in the instance's header
+    comment (the generators' own exhaustive search), when there is one.
+    """
     table: dict[tuple[str, str], dict[str, str]] = defaultdict(dict)
     cols: set[str] = set()
     for r in records:
         if r.get("plan_mode") != "all":
             continue
+        expected = generator_count(str(r.get("problem_file", "")))
+        if expected is not None:
+            cols.add("generator")
+            table[(str(r["domain"]), str(r["instance"]))]["generator"] = str(expected)
         col = f"{METHOD_BY_SLUG[r['method']].name if r['method'] in METHOD_BY_SLUG else r['method']}/{r['backend']}"
         cols.add(col)
         n = plans_found(r)
@@ -381,7 +407,7 @@ def consistency_markdown(records: Sequence[Record]) -> str:
         table[(str(r["domain"]), str(r["instance"]))][col] = cell
     if not table:
         return "(no all-plans runs)"
-    order = sorted(cols, key=lambda c: (c.startswith("peer:"), c))
+    order = sorted(cols, key=lambda c: (c != "generator", c.startswith("peer:"), c))
     body = [(f"{d}/{i}", *[by.get(c, "") for c in order]) for (d, i), by in sorted(table.items())]
     return _md_table(("instance", *order), body, "l" + "r" * len(order))
 
