@@ -29,6 +29,8 @@ parameter types (``--pre-scope all``).
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import itertools
 import operator
 from collections.abc import Callable, Iterator, Mapping
@@ -149,8 +151,30 @@ class Grounding:
 # ---------------------------------------------------------------- public API
 
 
+@contextlib.contextmanager
+def paused_gc() -> Iterator[None]:
+    """Pause Python's cyclic garbage collector while building many small acyclic objects.
+
+    Grounding creates millions of tuples and formula nodes; the collector's
+    generation scans over that growing heap otherwise cost about as much as
+    the grounding itself.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
 def ground(task: Task) -> Grounding:
     """Relevant ground actions, reachable fluent atoms and needed pure check instances."""
+    with paused_gc():
+        return _ground(task)
+
+
+def _ground(task: Task) -> Grounding:
     program = _RelaxedProgram(task)
     text = program.text()
     acts, atoms, goal_ok = _solve_relaxed(text, program)
@@ -405,11 +429,14 @@ def _solve_relaxed(text: str, program: _RelaxedProgram) -> tuple[list[GroundActi
     atoms: set[GroundAtom] = set()
     goal = False
     for s in symbols:
-        name = s.name
+        # one call into clingo per symbol: parse its text 'name("a","b")' (object names hold no quotes)
+        text = str(s)
+        paren = text.find("(")
+        name = text if paren < 0 else text[:paren]
         if name == "goal":
             goal = True
             continue
-        args = tuple(a.string for a in s.arguments)
+        args = tuple(text[paren + 2 : -2].split('","')) if paren >= 0 else ()
         if name in program.action_ids:
             acts.append(GroundAction(program.action_ids[name], args))
         else:
@@ -486,6 +513,7 @@ class _Instantiator:
         self.checks = task.checks
         self._compiled: dict[tuple[int, bool], _Grounder] = {}
         self._lits: dict[bool, dict[GroundAtom, GFormula]] = {True: {}, False: {}}
+        self._effect_args: dict[int, Callable[[dict[str, str]], tuple[str, ...]]] = {}
         self._keep: list[m.Formula] = []  # keeps compiled formulas alive, so their ids stay unique
 
     def formula(self, f: m.Formula, binding: Mapping[str, str], positive: bool = True) -> GFormula:
@@ -622,11 +650,18 @@ class _Instantiator:
             if adds or dels or any(costs)
         )
         conjuncts = pre.args if isinstance(pre, GAnd) else (pre,)
-        pos = frozenset(c.atom for c in conjuncts if isinstance(c, GLit) and c.positive)
-        neg = frozenset(c.atom for c in conjuncts if isinstance(c, GLit) and not c.positive)
-        checks = tuple(c for c in conjuncts if isinstance(c, GCheck))
-        rest = tuple(c for c in conjuncts if isinstance(c, (GAnd, GOr)))
-        return GroundOperator(ga, pre, pos, neg, checks, rest, effects)
+        pos: list[GroundAtom] = []
+        neg: list[GroundAtom] = []
+        checks: list[GCheck] = []
+        rest: list[GFormula] = []
+        for c in conjuncts:
+            if isinstance(c, GLit):
+                (pos if c.positive else neg).append(c.atom)
+            elif isinstance(c, GCheck):
+                checks.append(c)
+            else:
+                rest.append(c)
+        return GroundOperator(ga, pre, frozenset(pos), frozenset(neg), tuple(checks), tuple(rest), effects)
 
     def _effects(
         self,
@@ -637,7 +672,11 @@ class _Instantiator:
     ) -> None:
         for e in effects:
             if isinstance(e, m.Literal):
-                atom = (e.atom.pred, *(self._term(t, binding) for t in e.atom.args))
+                getter = self._effect_args.get(id(e.atom))
+                if getter is None:
+                    getter = self._effect_args[id(e.atom)] = _args_getter(e.atom.args)
+                    self._keep.append(e.atom)
+                atom = (e.atom.pred, *getter(dict(binding)))
                 adds, dels, _ = groups.setdefault(cond, (set(), set(), []))
                 if e.positive:
                     adds.add(atom)

@@ -59,7 +59,7 @@ import numpy as np
 
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
-from attachplan.grounding import GTRUE, GAnd, GCheck, GEffect, GFormula, GLit, GOr, Grounding, GroundOperator
+from attachplan.grounding import GTRUE, GAnd, GCheck, GEffect, GFormula, GLit, GOr, Grounding, GroundOperator, paused_gc
 from attachplan.solving import Deadline, Level, Progress, Status, quiet
 from attachplan.task import Task
 
@@ -101,18 +101,38 @@ class SearchOutcome:
 # ---------------------------------------------------------------- the compiled ground task
 
 
-@dataclass(frozen=True)
 class _Op:
-    index: int
-    step: m.PlanStep
-    pre_pos: frozenset[int]
-    pre_neg: frozenset[int]
-    rest: tuple[GFormula, ...]
-    checks: tuple[GCheck, ...]
-    uncond_adds: frozenset[int]
-    uncond_dels: frozenset[int]
-    uncond_cost: float
-    cond: tuple[tuple[GFormula, frozenset[int], frozenset[int], float], ...]
+    """A ground operator with atoms as integer ids (internal; a plain slotted class, cheap to build)."""
+
+    __slots__ = (
+        "index",
+        "step",
+        "pre_pos",
+        "pre_neg",
+        "rest",
+        "checks",
+        "uncond_adds",
+        "uncond_dels",
+        "uncond_cost",
+        "cond",
+    )
+
+    def __init__(
+        self,
+        index: int,
+        step: m.PlanStep,
+        pre_pos: frozenset[int],
+        pre_neg: frozenset[int],
+        rest: tuple[GFormula, ...],
+        checks: tuple[GCheck, ...],
+        uncond_adds: frozenset[int],
+        uncond_dels: frozenset[int],
+        uncond_cost: float,
+        cond: tuple[tuple[GFormula, frozenset[int], frozenset[int], float], ...],
+    ):
+        self.index, self.step, self.pre_pos, self.pre_neg = index, step, pre_pos, pre_neg
+        self.rest, self.checks, self.uncond_adds, self.uncond_dels = rest, checks, uncond_adds, uncond_dels
+        self.uncond_cost, self.cond = uncond_cost, cond
 
 
 class _Compiled:
@@ -136,8 +156,13 @@ class _Compiled:
                 self.free_ops.append(op)
 
     def _op(self, i: int, o: GroundOperator) -> _Op:
+        get = self.index.get
+
         def ids(atoms: frozenset[m.GroundAtom]) -> frozenset[int]:
-            return frozenset(self.index[a] for a in atoms if a in self.index)
+            if not atoms:
+                return frozenset()
+            found = [get(a) for a in atoms]
+            return frozenset(i for i in found if i is not None)
 
         uncond = [e for e in o.effects if e.condition == GTRUE]
         cond = tuple((e.condition, ids(e.adds), ids(e.dels), e.cost) for e in o.effects if e.condition != GTRUE)
@@ -197,6 +222,8 @@ def _dnf(f: GFormula) -> list[frozenset[_Lit]] | None:
 
 
 def _minimal(clauses: list[frozenset[_Lit]]) -> list[frozenset[_Lit]]:
+    if len(clauses) == 1:
+        return clauses
     uniq = list(dict.fromkeys(clauses))
     if frozenset() in uniq:
         return [frozenset()]
@@ -219,17 +246,26 @@ class _Relaxation:
         idx = comp.index
         n = len(comp.atoms)
         negated: dict[int, int] = {}
-        dnfs: list[tuple[list[frozenset[_Lit]], list[tuple[list[frozenset[_Lit]], GEffect]]]] = []
-        for o in grounding.operators:
-            pre = _dnf(o.precondition) or [frozenset((a, True) for a in o.pre_pos)]
-            dnfs.append((pre, [(_dnf(e.condition) or [frozenset()], e) for e in o.effects]))
+        # STRIPS-like operators (conjunctive precondition, unconditional effects) take a fast path
+        simple = [not o.pre_rest and o.unconditional for o in grounding.operators]
+        dnfs: dict[int, tuple[list[frozenset[_Lit]], list[tuple[list[frozenset[_Lit]], GEffect]]]] = {}
+        for i, o in enumerate(grounding.operators):
+            if not simple[i]:
+                pre = _dnf(o.precondition) or [frozenset((a, True) for a in o.pre_pos)]
+                dnfs[i] = (pre, [(_dnf(e.condition) or [frozenset()], e) for e in o.effects])
         goal = _dnf(grounding.goal)
         goal_clauses = goal if goal is not None else [frozenset()]
-        clauses = [c for pre, effs in dnfs for c in [*pre, *(c for cond, _ in effs for c in cond)]] + goal_clauses
-        for c in clauses if negative_facts else []:
-            for a, positive in c:
-                if not positive and a in idx:
-                    negated.setdefault(idx[a], n + len(negated))
+        if negative_facts:
+            for i, o in enumerate(grounding.operators):
+                if simple[i]:
+                    for a in o.pre_neg:
+                        if a in idx:
+                            negated.setdefault(idx[a], n + len(negated))
+            clauses = [c for pre, effs in dnfs.values() for c in [*pre, *(c for cond, _ in effs for c in cond)]]
+            for c in clauses + goal_clauses:
+                for a, positive in c:
+                    if not positive and a in idx:
+                        negated.setdefault(idx[a], n + len(negated))
 
         def fact(lit: _Lit) -> int | None:
             a, positive = lit
@@ -246,7 +282,22 @@ class _Relaxation:
         pres: list[tuple[int, ...]] = []
         adds: list[tuple[int, ...]] = []
         source: list[int] = []
-        for i, (pre, effs) in enumerate(dnfs):
+        get = idx.get
+        for i, o in enumerate(grounding.operators):
+            if simple[i]:
+                found = [get(a) for a in o.pre_pos]
+                pos_ids = [j for j in found if j is not None]
+                if len(pos_ids) < len(found):
+                    continue  # a precondition atom never reachable
+                neg_ids = [negated.get(j, -1) for j in (get(a) for a in o.pre_neg) if j is not None]
+                add_set = {j for j in (get(a) for e in o.effects for a in e.adds) if j is not None}
+                add_set |= {negated[j] for j in (get(a) for e in o.effects for a in e.dels) if j in negated}
+                if add_set:
+                    pres.append(tuple(sorted({*pos_ids, *(j for j in neg_ids if j >= 0)})))
+                    adds.append(tuple(sorted(add_set)))
+                    source.append(i)
+                continue
+            pre, effs = dnfs[i]
             for cond, e in effs:
                 add = {idx[a] for a in e.adds if a in idx} | {negated[idx[a]] for a in e.dels if idx.get(a) in negated}
                 if not add:
@@ -497,8 +548,9 @@ class LazySearch:
     """First-plan strategy when not optimal: ``lazy`` (deferred evaluation) or ``eager`` GBFS."""
 
     def __post_init__(self) -> None:
-        self.comp = _Compiled(self.task, self.grounding)
-        self.relax = _Relaxation(self.comp, self.grounding, self.negative_facts)
+        with paused_gc():
+            self.comp = _Compiled(self.task, self.grounding)
+            self.relax = _Relaxation(self.comp, self.grounding, self.negative_facts)
         self.counters = _Counters()
         self._read_ids: dict[str, frozenset[int]] = {}
         for name, decl in self.task.checks.items():
