@@ -284,3 +284,10 @@ def test_checks_in_conditional_effects_and_pure_always(modes: list[str]) -> None
     result, _, _ = run(LAMP / "domain.pddl", LAMP / "p01.pddl", modes)
     assert result.status is Status.SOLVED and result.horizon == 3
     assert set(result.plans) == LAMP_PLANS
+
+
+@pytest.mark.parametrize("modes", [["int"], ["can-hop=pre"], ["filt"], ["repl"], ["can-hop=filt", "safe=int"]])
+def test_atoms_simplified_away_are_false(modes: list[str]) -> None:
+    result, _, _ = run(HOP, DATA / "asp_hop" / "p-back.pddl", modes)
+    assert result.status is Status.SOLVED and result.horizon == 3
+    assert set(result.plans) == {seq("hop c3 c2", "hop c2 c1", "hop c1 c0")}

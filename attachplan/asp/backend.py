@@ -132,13 +132,16 @@ class _Session:
             if ts.number != t:
                 continue
             pred = names.pddl(f.name)
-            if pred in preds:
+            if pred in preds and (atom.literal != 0 or atom.is_fact):
                 out[(pred, *(names.pddl(a.name) for a in f.arguments))] = atom.literal
         self.read_atoms[t] = out
 
     def literal(self, sym: clingo.Symbol) -> int | None:
+        """The program literal of an atom; None if it is false (absent, or simplified away: literal 0)."""
         atom = self.ctl.symbolic_atoms[sym]
-        return None if atom is None else atom.literal
+        if atom is None or (atom.literal == 0 and not atom.is_fact):
+            return None
+        return atom.literal
 
     def add_nogood(self, positive: Sequence[clingo.Symbol | int], negative: Sequence[clingo.Symbol | int]) -> bool:
         """Forbid: all ``positive`` true and all ``negative`` false; False if vacuous."""
@@ -146,10 +149,13 @@ class _Session:
         for s in positive:
             lit = s if isinstance(s, int) else self.literal(s)
             if lit is None:
-                return False
-            body.append(lit)
+                return False  # a false atom: the nogood can never fire
+            if lit != 0:  # 0: a fact, always true
+                body.append(lit)
         for s in negative:
             lit = s if isinstance(s, int) else self.literal(s)
+            if lit == 0:
+                return False  # a fact is never false
             if lit is not None:
                 body.append(-lit)
         with self.ctl.backend() as b:

@@ -133,7 +133,7 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
                     continue
                 if self.kb.task.checks[name].reads is None:
                     c = sa[clingo.Function("chk", [x])]
-                    rec = _Pure(name, args, None if c is None else c.literal)
+                    rec = _Pure(name, args, _program_literal(c))
                 else:
                     rec = _StateCheck(name, args, x)
                 self.records[x] = rec
@@ -148,7 +148,7 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
                 rec.needs.setdefault(t, []).append(atom)
                 if t not in rec.chks:
                     c = sa[clingo.Function("chks", [x, t_sym])]
-                    rec.chks[t] = 0 if c is None else c.literal
+                    rec.chks[t] = _program_literal(c) or 0
         self.pending.clear()
 
     def init(self, init: clingo.PropagateInit) -> None:
@@ -196,6 +196,8 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
             name = self.names.pddl(f.name)
             if name not in preds:
                 continue
+            if atom.literal == 0 and not atom.is_fact:
+                continue  # simplified away as false (clingo keeps the symbol with literal 0)
             ground = (name, *(self.names.pddl(a.name) for a in f.arguments))
             lit = init.solver_literal(atom.literal)
             t = t_sym.number
@@ -385,3 +387,15 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
         except AttachplanError as exc:
             self.error = exc
             return None
+
+
+def _program_literal(atom: clingo.SymbolicAtom | None) -> int | None:
+    """The program literal of a symbolic atom, None if the atom is false.
+
+    clingo keeps the symbols of atoms it simplified away as false, with
+    literal 0 — and ``solver_literal(0)`` is the *true* literal, so literal 0
+    must never be used as is.
+    """
+    if atom is None or (atom.literal == 0 and not atom.is_fact):
+        return None
+    return atom.literal
