@@ -81,6 +81,15 @@ def command_for(spec: RunSpec, limits: Limits, stats_path: Path) -> list[str]:
     return peers.PEERS[spec.peer].command(spec, limits, stats_path)
 
 
+def wall_factor(spec: RunSpec) -> float:
+    """How many time limits a run may take on the wall clock (peers may have phases with a limit each)."""
+    if spec.peer is None:
+        return 1.0
+    from experiments import peers
+
+    return peers.PEERS[spec.peer].wall_factor
+
+
 def _limit_memory(memory_mb: int) -> Callable[[], None]:
     def apply() -> None:
         nbytes = memory_mb * 1024 * 1024
@@ -162,7 +171,7 @@ def execute(spec: RunSpec, limits: Limits, scratch: Path, commit: str = "") -> R
         status = 0
         with open(out_path, "wb") as out, open(err_path, "wb") as err:
             pid = _spawn(cmd, out, err, limits, tdir)
-            deadline = start + limits.timeout_s + limits.grace_s
+            deadline = start + limits.timeout_s * wall_factor(spec) + limits.grace_s
             while True:
                 wpid, status, rusage = os.wait4(pid, os.WNOHANG)
                 if wpid == pid:

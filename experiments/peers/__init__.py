@@ -58,6 +58,8 @@ class Peer:
     """Whether the peer cannot express state-dependent checks."""
     probe: str | None = None
     """``module:function`` returning why the peer cannot run at all (None: it can)."""
+    wall_factor: float = 1.0
+    """Wall-clock allowance in time limits: fd-oracle gets one limit for compiling and one for planning."""
 
     def missing(self) -> list[str]:
         return [m for m in self.requires if importlib.util.find_spec(m) is None]
@@ -97,5 +99,5 @@ PEERS: dict[str, Peer] = {
     "up-if": Peer("up-if", "experiments.peers.up_if", "repl/search", requires=("unified_planning",), pure_only=True,
                   probe="experiments.peers.up_if:probe"),
     "fd-oracle": Peer("fd-oracle", "experiments.peers.fd_oracle", "int/search,int/asp",
-                      requires=("up_fast_downward", "up_symk"), pure_only=True),
+                      requires=("up_fast_downward", "up_symk"), pure_only=True, wall_factor=2.0),
 }

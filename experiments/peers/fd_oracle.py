@@ -12,7 +12,9 @@ solves the result:
   never revisits a state, so "simple" loses none).
 
 ``time_total_s`` is the planner's time only; the compile step (precomputation)
-is reported as ``time_precompute_s`` and is *excluded*, so the ratio against
+is reported as ``time_precompute_s`` and is *excluded* -- from the time and
+from the limit: compiling and planning get one time limit each (the campaign
+allows this peer twice the wall clock) -- so the ratio against
 attachplan's INT measures what interleaving costs over a planner that is given
 every check result for free.  Domains with state-dependent checks or
 ``always`` constraints cannot be compiled (``compile`` refuses): skipped.
@@ -52,7 +54,7 @@ def compile_classical(args: PeerArgs, out: Path) -> tuple[float, dict[str, dict[
            "--out", str(out)]
     start = time.monotonic()
     try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=max(1.0, args.remaining()))
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=max(1.0, args.timeout))
     except subprocess.TimeoutExpired:
         raise TimeoutError("compile --to pddl did not finish within the time limit") from None
     elapsed = time.monotonic() - start
@@ -79,7 +81,7 @@ def plan(args: PeerArgs, workdir: Path) -> tuple[int, int | None, float]:
                "lama-first", str(dom), str(prob)]
     start = time.monotonic()
     try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=workdir, timeout=max(1.0, args.remaining()))
+        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=workdir, timeout=max(1.0, args.timeout))
     except subprocess.TimeoutExpired:
         raise TimeoutError("the classical planner did not finish within the time limit") from None
     elapsed = time.monotonic() - start
