@@ -32,6 +32,7 @@ engine subprocess on timeout and when an enumeration generator is closed.
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -53,6 +54,61 @@ SYMK_KEEP = {
 """Without these, the translator and preprocessor drop actions that only touch
 goal-irrelevant variables (hop's ``toggle``), and SymK silently misses every
 plan that contains them: the all-plans set would differ from the asp backend's."""
+
+
+# ---------------------------------------------------------------- engine plumbing
+
+
+def fast_plan_parsing(engine: Any) -> Any:
+    """Make a UP PDDL engine parse its plans without building a PDDLReader per plan.
+
+    UP's ``PDDLPlanner._plan_from_str`` constructs a fresh pyparsing grammar
+    for every plan (50-100 ms each, measured here): SymK streaming hundreds
+    of candidates spends most of its time there, and ``close()`` waits while
+    the engine thread parses every plan still buffered in the pipe.  Plans
+    are lines ``(action obj ...)`` in the writer's names, so a split suffices.
+    """
+    from unified_planning.plans import ActionInstance, SequentialPlan
+
+    def plan_from_str(problem: Any, plan_str: str, get_item_named: Any) -> Any:
+        em = problem.environment.expression_manager
+        actions = []
+        for line in plan_str.splitlines():
+            line = line.split(";", 1)[0].strip()
+            if not line.startswith("("):
+                continue
+            parts = line.strip("()").split()
+            action = get_item_named(parts[0].lower())
+            args = tuple(em.ObjectExp(get_item_named(a.lower())) for a in parts[1:])
+            actions.append(ActionInstance(action, args))
+        return SequentialPlan(actions, problem.environment)
+
+    if hasattr(engine, "_plan_from_str"):
+        engine._plan_from_str = plan_from_str
+    private_sas_file(engine)
+    return engine
+
+
+def private_sas_file(engine: Any) -> None:
+    """Make the Fast Downward driver (FD and SymK) keep ``output.sas`` in the engine's temp dir.
+
+    By default the driver writes its intermediate ``output.sas`` to the current
+    directory, so two planner runs started in one directory (parallel
+    experiments, two engineers, a test run beside a benchmark) overwrite each
+    other's task: seen here as "Expected magic line 'begin_operator', got
+    'beg'" and as silently wrong answers.  ``--sas-file`` next to the plan file
+    keeps each run to itself.
+    """
+    base = getattr(engine, "_base_cmd", None)
+    if base is None:
+        return
+
+    def base_cmd(plan_filename: str) -> list[str]:
+        cmd = list(base(plan_filename))
+        sas = os.path.join(os.path.dirname(os.path.abspath(plan_filename)), "output.sas")
+        return [*cmd[:2], "--sas-file", sas, *cmd[2:]]
+
+    engine._base_cmd = base_cmd
 
 
 # ---------------------------------------------------------------- precomputation
@@ -117,6 +173,7 @@ class _Run:
     horizon: int | None = None
     method: str = ""
     extra_lazy: dict[str, Any] = field(default_factory=dict)
+    taught: bool = False
 
     def __post_init__(self) -> None:
         self.semantics = Semantics(self.task)
@@ -155,9 +212,16 @@ class _Run:
         return any(self.task.checks[c].state_dependent for c in self.knowledge())
 
     def accept(self, plan: m.Plan) -> Simulation:
-        """Simulate a candidate with the real checks; keep it if feasible."""
+        """Simulate a candidate with the real checks; keep it if feasible.
+
+        Sets ``self.taught``: whether this simulation put new repl-check values
+        into K (a failing candidate is refuted by the next compiled problem
+        exactly when it did).
+        """
         self.candidates += 1
+        before = self._repl_known()
         sim = self.semantics.simulate(plan, self.oracle)
+        self.taught = self._repl_known() > before
         if sim.ok:
             self.plans.append(plan)
             self.costs.append(sim.cost)
@@ -167,15 +231,17 @@ class _Run:
                 self.progress(f"search: first feasible plan (length {len(plan)}) after {self.candidates} candidate(s)")
         else:
             self.infeasible += 1
-            if sim.failure is not None and sim.failure.kind != "check":
-                raise _Stop(Status.ERROR, f"internal error: the engine's plan is not classically valid: "
+            if sim.failure is not None and sim.failure.kind == "unknown-action":
+                raise _Stop(Status.ERROR, f"internal error: the engine's plan does not fit the task: "
                                           f"{sim.failure.message}")
         return sim
 
+    def _repl_known(self) -> int:
+        return sum(self.kb.stats[c].distinct for c in self.task.checks if self.level(c) is Level.REPL)
+
     def learns(self, sim: Simulation) -> bool:
-        """Whether a failed simulation taught K something the next problem uses (repl)."""
-        f = sim.failure
-        return f is not None and f.check is not None and self.level(f.check[0]) is Level.REPL
+        """Whether a failed candidate taught K repl-check values (so the next problem excludes it)."""
+        return not sim.ok and self.taught
 
     # -- engines
     def oneshot(self, compiled: Any, optimal: bool) -> m.Plan | None:
@@ -190,6 +256,7 @@ class _Run:
         self.solver_calls += 1
         try:
             with OneshotPlanner(name=name) as planner:
+                fast_plan_parsing(planner)
                 result = planner.solve(compiled.problem, timeout=self.timeout())
         except _Stop:
             raise
@@ -217,6 +284,7 @@ class _Run:
         params = {"number_of_plans": SYMK_PLANS, "plan_cost_bound": bound, **SYMK_KEEP}
         try:
             with AnytimePlanner(name=ENUMERATOR, params=params) as planner:
+                fast_plan_parsing(planner)
                 gen = planner.get_solutions(compiled.problem, timeout=self.timeout())
                 try:
                     for result in gen:
@@ -250,7 +318,7 @@ class _Run:
                 self.horizon = len(plan)
                 return
             if not self.learns(sim):
-                raise _Stop(Status.ERROR, f"internal error: infeasible plan without a learnable failure: "
+                raise _Stop(Status.ERROR, "internal error: an infeasible candidate taught nothing: "
                                           f"{sim.failure.message if sim.failure else ''}")
             self.learned += 1
             self.restarts += 1

@@ -38,6 +38,11 @@ about the checks folded in:
 - **state constraints** ``(always φ)``: φ is added to every action's
   precondition (it must hold in S0 … Sn-1, where actions are applied) and to
   the goal (Sn) — exactly the semantics of :mod:`attachplan.semantics`.
+  Top-level conjuncts that are state-dependent checks with learned nogoods
+  become conditional effects "current state refuted → ``refuted_state``"
+  instead, with ``(not refuted_state)`` in every precondition and the goal:
+  as preconditions, the negated nogoods are disjunctions that Fast Downward's
+  translator multiplies out (exponential in the number of nogoods).
 - **effects**: ``when`` and ``forall`` are flattened into UP conditional,
   universally quantified effects (conditions conjoined, variables
   concatenated).
@@ -75,7 +80,6 @@ def up_environment() -> Any:
 
     env = get_environment()
     env.credits_stream = None
-    env.error_used_name = False
     return env
 
 
@@ -151,6 +155,11 @@ class CompileOptions:
     knowledge: frozenset[str] = frozenset()
     metric: str | None = "costs"
     reachable: frozenset[m.GroundAtom] | None = None
+    interpreted: frozenset[str] = frozenset()
+    """Checks compiled as unified-planning ``InterpretedFunction`` calls instead
+    (only with a UP that has them; for the benchmark against UP's own
+    ``InterpretedFunctionsPlanner``).  A state-dependent check's function takes
+    its read atoms as extra boolean arguments."""
 
 
 @dataclass
@@ -171,6 +180,8 @@ class Compiled:
         """A UP ``SequentialPlan`` of this problem as an attachplan plan."""
         steps = []
         for ai in up_plan.actions:
+            if ("action", ai.action.name) not in self.names.from_up:
+                continue  # an auxiliary action (see _Compiler.goal_action)
             name = self.names.back("action", ai.action.name)
             args = tuple(self.names.back("object", p.object().name) for p in ai.actual_parameters)
             steps.append(m.PlanStep(name, args))
@@ -204,7 +215,7 @@ class _Compiler:
         self.em = self.env.expression_manager
         self.task, self.kb, self.options = task, kb, options
         self.names = Names()
-        self.problem = upm.Problem(self.names.fresh("problem", task.problem.name), self.env)
+        self.problem = _lean_problem_class()(self.names.fresh("problem", task.problem.name), self.env)
         self.types: dict[str, Any] = {}
         self.type_objects: dict[str, frozenset[str]] = {}
         self.guards: dict[tuple[str, ...], Any] = {}
@@ -214,6 +225,10 @@ class _Compiler:
         self.functions: dict[str, Any] = {}
         self.var_counter = 0
         self.up_actions: dict[str, Any] = {}
+        self._groups: Mapping[str, Any] | None = None
+        self._dead: Any = None
+        self.ifuns: dict[str, Any] = {}
+        self._read_cache: dict[tuple[str, ...], list[m.GroundAtom]] = {}
         self.known_facts = 0
         self.nogoods = self._state_knowledge()
 
@@ -322,6 +337,42 @@ class _Compiler:
         self.check_fluents[key] = f
         return f
 
+    def interpreted(self, name: str) -> Any:
+        """An ``InterpretedFunction`` that evaluates check ``name`` (through K if given, else directly)."""
+        if name in self.ifuns:
+            return self.ifuns[name]
+        from unified_planning.model import InterpretedFunction
+
+        decl = self.task.checks[name]
+        signature = self.signature(decl.params)
+        reads = self.read_atoms(decl.reads) if decl.reads is not None else []
+        for i, _ in enumerate(reads):
+            signature[f"read{i}"] = self.BoolType()
+        back = {o.name: obj for obj, o in self.objects.items()}
+        n = len(decl.params)
+        kb = self.kb
+        assert kb is not None, "interpreted checks need a knowledge base (or functions) to call"
+        func = kb.functions[name].func
+        world = kb.world
+
+        def evaluate(*values: Any) -> bool:
+            args = tuple(back[v.name] for v in values[:n])
+            if decl.reads is None:
+                return bool(func(world, *args))
+            state = State(frozenset(a for a, v in zip(reads, values[n:]) if v))
+            return bool(func(world, *args, state=state))
+
+        f = InterpretedFunction(self.names.fresh("fluent", f"if-{name}"), self.BoolType(), signature, evaluate,
+                                self.env)
+        self.ifuns[name] = f
+        return f
+
+    def interpreted_reads(self, name: str) -> list[Any]:
+        decl = self.task.checks[name]
+        if decl.reads is None:
+            return []
+        return [self.fluents[a[0]](*(self.objects[o] for o in a[1:])) for a in self.read_atoms(decl.reads)]
+
     def function(self, name: str) -> Any:
         """A static numeric function (for action costs) as a UP real fluent."""
         if name not in self.functions:
@@ -350,6 +401,8 @@ class _Compiler:
 
     def read_atoms(self, reads: tuple[str, ...]) -> list[m.GroundAtom]:
         """Every atom a read-restricted state ranges over (reachable ones if known)."""
+        if reads in self._read_cache:
+            return self._read_cache[reads]
         out: list[m.GroundAtom] = []
         for pred in reads:
             if self.options.reachable is not None:
@@ -359,18 +412,47 @@ class _Compiler:
             for p in self.task.info.predicates[pred].params:
                 combos = [(*c, o) for c in combos for o in self.task.objects_of(p.types)]
             out += [(pred, *c) for c in combos]
+        self._read_cache[reads] = out
         return out
 
     def match_state(self, reads: tuple[str, ...], state: State) -> Any:
-        """The conjunction that holds exactly in states whose restriction is ``state``."""
+        """The conjunction that holds exactly in reachable states whose restriction is ``state``.
+
+        Short nogoods (DESIGN §2): where a read predicate forms an at-most-one
+        group (``attachplan.asp.groups``: proved invariants such as "a leg
+        stands on one cell"), a true atom of a partition implies the others
+        false, so only partitions without a true atom list their atoms negated.
+        """
+        covered: set[tuple[str, tuple[str, ...]]] = set()
+        for atom in state.atoms_:
+            g = self.groups.get(atom[0])
+            if g is not None:
+                covered.add((atom[0], g.partition(atom)))
         lits = []
-        for atom in self.read_atoms(reads):
+        universe = self.read_atoms(reads)
+        for atom in universe:
             fe = self.fluents[atom[0]](*(self.objects[a] for a in atom[1:]))
-            lits.append(fe if atom in state.atoms_ else self.em.Not(fe))
-        extra = [a for a in state.atoms_ if a not in set(self.read_atoms(reads))]
-        for atom in sorted(extra):
+            if atom in state.atoms_:
+                lits.append(fe)
+                continue
+            g = self.groups.get(atom[0])
+            if g is None or (atom[0], g.partition(atom)) not in covered:
+                lits.append(self.em.Not(fe))
+        known = set(universe)
+        for atom in sorted(a for a in state.atoms_ if a not in known):
             lits.append(self.fluents[atom[0]](*(self.objects[a] for a in atom[1:])))
         return self.em.And(*lits)
+
+    @property
+    def groups(self) -> Mapping[str, Any]:
+        if self._groups is None:
+            try:
+                from attachplan.asp.groups import find_groups
+
+                self._groups = find_groups(self.task)
+            except ImportError:  # pragma: no cover - the asp package is part of attachplan
+                self._groups = {}
+        return self._groups
 
     # -- formulas
     def term(self, t: m.Term, scope: Mapping[str, Any]) -> Any:
@@ -423,6 +505,9 @@ class _Compiler:
         args = [self.term(t, scope) for t in f.args]
         if f.pred in self.task.checks:
             decl = self.task.checks[f.pred]
+            if f.pred in self.options.interpreted:
+                call = self.interpreted(f.pred)(*args, *self.interpreted_reads(f.pred))
+                return call if positive else em.Not(call)
             if f.pred not in self.options.knowledge:
                 return em.TRUE()
             if decl.state_dependent:
@@ -432,12 +517,11 @@ class _Compiler:
         fe = self.fluents[f.pred](*args)
         return fe if positive else em.Not(fe)
 
-    def state_check(self, name: str, reads: tuple[str, ...], args: list[Any], positive: bool) -> Any:
-        """The compiled occurrence of a state-dependent check: avoid states K refutes."""
+    def refutations(self, name: str, reads: tuple[str, ...], args: list[Any], positive: bool) -> list[Any]:
+        """For each read state K refutes for this occurrence: "the arguments and the state match"."""
         em = self.em
-        refuted = self.nogoods.get((name, not positive), [])
-        parts = []
-        for known_args, state in refuted:
+        out = []
+        for known_args, state in self.nogoods.get((name, not positive), []):
             eqs = []
             mismatch = False
             for a, o in zip(args, known_args):
@@ -447,13 +531,54 @@ class _Compiler:
                     eqs.append(em.Equals(a, self.objects[o]))
             if mismatch:
                 continue
-            parts.append(em.Not(em.And(*eqs, self.match_state(reads, state))))
+            out.append(em.And(*eqs, self.match_state(reads, state)))
             self.known_facts += 1
-        return em.And(*parts)
+        return out
+
+    def state_check(self, name: str, reads: tuple[str, ...], args: list[Any], positive: bool) -> Any:
+        """The compiled occurrence of a state-dependent check: avoid states K refutes."""
+        return self.em.And(*(self.em.Not(r) for r in self.refutations(name, reads, args, positive)))
 
     # -- actions
+    def conjuncts(self, f: m.Formula, scope: Mapping[str, Any]) -> tuple[list[Any], list[Any]]:
+        """A formula's top-level conjuncts as (preconditions, dead-state conditions).
+
+        A conjunct that is a (possibly negated) state-dependent check with
+        learned nogoods would compile to a conjunction of disjunctions, which
+        Fast Downward's translator multiplies out into one operator per
+        combination (exponential in the number of nogoods).  Such conjuncts
+        become *dead-state conditions* instead: "the current state matches a
+        refuted read state" as a conditional effect ``dead := true`` (a plain
+        conjunction, linear for every engine), with ``(not dead)`` required by
+        every action and the goal — the same plans, since dead is permanent.
+        """
+        pre: list[Any] = []
+        dead: list[Any] = []
+        for g in _flatten_and(f):
+            atom, positive = (g.arg, False) if isinstance(g, m.Not) else (g, True)
+            if (isinstance(atom, m.Atom) and atom.pred in self.task.checks and atom.pred in self.options.knowledge
+                    and self.task.checks[atom.pred].state_dependent):
+                dead += self.refutations(atom.pred, self.task.checks[atom.pred].reads or (),
+                                         [self.term(t, scope) for t in atom.args], positive)
+            else:
+                c = self.formula(g, True, scope)
+                if not c.is_true():
+                    pre.append(c)
+        return pre, dead
+
+    def dead_fluent(self) -> Any:
+        if self._dead is None:
+            self._dead = self.upm.Fluent(self.names.fresh("fluent", "refuted-state"), self.BoolType(), None, self.env)
+            self.problem.add_fluent(self._dead, default_initial_value=False)
+        return self._dead
+
     def build_actions(self) -> None:
-        constraints = [self.formula(c, True, {}) for c in self.task.domain.constraints]
+        constraint_pre: list[Any] = []
+        constraint_dead: list[Any] = []
+        for c in self.task.domain.constraints:
+            c_pre, c_dead = self.conjuncts(c, {})
+            constraint_pre += c_pre
+            constraint_dead += c_dead
         costs: dict[Any, Any] = {}
         for name, action in self.task.actions.items():
             params: OrderedDict[str, Any] = OrderedDict()
@@ -469,20 +594,28 @@ class _Compiler:
                      for p in action.params}
             for up_name, types in guards:
                 act.add_precondition(self.guard(types, self.em.ParameterExp(act.parameter(up_name))))
-            pre = self.formula(action.precondition, True, scope)
-            if not pre.is_true():
-                act.add_precondition(pre)
-            for c in constraints:
-                if not c.is_true():
-                    act.add_precondition(c)
+            pre, dead = self.conjuncts(action.precondition, scope)
+            for c in (*pre, *constraint_pre):
+                act.add_precondition(c)
+            dead += constraint_dead
+            if dead or self._dead is not None:
+                act.add_precondition(self.em.Not(self.dead_fluent()))
+            for cond in dead:
+                act.add_effect(self.dead_fluent(), True, cond)
             self.effects(act, action.effects, scope, self.em.TRUE(), ())
             self.problem.add_action(act)
             self.up_actions[name] = act
             if self.options.metric == "costs" and self.task.uses_costs:
                 costs[act] = self.action_cost(action, scope)
-        for c in constraints:
-            if not c.is_true():
-                self.problem.add_goal(c)
+        for c in constraint_pre:
+            self.problem.add_goal(c)
+        for cond in constraint_dead:
+            self.problem.add_goal(self.em.Not(cond))
+        if self._dead is not None:
+            self.problem.add_goal(self.em.Not(self._dead))
+            for act in self.up_actions.values():
+                if not any(p == self.em.Not(self._dead) for p in act.preconditions):
+                    act.add_precondition(self.em.Not(self._dead))
         if self.options.metric == "costs" and self.task.uses_costs:
             self.problem.add_quality_metric(self.upm.metrics.MinimizeActionCosts(costs, environment=self.env))
         elif self.options.metric == "length":
@@ -528,6 +661,22 @@ class _Compiler:
             return self.em.Int(0)
         return total[0] if len(total) == 1 else self.em.Plus(*total)
 
+    def goal_action(self) -> None:
+        """Interpreted functions may only stand in action conditions (UP's remover leaves
+        them in goals, which no PDDL engine reads): the goal becomes the precondition of a
+        final ``reach-goal`` action, and the goal is its effect.  ``plan_back`` drops it."""
+        goals = list(self.problem.goals)
+        self.problem.clear_goals()
+        done = self.upm.Fluent(self.names.fresh("fluent", "goal-reached"), self.BoolType(), None, self.env)
+        self.problem.add_fluent(done, default_initial_value=False)
+        act = self.upm.InstantaneousAction(self.names.fresh("aux-action", "reach-goal"), OrderedDict(), self.env)
+        for g in goals:
+            act.add_precondition(g)
+        act.add_precondition(self.em.Not(done))
+        act.add_effect(done, True)
+        self.problem.add_action(act)
+        self.problem.add_goal(done)
+
     def build(self) -> Compiled:
         self.build_types()
         self.build_objects()
@@ -536,10 +685,55 @@ class _Compiler:
         goal = self.formula(self.task.problem.goal, True, {})
         if not goal.is_true():
             self.problem.add_goal(goal)
+        if self.ifuns:
+            self.goal_action()
         c = Compiled(self.task, self.problem, self.names, self.options, self.kb, self.known_facts)
         c.up_actions = self.up_actions
         c.up_objects = self.objects
         return c
+
+
+_LEAN: Any = None
+
+
+def _lean_problem_class() -> Any:
+    """A UP ``Problem`` whose ``initial_values`` skips boolean fluents left at their default False.
+
+    UP's ``initial_values`` (which ``PDDLWriter`` calls to write ``:init``)
+    enumerates *every* grounding of every fluent: 121^4 for manipulation's
+    4-ary static ``corner`` predicate, minutes before the engine even starts,
+    only to drop the false ones again.  Boolean fluents default to false
+    here, so their explicit values are exactly the true atoms PDDL needs;
+    numeric fluents keep UP's full enumeration.
+    """
+    global _LEAN
+    if _LEAN is None:
+        from unified_planning.model import Problem
+        from unified_planning.model.fluent import get_all_fluent_exp
+
+        class LeanProblem(Problem):
+            @property
+            def initial_values(self) -> dict[Any, Any]:
+                res = dict(self.explicit_initial_values)
+                for f in self.fluents:
+                    if f.type.is_bool_type() and self.fluents_defaults.get(f) is not None and \
+                            self.fluents_defaults[f].is_false():
+                        continue
+                    for fe in get_all_fluent_exp(self, f):
+                        if fe not in res:
+                            value = self.initial_value(fe)
+                            if value is not None:
+                                res[fe] = value
+                return res
+
+        _LEAN = LeanProblem
+    return _LEAN
+
+
+def _flatten_and(f: m.Formula) -> list[m.Formula]:
+    if isinstance(f, m.And):
+        return [g for h in f.args for g in _flatten_and(h)]
+    return [f]
 
 
 def _is_up_subtype(t: Any, ancestor: Any) -> bool:
@@ -571,9 +765,10 @@ def compile_task(
     knowledge: Collection[str] = (),
     metric: str | None = "costs",
     reachable: frozenset[m.GroundAtom] | None = None,
+    interpreted: Collection[str] = (),
 ) -> Compiled:
     """Build the UP problem of ``task`` with K's values of the ``knowledge`` checks."""
-    options = CompileOptions(frozenset(knowledge), metric, reachable)
+    options = CompileOptions(frozenset(knowledge), metric, reachable, frozenset(interpreted))
     if options.knowledge and kb is None:
         raise ValueError("compiling check knowledge needs a knowledge base")
     from attachplan.search.engine import remember
