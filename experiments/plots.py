@@ -78,7 +78,7 @@ def time_plot(records: Sequence[Record], domain: str, out: Path) -> list[Path]:
             xs = [p[0] + off for p in pts]
             ys = [max(p[1] or 0.0, 1e-3) for p in pts]
             line, = ax.plot(xs, ys, marker=MARKERS[k % len(MARKERS)], linestyle="-", linewidth=0.8, markersize=4,
-                            label=_label(meth))
+                            label=_label(meth), color=f"C{k}")
             lx = [x for x, p in zip(xs, pts) if p[2]]
             ly = [y for y, p in zip(ys, pts) if p[2]]
             if lx:
@@ -108,13 +108,19 @@ def cactus_plot(records: Sequence[Record], domain: str, out: Path) -> list[Path]
             if not times:
                 continue
             ax.step([max(t, 1e-3) for t in times], range(1, len(times) + 1), where="post",
-                    marker=MARKERS[k % len(MARKERS)], markersize=3, label=_label(meth))
+                    marker=MARKERS[k % len(MARKERS)], markersize=3, color=f"C{k}")
         ax.set_xscale("log")
+        ax.yaxis.get_major_locator().set_params(integer=True)
         ax.set_title(f"{backend}, {pm}", fontsize=9)
         ax.set_xlabel("time (s, log)")
         ax.grid(True, which="both", alpha=0.3)
     axes[0][0].set_ylabel("instances solved")
-    axes[0][-1].legend(fontsize=7, loc="best")
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=f"C{k}", marker=MARKERS[k % len(MARKERS)], markersize=4, label=_label(meth))
+               for k, meth in enumerate(_methods(recs))]
+    fig.legend(handles=handles, fontsize=7, loc="center right", bbox_to_anchor=(1.0, 0.5))
+    fig.subplots_adjust(right=0.9)
     fig.suptitle(f"{DOMAIN_TITLES.get(domain, domain)}: cactus", fontsize=10)
     return _save(fig, out / f"cactus_{domain}")
 

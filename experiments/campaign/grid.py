@@ -146,6 +146,8 @@ class Profile:
     max_plans: int = 10000
     peers: tuple[str, ...] = ("hexlite", "up-if", "fd-oracle")
     description: str = ""
+    methods: tuple[str, ...] | None = None
+    """Method slugs to run (None: every method that applies)."""
 
 
 def _domain(name: str, title: str, instances: int | tuple[str, ...] | None) -> DomainSpec:
@@ -158,7 +160,17 @@ PROFILES: dict[str, Profile] = {
         (_domain("legged", "Legged Locomotion", 2), _domain("manipulation", "Robotic Manipulation", 2)),
         timeout_s=15.0,
         memory_mb=3072,
-        description="the two easiest instances of each domain, 15 s and 3 GB per run (minutes on 2 cores)",
+        peers=(),
+        description="the two easiest instances of each domain, 15 s and 3 GB per run, no peers (~9 min on 2 cores)",
+    ),
+    "peers": Profile(
+        "peers",
+        (_domain("legged", "Legged Locomotion", 2), _domain("manipulation", "Robotic Manipulation", 2)),
+        timeout_s=120.0,
+        memory_mb=4096,
+        methods=("int",),
+        description="the quick instances, INT on both backends and every peer, 120 s per run (~10 min); "
+        "add --methods int repl for up-if's counterpart",
     ),
     "medium": Profile(
         "medium",
@@ -246,6 +258,7 @@ def build_grid(
     use_backends = tuple(backends or profile.backends)
     use_modes = tuple(plan_modes or profile.plan_modes)
     use_peers = tuple(profile.peers if peers is None else peers)
+    methods = methods or profile.methods
     for dom in profile.domains:
         if domains and dom.name not in domains:
             continue
