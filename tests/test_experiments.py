@@ -249,7 +249,10 @@ def test_peer_registry_skips_with_reasons() -> None:
 
     assert PEERS["fd-oracle"].unsupported("legged", {"reachable": False, "balanced": True})
     assert PEERS["hexlite"].unsupported("manipulation", {"a": False}) is not None
-    assert PEERS["up-if"].unsupported("manipulation", {"a": False})  # UP 1.3.0 has no InterpretedFunction
+    from experiments.peers import up_if
+
+    # UP 1.3.0 has no InterpretedFunction: up-if runs only beside a development release
+    assert (PEERS["up-if"].unsupported("manipulation", {"a": False}) is None) == (up_if.probe() is None)
 
 
 @pytest.mark.slow

@@ -168,9 +168,8 @@ PROFILES: dict[str, Profile] = {
         (_domain("legged", "Legged Locomotion", 2), _domain("manipulation", "Robotic Manipulation", 2)),
         timeout_s=120.0,
         memory_mb=4096,
-        methods=("int",),
-        description="the quick instances, INT on both backends and every peer, 120 s per run (~10 min); "
-        "add --methods int repl for up-if's counterpart",
+        methods=("int", "repl"),
+        description="the quick instances, INT and REPL on both backends and every peer, 120 s per run (~25 min)",
     ),
     "medium": Profile(
         "medium",

@@ -96,7 +96,7 @@ class Peer:
 PEERS: dict[str, Peer] = {
     "hexlite": Peer("hexlite", "experiments.peers.hexlite_peer", "int/asp", requires=("hexlite", "dlvhex"),
                     domains=("legged",)),
-    "up-if": Peer("up-if", "experiments.peers.up_if", "repl/search", requires=("unified_planning",), pure_only=True,
+    "up-if": Peer("up-if", "experiments.peers.up_if", "repl/search", requires=("unified_planning",),
                   probe="experiments.peers.up_if:probe"),
     "fd-oracle": Peer("fd-oracle", "experiments.peers.fd_oracle", "int/search,int/asp",
                       requires=("up_fast_downward", "up_symk"), pure_only=True, wall_factor=2.0),
