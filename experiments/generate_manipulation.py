@@ -268,15 +268,15 @@ SCHEDULE: tuple[tuple[int, int, int], ...] = (
     (1, 18, 14),
     (1, 20, 16),
     (2, 12, 6),
-    (2, 16, 7),
-    (2, 20, 8),
+    (2, 16, 6),
+    (2, 20, 7),
 )
 """Per instance: rods, obstacles, target shortest plan length (within one step).
 
 Longer two-rod plans are out: the ASP backend's proofs that no shorter plan
 exists grow steeply with the number of movable rods (a two-rod instance with
 H* = 11 did not finish in 190 s of CPU even with both checks precomputed;
-H* = 7 takes 8 s at int, H* = 10 did not finish in 66 s of CPU at int)."""
+H* = 7 takes 8 s at int; H* = 9 did not finish in 94 s of CPU at int)."""
 
 
 def plan_text(plan: tuple[Step, ...]) -> str:
