@@ -4,7 +4,7 @@ Each instance is the 11x11 grid with obstacle boxes (random footprint inside
 one cell, random height; some lower than the carried rod, some taller), one
 or two rods resting on pairs of adjacent free cells, and a goal pair for
 every rod.  :data:`SCHEDULE` fixes rods, obstacles and a target shortest plan
-length per instance (4 to 16 steps); scenarios are drawn until the shortest
+length per instance (4 to 10 steps); scenarios are drawn until the shortest
 plan is within one step of the target.  Solvability is proven by an exact breadth-first search over the
 domain's state space that evaluates the checks with the geometry of
 ``domains/manipulation.py`` (IK + fcl); the same search counts the plans of
@@ -261,12 +261,12 @@ def problem_text(sc: Scenario, note: str) -> str:
 
 SCHEDULE: tuple[tuple[int, int, int], ...] = (
     (1, 8, 4),
-    (1, 10, 6),
-    (1, 12, 8),
-    (1, 14, 10),
-    (1, 16, 12),
-    (1, 18, 14),
-    (1, 20, 16),
+    (1, 10, 5),
+    (1, 12, 6),
+    (1, 14, 7),
+    (1, 16, 8),
+    (1, 18, 9),
+    (1, 20, 10),
     (2, 12, 6),
     (2, 16, 6),
     (2, 20, 7),
@@ -276,7 +276,8 @@ SCHEDULE: tuple[tuple[int, int, int], ...] = (
 Longer two-rod plans are out: the ASP backend's proofs that no shorter plan
 exists grow steeply with the number of movable rods (a two-rod instance with
 H* = 11 did not finish in 190 s of CPU even with both checks precomputed;
-H* = 7 takes 8 s at int; H* = 9 did not finish in 94 s of CPU at int)."""
+H* = 7 takes 8 s at int; H* = 9 did not finish in 94 s of CPU at int;
+one rod at H* = 16 did not finish in 97 s at int, H* = 9 takes 4-8 s)."""
 
 
 def plan_text(plan: tuple[Step, ...]) -> str:
