@@ -11,10 +11,14 @@ simulated by :class:`attachplan.semantics.Semantics` with the real check values.
 - **repl**, ``--plans 1``: plan → simulate with the real checks (this
   evaluates, through K, exactly the check atoms along the plan's history up to
   the first failure) → the failing instance is now in K → recompile with K's
-  values of the repl checks (pure: ``known_false`` facts; state-dependent: the
-  refuted read-restricted state as a precondition nogood, see up_compile) →
-  plan again.  No UP compiler is involved: the nogoods are ordinary ADL
-  preconditions, which every classical engine accepts.
+  values of the repl checks (pure: ``known_false``/``known_true`` facts;
+  state-dependent: the refuted read-restricted state, shortened by
+  at-most-one groups, as a dead-state conditional effect or, nested inside a
+  formula, as a negated conjunction; see up_compile) → plan again.  No UP
+  compiler chain is involved (UP's trajectory-constraint and state-invariant
+  removers were not needed): the nogoods are ordinary ADL conditions that
+  every classical engine accepts, and int-mixed runs use the lazy search,
+  which reads the same nogoods from K.
 - **filt**, and **every level with ``--plans N|all``** or ``--horizon``:
   SymK (``AnytimePlanner(name="symk")``, top-k, cost bound = horizon + 1
   since SymK's bound is exclusive) enumerates optimistic candidates of the
