@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import os
 import time
+import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
@@ -259,7 +260,10 @@ class _Run:
         t = time.perf_counter()
         self.solver_calls += 1
         try:
-            with OneshotPlanner(name=name) as planner:
+            with OneshotPlanner(name=name) as planner, warnings.catch_warnings():
+                # UP warns "cannot establish whether Fast Downward can solve this problem" on
+                # static-fluent action costs, which FD handles; the result status is what counts.
+                warnings.simplefilter("ignore", UserWarning)
                 fast_plan_parsing(planner)
                 result = planner.solve(compiled.problem, timeout=self.timeout())
         except _Stop:
