@@ -52,9 +52,28 @@ def stats_of(rec: Record) -> dict[str, Any]:
     return s if isinstance(s, dict) else {}
 
 
+def partial_all(rec: Record) -> bool:
+    """An all-plans run that exited 0 but only because the time limit ended its enumeration.
+
+    SPEC §5 gives exit 11 only for a limit *before the first plan*; a backend
+    that is stopped later returns the plans it has.  Such a run has not found
+    every plan: it counts as stopped by the limit.
+    """
+    if rec.get("plan_mode") != "all" or rec.get("outcome") != "solved":
+        return False
+    t = stats_of(rec).get("time_total_s")
+    limit = rec.get("limits", {}).get("timeout_s")
+    return isinstance(t, (int, float)) and isinstance(limit, (int, float)) and t >= 0.98 * limit
+
+
 def limited(rec: Record) -> bool:
     """Whether a limit (time or memory) stopped the run."""
-    return rec.get("outcome") in LIMIT_OUTCOMES
+    return rec.get("outcome") in LIMIT_OUTCOMES or partial_all(rec)
+
+
+def finished(rec: Record) -> bool:
+    """Whether the run ran to completion (solved or proven unsolvable, not cut by a limit)."""
+    return rec.get("outcome") in FINISHED and not partial_all(rec)
 
 
 def counted(rec: Record) -> bool:
@@ -66,7 +85,7 @@ def run_time(rec: Record) -> float | None:
     """Overall time of a run (s): the limit for a limited run, else ``time_total_s`` (or wall)."""
     if limited(rec):
         return float(rec.get("limits", {}).get("timeout_s") or rec.get("wall_s") or 0.0)
-    if rec.get("outcome") not in FINISHED:
+    if not finished(rec):
         return None
     s = stats_of(rec)
     t = s.get("time_total_s")
@@ -214,7 +233,7 @@ def make_row(domain: str, backend: str, method: str, by_mode: Mapping[str, Seque
         peak_mb_max=max((p for r in first + all_ if counted(r) and (p := peak_mb(r)) is not None), default=None),
         errors=sum(r.get("outcome") == "error" for r in first + all_),
         solved_first=sum(r.get("outcome") == "solved" for r in first),
-        solved_all=sum(r.get("outcome") == "solved" for r in all_),
+        solved_all=sum(r.get("outcome") == "solved" and not partial_all(r) for r in all_),
     )
 
 
@@ -356,7 +375,7 @@ def plan_count_disagreements(records: Iterable[Record]) -> list[str]:
     """
     counts: dict[tuple[str, str], dict[str, int]] = defaultdict(dict)
     for r in records:
-        if r.get("plan_mode") != "all" or r.get("outcome") not in FINISHED:
+        if r.get("plan_mode") != "all" or not finished(r):
             continue
         n = plans_found(r)
         cap = r.get("limits", {}).get("max_plans")
@@ -403,7 +422,8 @@ def consistency_markdown(records: Sequence[Record]) -> str:
         col = f"{METHOD_BY_SLUG[r['method']].name if r['method'] in METHOD_BY_SLUG else r['method']}/{r['backend']}"
         cols.add(col)
         n = plans_found(r)
-        cell = str(n) if r.get("outcome") in FINISHED and n is not None else str(r.get("outcome"))
+        cell = (str(n) if finished(r) and n is not None else
+                f"{n} (limit)" if partial_all(r) else str(r.get("outcome")))
         table[(str(r["domain"]), str(r["instance"]))][col] = cell
     if not table:
         return "(no all-plans runs)"

@@ -279,3 +279,12 @@ def test_generator_count_joins_the_disagreement_check(tmp_path: Path) -> None:
     assert tables.plan_count_disagreements([good]) == []
     (msg,) = tables.plan_count_disagreements([good, bad])
     assert "generator=4" in msg and "repl/asp=5" in msg
+
+
+def test_an_all_run_cut_by_the_limit_is_not_finished() -> None:
+    cut = rec("repl", "search", "all", time_total_s=10.0, plans_found=3)
+    full = rec("int", "asp", "all", time_total_s=2.0, plans_found=7)
+    assert tables.partial_all(cut) and tables.limited(cut) and not tables.finished(cut)
+    assert tables.plan_count_disagreements([cut, full]) == []
+    (row,) = [r for r in tables.rows([cut]) if r.method == "repl"]
+    assert row.limits_all == 1 and row.solved_all == 0

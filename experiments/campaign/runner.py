@@ -206,6 +206,7 @@ def execute(spec: RunSpec, limits: Limits, scratch: Path, commit: str = "") -> R
             "limits": asdict(limits),
             "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             "commit": commit,
+            "problem_sha256": _sha256(spec.problem_file),
         }
 
 
@@ -235,6 +236,16 @@ def _kill_group(pid: int) -> None:
             os.kill(pid, signal.SIGKILL)
         except ProcessLookupError:
             pass
+
+
+def _sha256(path: str) -> str | None:
+    """Content hash of an instance file: records of a regenerated instance are told apart."""
+    import hashlib
+
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+    except OSError:
+        return None
 
 
 def _read_stats(path: Path) -> dict[str, Any] | None:
