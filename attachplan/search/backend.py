@@ -457,11 +457,14 @@ class _Run:
             else:
                 self.enumerate()
         except _Stop as stop:
+            # A limit stays a limit even with plans in hand (as on the asp
+            # backend): the statistics must not claim a complete enumeration.
+            # The CLI still exits 0 when plans were found (SPEC §5).
             status, message = stop.status, stop.message
-            if self.plans and status is Status.LIMIT:
-                status = Status.SOLVED if opts.plans != 1 else status
         if status is Status.SOLVED and not self.plans:
             status = Status.UNSOLVABLE
+        if self.horizon is None and self.plans:
+            self.horizon = len(self.plans[0])
         elapsed = time.perf_counter() - self.start
         return SolveResult(
             status=status,
