@@ -87,8 +87,9 @@ def test_manipulation_cross_level_oracle() -> None:
 
 @pytest.mark.slow
 def test_int_never_yields_an_infeasible_candidate_legged_regression() -> None:
-    # A frozen legged instance (and its check module) on which an early version of the
-    # propagator lost clauses after a conflict and produced an infeasible plan at int.
+    # A frozen legged instance on which an early version of the propagator lost clauses
+    # after a conflict and produced an infeasible plan at int; its checks bind to the
+    # bundled domains/legged.py (no copy beside the domain file).
     d = DATA / "asp_legged"
     r, _, _ = run(d / "domain.pddl", d / "p03.pddl", ["int"])
     assert r.status is Status.SOLVED and r.horizon == 5
