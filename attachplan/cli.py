@@ -210,6 +210,7 @@ def _solve_options(args: argparse.Namespace, task: Any) -> Any:
         pre_scope=args.pre_scope,
         restart=args.restart,
         optimal=args.optimal,
+        max_candidates=args.max_candidates,
     )
 
 
@@ -613,6 +614,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--restart", action="store_true",
         help="repl: restart the solver from scratch after each learned constraint instead of adding it to "
         "the running solver (the paper's variant; default: incremental)",
+    )
+    s.add_argument(
+        "--max-candidates", metavar="N", type=_positive_int, default=None,
+        help="filt/repl: stop (status limit) after checking N candidate plans; the statistics' "
+        "extra.infeasible_by_cause counts the infeasible ones by failing check (default: no limit)",
     )
     s.add_argument(
         "--optimal", action="store_true",

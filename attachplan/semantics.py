@@ -235,6 +235,13 @@ class _Recorder:
         return value
 
 
+def failure_cause(failure: Failure) -> str:
+    """A candidate's infeasibility cause for statistics: the failing check's
+    name, or the failure kind (``precondition``, ``goal``, ...) if no check
+    was false."""
+    return failure.check[0] if failure.check is not None else failure.kind
+
+
 def optimistic(name: str, args: tuple[str, ...], state: State) -> bool:
     """The oracle of the classical part: every check atom true."""
     return True

@@ -107,6 +107,8 @@ class SolveOptions:
     """``needed`` (reachable instances) or ``all`` (the full cartesian product)."""
     restart: bool = False
     optimal: bool = False
+    max_candidates: int | None = None
+    """Stop (status limit) after checking this many candidate plans (filt/repl)."""
 
     def levels(self, level: Level) -> list[str]:
         """The checks integrated at ``level``."""

@@ -10,9 +10,9 @@ many were infeasible and which check made each fail.  Because the other
 checks are integrated for real, every failure is C's: the figure measures
 how much planning *without* C goes wrong.
 
-The candidate budget is imposed by wrapping the asp backend's candidate
-hook (``_Run._consider``), which sees every candidate the backend checks;
-the backend itself is unchanged.
+The candidate budget is the backends' ``max_candidates`` option
+(``--max-candidates`` on the command line); the failing check of each
+infeasible candidate comes from the statistics' ``extra.infeasible_by_cause``.
 
 Usage::
 
@@ -26,10 +26,8 @@ import argparse
 import csv
 import sys
 import time
-from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from attachplan import KnowledgeBase, load_task
 from attachplan.attachments import bind_checks
@@ -53,10 +51,6 @@ class Row:
     seconds: float
 
 
-class _Budget(Exception):
-    """Raised inside the backend when the candidate budget is spent."""
-
-
 def measure(domain: Path, problem: Path, check: str, limit: int, timeout: float) -> Row:
     """Run filt on ``check`` (int on the others) for at most ``limit`` candidates."""
     from attachplan.asp import backend as asp
@@ -64,44 +58,27 @@ def measure(domain: Path, problem: Path, check: str, limit: int, timeout: float)
     task = load_task(domain, problem)
     kb = KnowledgeBase(task, bind_checks(task))
     specs = ["int", f"{check}=filt"]
-    options = SolveOptions(modes=parse_modes(specs, task), plans=None, timeout=timeout)
-    seen: list[Any] = []
-    original = asp._Run._consider
-
-    def consider(run: Any, plan: Any) -> Any:
-        sim = original(run, plan)
-        seen.append(sim)
-        if len(seen) >= limit:
-            raise asp._Interrupted
-        return sim
-
-    asp._Run._consider = consider  # type: ignore[method-assign,assignment]
+    options = SolveOptions(modes=parse_modes(specs, task), plans=None, timeout=timeout, max_candidates=limit)
     start = time.perf_counter()
-    try:
-        result = asp.solve(task, kb, options, quiet, Deadline(timeout))
-    finally:
-        asp._Run._consider = original  # type: ignore[method-assign]
+    result = asp.solve(task, kb, options, quiet, Deadline(timeout))
     elapsed = time.perf_counter() - start
-    failures = Counter(_failing_check(s) for s in seen if not s.ok)
-    stopped = "budget" if len(seen) >= limit else ("timeout" if result.status.value == "limit" else "exhausted")
+    failures: dict[str, int] = result.extra.get("infeasible_by_cause", {})
+    candidates = result.candidates_all or 0
+    if candidates >= limit:
+        stopped = "budget"
+    else:
+        stopped = "timeout" if result.status.value == "limit" else "exhausted"
     return Row(
         domain.parent.name,
         problem.stem,
         check,
-        len(seen),
-        sum(1 for s in seen if not s.ok),
+        candidates,
+        result.infeasible_all or 0,
         " ".join(f"{k}:{v}" for k, v in sorted(failures.items())),
-        any(s.ok for s in seen),
+        bool(result.plans),
         stopped,
         round(elapsed, 2),
     )
-
-
-def _failing_check(sim: Any) -> str:
-    """The check that made a candidate fail, or the failure kind."""
-    if sim.failure is None:
-        return ""
-    return str(sim.failure.check[0]) if sim.failure.check else str(sim.failure.kind)
 
 
 def main(argv: list[str] | None = None) -> int:

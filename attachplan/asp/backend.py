@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections import Counter
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
@@ -37,13 +38,13 @@ from attachplan.asp.groups import Shortener, find_groups
 from attachplan.asp.propagator import CheckPropagator
 from attachplan.attachments import KnowledgeBase, State
 from attachplan.errors import UsageError
-from attachplan.semantics import Semantics, Simulation
+from attachplan.semantics import Semantics, Simulation, failure_cause
 from attachplan.solving import Deadline, Level, Progress, SolveOptions, SolveResult, Status
 from attachplan.task import Task
 
 
 class _Interrupted(Exception):
-    """The deadline passed."""
+    """The deadline passed (or, with a message, another limit was reached)."""
 
 
 @dataclass
@@ -53,6 +54,8 @@ class _Counts:
     candidates_first: int | None = None
     infeasible_first: int | None = None
     time_first: float | None = None
+    causes: Counter[str] = field(default_factory=Counter)
+    """Infeasible candidates by cause (semantics.failure_cause)."""
 
 
 @dataclass(frozen=True)
@@ -245,10 +248,10 @@ class _Run:
                     if opts.horizon is not None
                     else f"no feasible plan up to horizon {last}"
                 )
-        except _Interrupted:
+        except _Interrupted as stop:
             status = Status.LIMIT
             horizon = session.horizon if session.horizon >= 0 else None
-            message = f"time limit of {self.deadline.seconds} s reached" + (
+            message = (str(stop) or f"time limit of {self.deadline.seconds} s reached") + (
                 f" with {len(self.plans)} plans found" if self.plans else " before the first plan"
             )
         return self._finish(status, horizon, message)
@@ -275,6 +278,8 @@ class _Run:
             r.solver_restarts = self.restarts
         if self.propagator is not None:
             r.extra["propagator_clauses"] = self.propagator.clauses
+        if c.causes:
+            r.extra["infeasible_by_cause"] = dict(sorted(c.causes.items()))
         return r
 
     # ---------------------------------------------------------------- candidates
@@ -304,9 +309,14 @@ class _Run:
                 c.candidates_first, c.infeasible_first = c.candidates, c.infeasible
         else:
             c.infeasible += 1
+            assert sim.failure is not None
+            c.causes[failure_cause(sim.failure)] += 1
             if self.post is None:
                 # pre and int never yield an infeasible candidate; if one does, say so loudly
                 self.progress(f"asp: warning: infeasible candidate at a non-post level: {sim.failure}")
+        cap = self.options.max_candidates
+        if cap is not None and c.candidates >= cap:
+            raise _Interrupted(f"candidate limit of {cap} reached")
         return sim
 
     def _full(self) -> bool:

@@ -39,13 +39,14 @@ from __future__ import annotations
 import os
 import time
 import warnings
+from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
-from attachplan.semantics import Semantics, Simulation
+from attachplan.semantics import Semantics, Simulation, failure_cause
 from attachplan.solving import Deadline, Level, Progress, SolveOptions, SolveResult, Status
 from attachplan.task import Task
 
@@ -166,6 +167,8 @@ class _Run:
     seen: set[m.Plan] = field(default_factory=set)
     candidates: int = 0
     infeasible: int = 0
+    causes: Counter[str] = field(default_factory=Counter)
+    """Infeasible candidates by cause (semantics.failure_cause)."""
     candidates_first: int | None = None
     infeasible_first: int | None = None
     time_first: float | None = None
@@ -236,9 +239,14 @@ class _Run:
                 self.progress(f"search: first feasible plan (length {len(plan)}) after {self.candidates} candidate(s)")
         else:
             self.infeasible += 1
-            if sim.failure is not None and sim.failure.kind == "unknown-action":
+            assert sim.failure is not None
+            self.causes[failure_cause(sim.failure)] += 1
+            if sim.failure.kind == "unknown-action":
                 raise _Stop(Status.ERROR, f"internal error: the engine's plan does not fit the task: "
                                           f"{sim.failure.message}")
+        cap = self.options.max_candidates
+        if cap is not None and self.candidates >= cap:
+            raise _Stop(Status.LIMIT, f"candidate limit of {cap} reached")
         return sim
 
     def _repl_known(self) -> int:
@@ -420,17 +428,19 @@ class _Run:
                 return
             if out.status is Status.LIMIT:
                 raise _Stop(Status.LIMIT, out.message or "limit reached in the lazy search")
-            if out.status is Status.UNSOLVABLE and not learned:
-                raise _Stop(Status.UNSOLVABLE, out.message or "no feasible plan")
             if learned:
                 self.restarts += 1
                 self.progress(f"repl: learned {self.learned} constraint(s); searching again")
                 continue
-            if post is Level.FILT and opts.horizon is None and out.horizon is not None:
-                horizon = out.horizon + 1
+            # filt: no feasible candidate of this length.  The next length may
+            # still have candidates even when this one had none at all (exact
+            # lengths are not monotone), so only the horizon bound ends it.
+            tried = horizon if horizon is not None else out.horizon
+            if post is Level.FILT and opts.horizon is None and tried is not None:
+                horizon = tried + 1
                 if horizon > opts.max_horizon:
                     raise _Stop(Status.UNSOLVABLE, f"no feasible plan of length <= {opts.max_horizon}")
-                self.progress(f"filt: no feasible candidate of length {out.horizon}; trying {horizon}")
+                self.progress(f"filt: no feasible candidate of length {tried}; trying {horizon}")
                 continue
             raise _Stop(Status.UNSOLVABLE, out.message or "no feasible plan")
 
@@ -487,6 +497,7 @@ class _Run:
                 "solver_calls": self.solver_calls,
                 "solver_time_s": round(self.solver_time, 6),
                 **({"lazy": self.extra_lazy} if self.extra_lazy else {}),
+                **({"infeasible_by_cause": dict(sorted(self.causes.items()))} if self.causes else {}),
             },
         )
 
