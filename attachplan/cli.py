@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import importlib
 import json
 import os
 import signal
@@ -134,18 +133,9 @@ def _bind(task_or_info: Any, dirs: list[str]) -> dict[str, Any]:
 
 
 def _import_target(target: str, what: str) -> Callable[..., Any]:
-    """``module:function`` of another component; UsageError naming it if the module is missing."""
-    module_name, _, func = target.partition(":")
-    try:
-        module = importlib.import_module(module_name)
-    except ModuleNotFoundError as exc:
-        if exc.name and (exc.name == module_name or module_name.startswith(exc.name + ".")):
-            raise UsageError(f"{what} is not available ({module_name} is missing)") from None
-        raise UsageError(f"{what} cannot be loaded: {exc}") from None
-    fn = getattr(module, func, None)
-    if fn is None:
-        raise UsageError(f"{what} is not available ({module_name} has no {func})")
-    return fn
+    from attachplan.solving import import_target
+
+    return import_target(target, what)
 
 
 def _positive_int(text: str) -> int:
@@ -261,9 +251,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     try:
         backend = load_backend(args.backend)
     except BackendMissing as exc:
-        raise UsageError(f"{exc}; try --backend {'search' if args.backend == 'asp' else 'asp'}") from None
-    except ImportError as exc:
-        raise UsageError(f"backend '{args.backend}' cannot be loaded: {exc}") from None
+        raise UsageError(f"{exc.message}; try --backend {'search' if args.backend == 'asp' else 'asp'}") from None
     if options.modes:
         progress("modes " + " ".join(f"{c}={lv}" for c, lv in sorted(options.modes.items())))
     try:

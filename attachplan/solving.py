@@ -258,18 +258,25 @@ BACKENDS: dict[str, str] = {
 """Backend name -> ``module:function``; the function has the :data:`Backend` signature."""
 
 
-class BackendMissing(Exception):
-    """The backend's module is not (yet) available."""
+class BackendMissing(UsageError):
+    """A component's module (a backend, a compiler, the renderer) cannot be imported."""
 
 
-def load_backend(name: str) -> Backend:
-    target = BACKENDS[name]
+def import_target(target: str, what: str) -> Callable[..., Any]:
+    """The function named by ``module:function``; BackendMissing naming ``what`` if absent."""
     module_name, _, func = target.partition(":")
     try:
         module = importlib.import_module(module_name)
     except ModuleNotFoundError as exc:
         if exc.name and (exc.name == module_name or module_name.startswith(exc.name + ".")):
-            raise BackendMissing(f"backend '{name}' is not available ({module_name} is missing)") from None
-        raise
-    fn: Backend = getattr(module, func)
+            raise BackendMissing(f"{what} is not available ({module_name} is missing)") from None
+        raise BackendMissing(f"{what} cannot be loaded: {exc}") from None
+    fn = getattr(module, func, None)
+    if fn is None:
+        raise BackendMissing(f"{what} is not available ({module_name} has no {func})")
     return fn
+
+
+def load_backend(name: str) -> Backend:
+    """The solve function of a backend listed in :data:`BACKENDS`."""
+    return import_target(BACKENDS[name], f"backend '{name}'")

@@ -133,8 +133,14 @@ def main(argv: list[str] | None = None) -> int:
             runs = [run_once(inst, level, args.timeout) for _ in range(args.repeats)]
             results[inst.name][level] = s = summarize(runs)
             print(f"# {inst.name} {level}: {s}", file=sys.stderr, flush=True)
-    print(f"asp backend, --plans all, medians of {args.repeats} runs (each its own process), timeout {args.timeout} s\n")
-    print("| instance | level | status | plans | t first (s) | t all (s) | distinct checks | candidates | infeasible | learned |")
+    print(
+        f"asp backend, --plans all, medians of {args.repeats} runs (each its own process), "
+        f"timeout {args.timeout} s\n"
+    )
+    print(
+        "| instance | level | status | plans | t first (s) | t all (s) | distinct checks | candidates "
+        "| infeasible | learned |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for name, per in results.items():
         for level, s in per.items():
@@ -149,7 +155,10 @@ def main(argv: list[str] | None = None) -> int:
         a, b = per["repl"].get("all"), per["repl-restart"].get("all")
         ratio = f"{b / a:.2f}" if a and b else "–"
         print(f"| {name} | {fmt(a)} | {fmt(b)} | {ratio} |")
-    plan_sets = {name: {lv: s.get("plans") for lv, s in per.items() if s.get("status") == "solved"} for name, per in results.items()}
+    plan_sets = {
+        name: {lv: s.get("plans") for lv, s in per.items() if s.get("status") == "solved"}
+        for name, per in results.items()
+    }
     disagree = [n for n, d in plan_sets.items() if len(set(d.values())) > 1]
     print("\nplan counts agree across levels:", "yes" if not disagree else f"NO on {', '.join(disagree)}")
     if args.json:
