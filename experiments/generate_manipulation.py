@@ -28,8 +28,11 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "domains"))
+sys.path.insert(0, str(ROOT))
 
 import manipulation as geometry  # noqa: E402  (the check module's pure geometry)
+
+from experiments.instances import validate, write_plan  # noqa: E402
 
 SIZE = 11
 DIRS: dict[str, tuple[int, int]] = {"east": (1, 0), "west": (-1, 0), "north": (0, 1), "south": (0, -1)}
@@ -280,25 +283,6 @@ H* = 7 takes 8 s at int; H* = 9 did not finish in 94 s of CPU at int;
 one rod at H* = 16 did not finish in 97 s at int, H* = 9 takes 4-8 s)."""
 
 
-def plan_text(plan: tuple[Step, ...]) -> str:
-    return "".join("(" + " ".join(s) + ")\n" for s in plan)
-
-
-def validate(domain: Path, problem: Path, plan: tuple[Step, ...]) -> str | None:
-    """Re-validate the search's plan with the project's semantics and real checks."""
-    from attachplan import KnowledgeBase, load_task
-    from attachplan.attachments import bind_checks
-    from attachplan.model import Plan, PlanStep
-    from attachplan.semantics import Semantics
-
-    task = load_task(domain, problem)
-    kb = KnowledgeBase(task, bind_checks(task))
-    sim = Semantics(task).simulate(
-        Plan.sequential([PlanStep(s[0], tuple(s[1:])) for s in plan]), lambda n, a, st: kb.holds(n, a, st)
-    )
-    return None if sim.failure is None else sim.failure.message
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seed", type=int, default=2026)
@@ -319,7 +303,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         path = args.out / f"p{k + 1:02d}.pddl"
         path.write_text(problem_text(sc, note))
-        (args.out / f"p{k + 1:02d}.plan").write_text(plan_text(sol.plan) + f"; cost = {sol.length} (unit cost)\n")
+        write_plan(args.out / f"p{k + 1:02d}.plan", sol.plan)
         failure = validate(domain, path, sol.plan)
         if failure is not None:
             print(f"{name}: the search's plan is not feasible under Semantics: {failure}", file=sys.stderr)
