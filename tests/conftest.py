@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -93,3 +94,14 @@ def write(path: Path, text: str) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(textwrap.dedent(text).lstrip("\n"), encoding="utf-8")
     return path
+
+
+def header_counts(problem: Path) -> tuple[int, int]:
+    """(H*, number of shortest plans) from a robotics instance's generator header.
+
+    The generators prove both by an exact search over the real geometry,
+    independently of the backends, so tests use them as an oracle.
+    """
+    found = re.search(r"shortest plan (\d+) steps, (\d+) shortest plans", problem.read_text().splitlines()[0])
+    assert found, problem
+    return int(found.group(1)), int(found.group(2))

@@ -3,16 +3,16 @@
 from __future__ import annotations
 
 import math
-import re
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import header_counts
 
 from attachplan import KnowledgeBase, load_task
 from attachplan.attachments import bind_checks
-from attachplan.model import Plan, PlanStep
+from attachplan.plans import read_plan
 from attachplan.semantics import Semantics
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -22,23 +22,6 @@ PROBLEMS = sorted(PDDL.glob("p[0-9][0-9].pddl"))
 sys.path.insert(0, str(ROOT / "domains"))
 
 import manipulation as mp  # noqa: E402
-
-
-def read_plan(path: Path) -> Plan:
-    steps = []
-    for line in path.read_text().splitlines():
-        line = line.split(";")[0].strip()
-        if line:
-            words = line.strip("()").split()
-            steps.append(PlanStep(words[0], tuple(words[1:])))
-    return Plan.sequential(steps)
-
-
-def header_counts(problem: Path) -> tuple[int, int]:
-    m = re.search(r"shortest plan (\d+) steps, (\d+) shortest plans", problem.read_text().splitlines()[0])
-    assert m, problem
-    return int(m.group(1)), int(m.group(2))
-
 
 # ---------------------------------------------------------------- inverse kinematics
 

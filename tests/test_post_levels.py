@@ -9,10 +9,10 @@ lengths none exist at all: the search must go on to the next length.
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import pytest
+from conftest import header_counts
 
 from attachplan import load_task
 from attachplan.attachments import KnowledgeBase, bind_checks
@@ -22,18 +22,11 @@ from attachplan.solving import Deadline, SolveOptions, Status, load_backend, par
 LEGGED = Path(__file__).resolve().parents[1] / "pddl" / "legged"
 
 
-def _stated(problem: Path) -> tuple[int, int]:
-    head = problem.read_text().splitlines()[0]
-    found = re.search(r"shortest plan (\d+) steps, (\d+) shortest plans", head)
-    assert found, head
-    return int(found.group(1)), int(found.group(2))
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("backend", ["search", "asp"])
 def test_filt_with_int_finds_every_shortest_plan(backend: str) -> None:
     problem = LEGGED / "p02.pddl"
-    hstar, count = _stated(problem)
+    hstar, count = header_counts(problem)
     task = load_task(LEGGED / "domain.pddl", problem)
     kb = KnowledgeBase(task, bind_checks(task))
     options = SolveOptions(modes=parse_modes(["int", "reachable=filt"], task), plans=None, timeout=600)

@@ -10,21 +10,12 @@ from attachplan import load_task
 from attachplan.attachments import bind_checks
 from attachplan.errors import UsageError
 from attachplan.model import Plan, PlanStep
+from attachplan.plans import read_plan
 from attachplan.render import find_renderer, render_plan
 
 ROOT = Path(__file__).resolve().parent.parent
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 GIF_MAGIC = b"GIF8"
-
-
-def read_plan(path: Path) -> Plan:
-    steps = []
-    for line in path.read_text().splitlines():
-        line = line.split(";")[0].strip()
-        if line:
-            words = line.strip("()").split()
-            steps.append(PlanStep(words[0], tuple(words[1:])))
-    return Plan.sequential(steps)
 
 
 @pytest.mark.parametrize("domain", ["legged", "manipulation"])
