@@ -7,8 +7,9 @@ Conventions, as in the paper (section 6):
 
 - a cell averages over the instances of a domain (mean; the headline figures
   in the report also give medians);
-- a run stopped by a limit (``timeout``/``memout``) counts with the time limit
-  as its time ("we stop computation and take measurements until that
+- a run stopped by a limit (``timeout``/``memout``, or ``censored``: not
+  started after its ladder hit the limit on easier instances) counts with the
+  time limit as its time ("we stop computation and take measurements until that
   moment"); the number in brackets counts such runs;
 - *Overall time* is the run's ``time_total_s`` (precomputation included, as
   the paper included it), ``first`` from the ``--plans 1`` run and ``all``
@@ -38,7 +39,10 @@ from typing import Any
 from experiments.campaign.grid import METHOD_BY_SLUG, METHODS
 from experiments.campaign.store import Record, atomic_write_text
 
-LIMIT_OUTCOMES = ("timeout", "memout")
+LIMIT_OUTCOMES = ("timeout", "memout", "censored")
+"""Runs stopped by a limit; ``censored`` runs were not started because their ladder
+(same domain, method, backend and plan mode, easier instances) hit the limit twice
+in a row, and count as stopped by it."""
 FINISHED = ("solved", "unsolvable")
 DOMAIN_TITLES = {"legged": "Legged Locomotion", "manipulation": "Robotic Manipulation", "hop": "Hop (test domain)"}
 METHOD_ORDER = {m.slug: i for i, m in enumerate(METHODS)}
@@ -510,6 +514,15 @@ def markdown(records: Sequence[Record], *, profile: str = "", notes: Sequence[st
     parts.append("Times are means over instances; a run stopped by a limit counts with the limit as its time, and "
                  "the bracket counts such runs (as in the paper). Low-level figures are sums over checks of the "
                  "`--plans all` run.")
+    censored: dict[tuple[str, str], int] = defaultdict(int)
+    for r in records:
+        if r.get("outcome") == "censored":
+            censored[(str(r.get("domain")), str(r.get("backend")))] += 1
+    if censored:
+        parts.append("")
+        parts.append("Censored runs (not started: the same method, backend and plan mode had hit the limit on "
+                     "consecutive easier instances; counted as limited, in the brackets): "
+                     + ", ".join(f"{d}/{b} {n}" for (d, b), n in sorted(censored.items())) + ".")
     parts.append("")
     for (dom, backend), block in blocks(all_rows).items():
         title = DOMAIN_TITLES.get(dom, dom)

@@ -91,6 +91,63 @@ def test_store_resume_skips_recorded_keys_and_retries_errors(tmp_path: Path) -> 
     assert [r["key"] for r in lines] == sorted(s.key for s in specs[:3])
 
 
+def _ladder_specs(tmp_path: Path, hstars: dict[str, int], method: str = "filt") -> list[RunSpec]:
+    specs = []
+    for stem, h in hstars.items():
+        prob = tmp_path / f"{stem}.pddl"
+        prob.write_text(f"; generated: shortest plan {h} steps, 1 shortest plans\n(define (problem x))\n")
+        specs.append(RunSpec("dom", stem, method, "asp", "first", "d.pddl", str(prob)))
+    return specs
+
+
+def _fake_execute(outcomes: dict[str, str], order: list[str]) -> Any:
+    def execute(spec: RunSpec, limits: Limits, scratch: Path, commit: str = "") -> dict[str, Any]:
+        order.append(spec.key)
+        return {"key": spec.key, "domain": spec.domain, "instance": spec.instance, "method": spec.method,
+                "backend": spec.backend, "plan_mode": spec.plan_mode, "problem_file": spec.problem_file,
+                "outcome": outcomes[spec.instance], "wall_s": 0.0, "stats": None, "limits": {"timeout_s": 5.0}}
+    return execute
+
+
+def test_ladder_climbs_by_hstar_and_censors_after_two_limits(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from experiments.campaign import runner
+
+    # file order p1..p6, H* order p2 (3), p1 (5), p4 (6), p3 (8), p5 (9), p6 (12)
+    specs = _ladder_specs(tmp_path, {"p1": 5, "p2": 3, "p3": 8, "p4": 6, "p5": 9, "p6": 12})
+    outcomes = {"p2": "solved", "p1": "timeout", "p4": "solved", "p3": "timeout", "p5": "memout", "p6": "solved"}
+    order: list[str] = []
+    monkeypatch.setattr(runner, "execute", _fake_execute(outcomes, order))
+    store = Store(tmp_path / "res")
+    records = runner.run_all(specs, runner.Limits(5.0, 100), store, jobs=2, censor_after=2)
+    # one run at a time per ladder, easiest first; a solved run between two limits resets the streak
+    assert [k.split("/")[1] for k in order] == ["p2", "p1", "p4", "p3", "p5"]
+    saved = {r["instance"]: r for r in store.load()}
+    assert saved["p6"]["outcome"] == "censored"
+    assert saved["p6"]["censored_by"] == ["dom/p3/filt/asp/first", "dom/p5/filt/asp/first"]
+    assert len(records) == 6 and tables.limited(saved["p6"]) and tables.run_time(saved["p6"]) == 5.0
+
+
+def test_ladder_resume_continues_the_streak_from_history(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from experiments.campaign import runner
+
+    specs = _ladder_specs(tmp_path, {"p1": 3, "p2": 5, "p3": 8})
+    other = _ladder_specs(tmp_path, {"p1": 3, "p2": 5, "p3": 8}, method="int")
+    order: list[str] = []
+    monkeypatch.setattr(runner, "execute", _fake_execute({"p1": "timeout", "p2": "timeout", "p3": "solved"}, order))
+    store = Store(tmp_path / "res")
+    history = [runner.execute(specs[0], runner.Limits(5.0, 100), tmp_path)]  # p1 timed out in an earlier session
+    order.clear()
+    runner.run_all(specs[1:] + other, runner.Limits(5.0, 100), store, jobs=1, censor_after=2, history=history)
+    by_key = {r["key"]: r["outcome"] for r in store.load()}
+    assert by_key["dom/p3/filt/asp/first"] == "censored"  # p1 (history) + p2 = two limits in a row
+    assert by_key["dom/p3/int/asp/first"] == "censored"  # the int ladder: its own p1 and p2
+    assert "dom/p3/filt/asp/first" not in order and "dom/p2/int/asp/first" in order
+    # without censoring every run is run
+    order.clear()
+    runner.run_all(specs, runner.Limits(5.0, 100), Store(tmp_path / "flat"), jobs=2)
+    assert sorted(order) == sorted(s.key for s in specs)
+
+
 def test_atomic_write_replaces_whole_file(tmp_path: Path) -> None:
     target = tmp_path / "a" / "t.txt"
     atomic_write_text(target, "one\n")

@@ -42,6 +42,10 @@ def _parser() -> argparse.ArgumentParser:
             p.add_argument("--timeout", type=float, default=None, help="seconds per run (default: profile's)")
             p.add_argument("--memory", type=int, default=None, help="MB of address space per run (RLIMIT_AS)")
             p.add_argument("--max-plans", type=int, default=None)
+            p.add_argument("--censor-after", type=int, default=None, metavar="N",
+                           help="climb each (domain, method, backend, plan mode) ladder in order of H* and stop it "
+                                "after N consecutive timeouts/memouts, recording its harder runs as 'censored' "
+                                "(default: the profile's; 0: run every run)")
             p.add_argument("--retry", nargs="*", default=["error"],
                            help="outcomes to run again on resume (default: error)")
             p.add_argument("--no-report", action="store_true", help="skip tables and plots at the end")
@@ -70,12 +74,14 @@ def main(argv: list[str] | None = None) -> int:
             memory_mb=args.memory if args.memory is not None else profile.memory_mb,
             max_plans=args.max_plans if args.max_plans is not None else profile.max_plans,
         )
+        censor_after = args.censor_after if args.censor_after is not None else profile.censor_after
         todo = pending(grid.runs, store, retry=args.retry)
         print(f"profile {profile.name}: {len(grid.runs)} runs, {len(grid.runs) - len(todo)} already done, "
-              f"{len(todo)} to run on {args.jobs} slots; limits {limits.timeout_s:g} s, {limits.memory_mb} MB; "
-              f"results in {results}", file=sys.stderr)
+              f"{len(todo)} to run on {args.jobs} slots; limits {limits.timeout_s:g} s, {limits.memory_mb} MB"
+              + (f"; ladders censored after {censor_after} consecutive limits" if censor_after else "")
+              + f"; results in {results}", file=sys.stderr)
         try:
-            run_all(todo, limits, store, args.jobs)
+            run_all(todo, limits, store, args.jobs, censor_after=censor_after, history=store.load())
         except KeyboardInterrupt:
             print("\ninterrupted: finished runs are saved; run the same command again to resume", file=sys.stderr)
             return 130

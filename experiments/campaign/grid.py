@@ -148,6 +148,10 @@ class Profile:
     description: str = ""
     methods: tuple[str, ...] | None = None
     """Method slugs to run (None: every method that applies)."""
+    censor_after: int = 0
+    """0: run every run; N: stop a ladder (domain, method, backend, plan mode, climbed in order of H*)
+    after N consecutive runs at a limit and record its harder runs as ``censored``
+    (see :func:`experiments.campaign.runner.run_all`)."""
 
 
 def _domain(name: str, title: str, instances: int | tuple[str, ...] | None) -> DomainSpec:
@@ -181,9 +185,13 @@ PROFILES: dict[str, Profile] = {
     "full": Profile(
         "full",
         (_domain("legged", "Legged Locomotion", None), _domain("manipulation", "Robotic Manipulation", None)),
-        timeout_s=600.0,
+        timeout_s=60.0,
         memory_mb=8192,
-        description="every instance, 600 s and 8 GB per run (hours; the paper used 7200 s: --timeout 7200)",
+        censor_after=2,
+        description="every instance, every method, both backends, every peer; 60 s and 8 GB per run; a ladder "
+                    "(domain, method, backend, plan mode, in order of H*) stops after 2 consecutive limits and "
+                    "its harder runs are recorded as censored (~1-1.5 h on 2 cores; --timeout 7200 "
+                    "--censor-after 0: the paper's 2 h limit, every run run)",
     ),
     "smoke": Profile(
         "smoke",

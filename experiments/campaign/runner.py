@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import resource
 import signal
 import sys
@@ -27,7 +28,7 @@ import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor, as_completed
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
@@ -285,6 +286,13 @@ class ProgressBar:
             self.outcomes[record["outcome"]] += 1
             self._draw(f"{record['key']}: {record['outcome']} {record['wall_s']:.1f}s")
 
+    def finished_censored(self, record: Record) -> None:
+        """A run recorded without being started (its ladder was censored)."""
+        with self.lock:
+            self.done += 1
+            self.outcomes[record["outcome"]] += 1
+            self._draw(f"{record['key']}: censored")
+
     def line(self, last: str) -> str:
         width = 30
         frac = self.done / self.total if self.total else 1.0
@@ -322,8 +330,19 @@ def pending(runs: Sequence[RunSpec], store: Store, retry: Sequence[str] = ()) ->
 
 
 def run_all(runs: Sequence[RunSpec], limits: Limits, store: Store, jobs: int,
-            progress: ProgressBar | None = None) -> list[Record]:
-    """Run ``runs`` on ``jobs`` worker slots, saving each record as soon as it ends."""
+            progress: ProgressBar | None = None, *, censor_after: int = 0,
+            history: Sequence[Record] = ()) -> list[Record]:
+    """Run ``runs`` on ``jobs`` worker slots, saving each record as soon as it ends.
+
+    ``censor_after`` = 0: every run is run.  ``censor_after`` = N > 0: the runs
+    form *ladders* (one per domain, method, backend and plan mode), each climbed
+    in order of difficulty (:func:`instance_rank`), one run at a time; once N
+    consecutive runs of a ladder ended at a limit (timeout or memout), its
+    remaining runs are not started but recorded with outcome ``censored`` and
+    the keys that censored them.  ``history`` holds the records of the same
+    grid's finished runs, so that a resumed campaign continues each ladder's
+    streak where it stopped.
+    """
     _STOP.clear()
     scratch = store.directory.resolve() / "tmp"
     scratch.mkdir(parents=True, exist_ok=True)
@@ -341,20 +360,206 @@ def run_all(runs: Sequence[RunSpec], limits: Limits, store: Store, jobs: int,
         return rec
 
     try:
-        with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-            futures = [pool.submit(one, spec) for spec in runs]
-            try:
-                for fut in as_completed(futures):
-                    rec = fut.result()
-                    if rec is not None:
-                        records.append(rec)
-                        bar.finished(rec)
-            except KeyboardInterrupt:
-                _STOP.set()
-                for f in futures:
-                    f.cancel()
-                raise
+        if censor_after > 0:
+            records = _run_ladders(runs, history, one, bar, limits, store, jobs, censor_after, commit)
+        else:
+            records = _run_flat(runs, one, bar, jobs)
     finally:
         bar.close()
         store.write_jsonl()
+    return records
+
+
+def _run_flat(runs: Sequence[RunSpec], one: Callable[[RunSpec], Record | None], bar: ProgressBar,
+              jobs: int) -> list[Record]:
+    records: list[Record] = []
+    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        futures = [pool.submit(one, spec) for spec in runs]
+        try:
+            for fut in as_completed(futures):
+                rec = fut.result()
+                if rec is not None:
+                    records.append(rec)
+                    bar.finished(rec)
+        except KeyboardInterrupt:
+            _STOP.set()
+            for f in futures:
+                f.cancel()
+            raise
+    return records
+
+
+# ---------------------------------------------------------------- ladders: censoring after a streak of limits
+
+LADDER_LIMIT_OUTCOMES = ("timeout", "memout")
+"""Outcomes that extend a ladder's streak (as does an all-plans run cut by the limit); any other ends it."""
+
+_HSTAR = re.compile(r"shortest plan (\d+) steps")
+
+
+def instance_rank(problem_file: str) -> tuple[float, str]:
+    """Difficulty order of an instance: the generator's H* (header comment), then the file name.
+
+    An instance without the header sorts after every instance with one.
+    """
+    try:
+        with open(problem_file, encoding="utf-8") as fh:
+            head = fh.readline()
+    except OSError:
+        head = ""
+    m = _HSTAR.search(head)
+    return (float(m.group(1)) if m else float("inf"), Path(problem_file).stem)
+
+
+def ladder_key(spec: RunSpec) -> tuple[str, str, str, str]:
+    return (spec.domain, spec.method, spec.backend, spec.plan_mode)
+
+
+@dataclass
+class _Ladder:
+    """One ladder: its steps in difficulty order (a spec to run, or the record of a finished run)."""
+
+    steps: list[tuple[tuple[float, str], RunSpec | None, Record | None]]
+    position: int = 0
+    streak: list[str] = field(default_factory=list)
+    """Keys of the latest consecutive runs that ended at a limit."""
+    busy: bool = False
+
+    def __post_init__(self) -> None:
+        self.steps.sort(key=lambda step: step[0])
+
+    def advance(self) -> RunSpec | None:
+        """Pass finished steps (noting their outcomes); the next spec to run, or None at the top."""
+        while self.position < len(self.steps):
+            _, spec, rec = self.steps[self.position]
+            if spec is not None:
+                return spec
+            assert rec is not None
+            self.note(rec)
+            self.position += 1
+        return None
+
+    def note(self, rec: Record) -> None:
+        from experiments.tables import partial_all
+
+        if rec.get("outcome") in LADDER_LIMIT_OUTCOMES or partial_all(rec):
+            self.streak.append(str(rec["key"]))
+        elif rec.get("outcome") != "censored":
+            self.streak = []
+
+    def next_rank(self) -> tuple[float, str]:
+        return self.steps[self.position][0] if self.position < len(self.steps) else (float("inf"), "")
+
+
+def censored_record(spec: RunSpec, limits: Limits, by: Sequence[str], commit: str) -> Record:
+    """The record of a run not started because its ladder hit ``len(by)`` limits in a row."""
+    return {
+        "key": spec.key,
+        **{k: v for k, v in asdict(spec).items() if k != "modes"},
+        "modes": dict(spec.modes),
+        "kind": "peer" if spec.peer else "attachplan",
+        "command": [],
+        "exit_code": None,
+        "killed": False,
+        "outcome": "censored",
+        "censored_by": list(by),
+        "wall_s": 0.0,
+        "peak_mb": None,
+        "stats": None,
+        "stderr_tail": "",
+        "limits": asdict(limits),
+        "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "commit": commit,
+        "problem_sha256": _sha256(spec.problem_file),
+    }
+
+
+def build_ladders(runs: Sequence[RunSpec], history: Sequence[Record]) -> list[_Ladder]:
+    """Group pending runs and finished records into ladders (in the grid's order of first appearance)."""
+    grouped: dict[tuple[str, str, str, str], list[tuple[tuple[float, str], RunSpec | None, Record | None]]] = {}
+    for spec in runs:
+        grouped.setdefault(ladder_key(spec), []).append((instance_rank(spec.problem_file), spec, None))
+    pending_keys = {spec.key for spec in runs}
+    for rec in history:
+        key = (str(rec.get("domain")), str(rec.get("method")), str(rec.get("backend")), str(rec.get("plan_mode")))
+        if key in grouped and rec.get("key") not in pending_keys:
+            grouped[key].append((instance_rank(str(rec.get("problem_file", ""))), None, rec))
+    return [_Ladder(steps) for steps in grouped.values()]
+
+
+def _run_ladders(runs: Sequence[RunSpec], history: Sequence[Record], one: Callable[[RunSpec], Record | None],
+                 bar: ProgressBar, limits: Limits, store: Store, jobs: int, censor_after: int,
+                 commit: str) -> list[Record]:
+    ladders = build_ladders(runs, history)
+    records: list[Record] = []
+    cond = threading.Condition()
+
+    def take() -> tuple[_Ladder, RunSpec] | None:
+        """Under ``cond``: the idle ladder whose next run is easiest, censoring ladders on a streak."""
+        while True:
+            best: tuple[_Ladder, RunSpec] | None = None
+            busy = False
+            for lad in ladders:
+                if lad.busy:
+                    busy = True
+                    continue
+                spec = lad.advance()
+                if spec is None:
+                    continue
+                if len(lad.streak) >= censor_after:
+                    _censor_rest(lad)
+                    continue
+                if best is None or lad.next_rank() < best[0].next_rank():
+                    best = (lad, spec)
+            if best is not None or not busy or _STOP.is_set():
+                return best
+            cond.wait()
+
+    def _censor_rest(lad: _Ladder) -> None:
+        by = list(lad.streak)
+        while lad.position < len(lad.steps):
+            _, spec, _rec = lad.steps[lad.position]
+            lad.position += 1
+            if spec is None:
+                continue
+            rec = censored_record(spec, limits, by, commit)
+            store.save(rec)
+            records.append(rec)
+            bar.finished_censored(rec)
+
+    def worker() -> None:
+        while True:
+            with cond:
+                got = take()
+                if got is None:
+                    cond.notify_all()
+                    return
+                lad, spec = got
+                lad.busy = True
+            rec = one(spec)
+            with cond:
+                lad.busy = False
+                lad.position += 1
+                if rec is not None:
+                    lad.note(rec)
+                    records.append(rec)
+                    bar.finished(rec)
+                cond.notify_all()
+            if rec is None:
+                return
+
+    threads = [threading.Thread(target=worker, daemon=True) for _ in range(max(1, jobs))]
+    for t in threads:
+        t.start()
+    try:
+        for t in threads:
+            while t.is_alive():
+                t.join(timeout=0.5)
+    except KeyboardInterrupt:
+        _STOP.set()
+        with cond:
+            cond.notify_all()
+        for t in threads:
+            t.join()
+        raise
     return records
