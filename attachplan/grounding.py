@@ -449,33 +449,30 @@ def _solve_relaxed(text: str, program: _RelaxedProgram) -> tuple[list[GroundActi
 
 def _and(parts: list[GFormula]) -> GFormula:
     """Conjunction, flattened, TRUE parts dropped, evaluation order (literals first)."""
-    out: list[GFormula] = []
-    for p in parts:
-        if p is GFALSE:
-            return GFALSE
-        if isinstance(p, GAnd):
-            out.extend(p.args)
-        else:
-            out.append(p)
-    return _junction_of(out, GAnd, GTRUE)
+    return _junction(parts, GAnd, GTRUE, GFALSE)
 
 
 def _or(parts: list[GFormula]) -> GFormula:
     """Disjunction, flattened, FALSE parts dropped, evaluation order (literals first)."""
+    return _junction(parts, GOr, GFALSE, GTRUE)
+
+
+def _junction(parts: list[GFormula], kind: type[GAnd] | type[GOr], unit: GFormula, zero: GFormula) -> GFormula:
+    """``kind`` of ``parts``: nested ``kind`` flattened, ``unit`` dropped, ``zero`` absorbing.
+
+    Order: literals first, checks last (so evaluation reads the state before it
+    calls a check function).
+    """
     out: list[GFormula] = []
     for p in parts:
-        if p is GTRUE:
-            return GTRUE
-        if isinstance(p, GOr):
+        if p is zero:
+            return zero
+        if isinstance(p, kind):
             out.extend(p.args)
-        else:
+        elif p is not unit:
             out.append(p)
-    return _junction_of(out, GOr, GFALSE)
-
-
-def _junction_of(out: list[GFormula], kind: type[GAnd] | type[GOr], empty: GFormula) -> GFormula:
     if not out:
-        return empty
+        return unit
     if len(out) == 1:
         return out[0]
     lits = [p for p in out if type(p) is GLit]

@@ -16,6 +16,7 @@ import platform
 import resource
 import sys
 import time
+from collections import Counter
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from enum import Enum
@@ -25,6 +26,7 @@ from typing import Any, Protocol
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
 from attachplan.errors import UsageError
+from attachplan.semantics import Simulation, failure_cause
 from attachplan.task import Task
 
 
@@ -189,6 +191,62 @@ class SolveResult:
             "versions": versions(),
             **({"extra": self.extra} if self.extra else {}),
         }
+
+
+@dataclass
+class CandidateLog:
+    """The plans a backend checked with the real semantics, and the paper's counts of them.
+
+    Every plan a backend's planner proposes is a *candidate*: it is simulated
+    with the real checks (:meth:`Semantics.simulate`) and :meth:`record`-ed
+    here. Feasible candidates are kept, in order, with their cost; infeasible
+    ones are counted, by failure cause (:func:`failure_cause`). The counts at
+    the first feasible candidate are kept for the paper's *first* columns; a run
+    that ends before one reports its counts so far ("measurements until that
+    moment"). At pre and int every candidate is feasible by construction.
+    """
+
+    start: float
+    """``time.perf_counter()`` at the start of the solve: time to the first plan counts from it."""
+    plans: list[m.Plan] = field(default_factory=list)
+    costs: list[float] = field(default_factory=list)
+    candidates: int = 0
+    infeasible: int = 0
+    causes: Counter[str] = field(default_factory=Counter)
+    first: tuple[float, int, int] | None = None
+    """(seconds, candidates, infeasible) when the first feasible candidate was recorded."""
+
+    def record(self, plan: m.Plan, sim: Simulation, cost: float) -> bool:
+        """Count a simulated candidate; keep it if feasible. Whether it is the first feasible one."""
+        self.candidates += 1
+        if not sim.ok:
+            self.infeasible += 1
+            assert sim.failure is not None
+            self.causes[failure_cause(sim.failure)] += 1
+            return False
+        self.plans.append(plan)
+        self.costs.append(cost)
+        if self.first is not None:
+            return False
+        self.first = (time.perf_counter() - self.start, self.candidates, self.infeasible)
+        return True
+
+    def at_cap(self, cap: int | None) -> bool:
+        """Whether ``--max-candidates`` (None: no cap) has been reached."""
+        return cap is not None and self.candidates >= cap
+
+    def fill(self, result: SolveResult, options: SolveOptions) -> None:
+        """Put the plans and the candidate figures of SPEC §6 into ``result``."""
+        result.plans, result.costs = list(self.plans), list(self.costs)
+        result.time_first_s = self.first[0] if self.first else None
+        result.candidates_first = self.first[1] if self.first else self.candidates
+        result.infeasible_first = self.first[2] if self.first else self.infeasible
+        if options.plans != 1:
+            result.candidates_all, result.infeasible_all = self.candidates, self.infeasible
+            if result.status is Status.SOLVED:
+                result.time_all_s = time.perf_counter() - self.start
+        if self.causes:
+            result.extra["infeasible_by_cause"] = dict(sorted(self.causes.items()))
 
 
 def _r(x: float | None) -> float | None:

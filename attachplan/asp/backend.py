@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import threading
 import time
-from collections import Counter
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
@@ -38,24 +37,13 @@ from attachplan.asp.groups import Shortener, find_groups
 from attachplan.asp.propagator import CheckPropagator
 from attachplan.attachments import KnowledgeBase, State
 from attachplan.errors import UsageError
-from attachplan.semantics import Semantics, Simulation, failure_cause
-from attachplan.solving import Deadline, Level, Progress, SolveOptions, SolveResult, Status
+from attachplan.semantics import Semantics, Simulation
+from attachplan.solving import CandidateLog, Deadline, Level, Progress, SolveOptions, SolveResult, Status
 from attachplan.task import Task
 
 
 class _Interrupted(Exception):
     """The deadline passed (or, with a message, another limit was reached)."""
-
-
-@dataclass
-class _Counts:
-    candidates: int = 0
-    infeasible: int = 0
-    candidates_first: int | None = None
-    infeasible_first: int | None = None
-    time_first: float | None = None
-    causes: Counter[str] = field(default_factory=Counter)
-    """Infeasible candidates by cause (semantics.failure_cause)."""
 
 
 @dataclass(frozen=True)
@@ -194,10 +182,10 @@ class _Run:
         self.start = time.perf_counter()
         self.sem = Semantics(task)
         self.result = SolveResult(Status.UNSOLVABLE)
-        self.counts = _Counts()
+        self.log = CandidateLog(self.start)
+        self.plans = self.log.plans
+        """The feasible plans so far (the log's list)."""
         self.learned = _Learned()
-        self.plans: list[m.Plan] = []
-        self.costs: list[float] = []
         self.post = options.post_level
         self.restarts = 0
         self._new_pure: list[tuple[str, tuple[str, ...]]] = []
@@ -259,27 +247,19 @@ class _Run:
     def _report(self, h: int) -> None:
         distinct = sum(st.distinct for st in self.kb.stats.values())
         self.progress(
-            f"asp: horizon {h}: {self.counts.candidates} candidates, {self.counts.infeasible} infeasible, "
+            f"asp: horizon {h}: {self.log.candidates} candidates, {self.log.infeasible} infeasible, "
             f"{len(self.plans)} plans, {distinct} distinct checks"
         )
 
     def _finish(self, status: Status, horizon: int | None, message: str) -> SolveResult:
         r = self.result
-        r.status, r.plans, r.costs, r.horizon, r.message = status, self.plans, self.costs, horizon, message
-        c = self.counts
-        r.time_first_s = c.time_first
-        r.candidates_first = c.candidates_first if c.candidates_first is not None else c.candidates
-        r.infeasible_first = c.infeasible_first if c.infeasible_first is not None else c.infeasible
-        if self.options.plans != 1:
-            r.time_all_s = time.perf_counter() - self.start if status is Status.SOLVED else None
-            r.candidates_all, r.infeasible_all = c.candidates, c.infeasible
+        r.status, r.horizon, r.message = status, horizon, message
+        self.log.fill(r, self.options)
         if self.post is Level.REPL:
             r.learned_constraints = self.learned.count
             r.solver_restarts = self.restarts
         if self.propagator is not None:
             r.extra["propagator_clauses"] = self.propagator.clauses
-        if c.causes:
-            r.extra["infeasible_by_cause"] = dict(sorted(c.causes.items()))
         return r
 
     # ---------------------------------------------------------------- candidates
@@ -295,28 +275,18 @@ class _Run:
         return m.Plan(groups, parallel=self.options.parallel)
 
     def _consider(self, plan: m.Plan) -> Simulation:
-        """Simulate a candidate with the real checks; keep it if feasible."""
+        """Simulate a candidate with the real checks; the log keeps it if feasible."""
         sim = self.sem.simulate(plan, self.oracle)
-        c = self.counts
-        c.candidates += 1
-        if c.candidates % 1000 == 0:
-            self.progress(f"asp: {c.candidates} candidates so far, {c.infeasible} infeasible, {len(self.plans)} plans")
-        if sim.ok:
-            self.plans.append(plan)
-            self.costs.append(sim.cost if self.task.uses_costs else float(len(plan.actions)))
-            if c.time_first is None:
-                c.time_first = time.perf_counter() - self.start
-                c.candidates_first, c.infeasible_first = c.candidates, c.infeasible
-        else:
-            c.infeasible += 1
-            assert sim.failure is not None
-            c.causes[failure_cause(sim.failure)] += 1
-            if self.post is None:
-                # pre and int never yield an infeasible candidate; if one does, say so loudly
-                self.progress(f"asp: warning: infeasible candidate at a non-post level: {sim.failure}")
-        cap = self.options.max_candidates
-        if cap is not None and c.candidates >= cap:
-            raise _Interrupted(f"candidate limit of {cap} reached")
+        log = self.log
+        log.record(plan, sim, sim.cost if self.task.uses_costs else float(len(plan.actions)))
+        if log.candidates % 1000 == 0:
+            self.progress(f"asp: {log.candidates} candidates so far, {log.infeasible} infeasible, "
+                          f"{len(self.plans)} plans")
+        if not sim.ok and self.post is None:
+            # pre and int never yield an infeasible candidate; if one does, say so loudly
+            self.progress(f"asp: warning: infeasible candidate at a non-post level: {sim.failure}")
+        if log.at_cap(self.options.max_candidates):
+            raise _Interrupted(f"candidate limit of {self.options.max_candidates} reached")
         return sim
 
     def _full(self) -> bool:

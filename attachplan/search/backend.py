@@ -39,15 +39,14 @@ from __future__ import annotations
 import os
 import time
 import warnings
-from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
-from attachplan.semantics import Semantics, Simulation, failure_cause
-from attachplan.solving import Deadline, Level, Progress, SolveOptions, SolveResult, Status
+from attachplan.semantics import Semantics, Simulation
+from attachplan.solving import CandidateLog, Deadline, Level, Progress, SolveOptions, SolveResult, Status
 from attachplan.task import Task
 
 ENUMERATOR = "symk"
@@ -162,16 +161,8 @@ class _Run:
     deadline: Deadline
     semantics: Semantics = field(init=False)
     start: float = field(default_factory=time.perf_counter)
-    plans: list[m.Plan] = field(default_factory=list)
-    costs: list[float] = field(default_factory=list)
+    log: CandidateLog = field(init=False)
     seen: set[m.Plan] = field(default_factory=set)
-    candidates: int = 0
-    infeasible: int = 0
-    causes: Counter[str] = field(default_factory=Counter)
-    """Infeasible candidates by cause (semantics.failure_cause)."""
-    candidates_first: int | None = None
-    infeasible_first: int | None = None
-    time_first: float | None = None
     learned: int = 0
     restarts: int = 0
     solver_calls: int = 0
@@ -185,6 +176,12 @@ class _Run:
 
     def __post_init__(self) -> None:
         self.semantics = Semantics(self.task)
+        self.log = CandidateLog(self.start)
+
+    @property
+    def plans(self) -> list[m.Plan]:
+        """The feasible plans so far."""
+        return self.log.plans
 
     # -- helpers
     def oracle(self, name: str, args: tuple[str, ...], state: frozenset[m.GroundAtom]) -> bool:
@@ -226,27 +223,16 @@ class _Run:
         into K (a failing candidate is refuted by the next compiled problem
         exactly when it did).
         """
-        self.candidates += 1
         before = self._repl_known()
         sim = self.semantics.simulate(plan, self.oracle)
         self.taught = self._repl_known() > before
-        if sim.ok:
-            self.plans.append(plan)
-            self.costs.append(sim.cost)
-            if self.time_first is None:
-                self.time_first = time.perf_counter() - self.start
-                self.candidates_first, self.infeasible_first = self.candidates, self.infeasible
-                self.progress(f"search: first feasible plan (length {len(plan)}) after {self.candidates} candidate(s)")
-        else:
-            self.infeasible += 1
-            assert sim.failure is not None
-            self.causes[failure_cause(sim.failure)] += 1
-            if sim.failure.kind == "unknown-action":
-                raise _Stop(Status.ERROR, f"internal error: the engine's plan does not fit the task: "
-                                          f"{sim.failure.message}")
-        cap = self.options.max_candidates
-        if cap is not None and self.candidates >= cap:
-            raise _Stop(Status.LIMIT, f"candidate limit of {cap} reached")
+        if self.log.record(plan, sim, sim.cost):
+            self.progress(f"search: first feasible plan (length {len(plan)}) after {self.log.candidates} candidate(s)")
+        if sim.failure is not None and sim.failure.kind == "unknown-action":
+            raise _Stop(Status.ERROR, f"internal error: the engine's plan does not fit the task: "
+                                      f"{sim.failure.message}")
+        if self.log.at_cap(self.options.max_candidates):
+            raise _Stop(Status.LIMIT, f"candidate limit of {self.options.max_candidates} reached")
         return sim
 
     def _repl_known(self) -> int:
@@ -338,8 +324,8 @@ class _Run:
                                           f"{sim.failure.message if sim.failure else ''}")
             self.learned += 1
             self.restarts += 1
-            self.progress(f"repl: candidate {self.candidates} infeasible ({sim.failure.message if sim.failure else ''})"
-                          f"; replanning")
+            why = sim.failure.message if sim.failure else ""
+            self.progress(f"repl: candidate {self.log.candidates} infeasible ({why}); replanning")
             self.timeout()
 
     def enumerate(self) -> None:
@@ -381,7 +367,7 @@ class _Run:
                     self.horizon = hstar
                     return
                 what = f"of length {target}" if target is not None else f"of length <= {opts.max_horizon}"
-                raise _Stop(Status.UNSOLVABLE, f"no feasible plan {what} ({self.candidates} candidate(s) checked)")
+                raise _Stop(Status.UNSOLVABLE, f"no feasible plan {what} ({self.log.candidates} candidate(s) checked)")
             self.restarts += 1
             self.progress(f"repl: learned {self.learned} constraint(s); restarting {ENUMERATOR}")
 
@@ -475,19 +461,10 @@ class _Run:
             status = Status.UNSOLVABLE
         if self.horizon is None and self.plans:
             self.horizon = len(self.plans[0])
-        elapsed = time.perf_counter() - self.start
-        return SolveResult(
+        result = SolveResult(
             status=status,
-            plans=list(self.plans),
-            costs=list(self.costs),
             horizon=self.horizon,
-            time_first_s=self.time_first,
-            time_all_s=elapsed if status is Status.SOLVED and opts.plans != 1 else None,
             time_precompute_s=self.precompute_s,
-            candidates_first=self.candidates_first,
-            candidates_all=self.candidates if opts.plans != 1 else None,
-            infeasible_first=self.infeasible_first,
-            infeasible_all=self.infeasible if opts.plans != 1 else None,
             learned_constraints=self.learned if opts.post_level is Level.REPL else None,
             solver_restarts=self.restarts if opts.post_level is Level.REPL else None,
             message=message,
@@ -497,9 +474,10 @@ class _Run:
                 "solver_calls": self.solver_calls,
                 "solver_time_s": round(self.solver_time, 6),
                 **({"lazy": self.extra_lazy} if self.extra_lazy else {}),
-                **({"infeasible_by_cause": dict(sorted(self.causes.items()))} if self.causes else {}),
             },
         )
+        self.log.fill(result, opts)
+        return result
 
 
 def solve(task: Task, kb: KnowledgeBase, options: SolveOptions, progress: Progress, deadline: Deadline) -> SolveResult:
