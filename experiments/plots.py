@@ -24,7 +24,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from experiments.campaign.grid import METHOD_BY_SLUG  # noqa: E402
 from experiments.campaign.store import Record  # noqa: E402
-from experiments.tables import DOMAIN_TITLES, METHOD_ORDER, limited, run_time, stats_of  # noqa: E402
+from experiments.tables import DOMAIN_TITLES, METHOD_ORDER, finished, limited, run_time, stats_of  # noqa: E402
 
 MARKERS = "osD^v<>Ph*"
 DPI = 80
@@ -99,12 +99,12 @@ def cactus_plot(records: Sequence[Record], domain: str, out: Path) -> list[Path]
     panels = _panels(recs)
     if not panels:
         return []
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.4), squeeze=False, sharey=True)
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.4), squeeze=False, sharey=True,
+                             sharex=True)
     for ax, (backend, pm) in zip(axes[0], panels):
         for k, meth in enumerate(_methods(recs)):
             sel = [r for r in recs if r["backend"] == backend and r["plan_mode"] == pm and r["method"] == meth]
-            times = sorted(t for r in sel if r.get("outcome") in ("solved", "unsolvable")
-                           and (t := run_time(r)) is not None)
+            times = sorted(t for r in sel if finished(r) and (t := run_time(r)) is not None)
             if not times:
                 continue
             ax.step([max(t, 1e-3) for t in times], range(1, len(times) + 1), where="post",

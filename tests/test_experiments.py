@@ -148,6 +148,19 @@ def test_ladder_resume_continues_the_streak_from_history(tmp_path: Path, monkeyp
     assert sorted(order) == sorted(s.key for s in specs)
 
 
+def test_censoring_check_takes_the_easiest_censored_run_of_each_ladder(tmp_path: Path) -> None:
+    from experiments.check_censoring import first_censored_per_ladder, spec_of
+
+    specs = _ladder_specs(tmp_path, {"p1": 3, "p2": 9, "p3": 6, "p4": 12})
+    recs = [{**rec("filt", "asp", "first", s.instance, "censored" if s.instance != "p1" else "timeout"),
+             "domain": "dom", "problem_file": s.problem_file, "domain_file": "d.pddl", "modes": {"a": "filt"}}
+            for s in specs]
+    (chosen,) = first_censored_per_ladder(recs)
+    assert chosen["instance"] == "p3"  # H* 6: the easiest of the censored p2 (9), p3 (6), p4 (12)
+    spec = spec_of(chosen)
+    assert (spec.instance, spec.modes, spec.problem_file) == ("p3", (("a", "filt"),), specs[2].problem_file)
+
+
 def test_atomic_write_replaces_whole_file(tmp_path: Path) -> None:
     target = tmp_path / "a" / "t.txt"
     atomic_write_text(target, "one\n")

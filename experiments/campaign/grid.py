@@ -190,7 +190,7 @@ PROFILES: dict[str, Profile] = {
         censor_after=2,
         description="every instance, every method, both backends, every peer; 60 s and 8 GB per run; a ladder "
                     "(domain, method, backend, plan mode, in order of H*) stops after 2 consecutive limits and "
-                    "its harder runs are recorded as censored (~1-1.5 h on 2 cores; --timeout 7200 "
+                    "its harder runs are recorded as censored (65 min on 2 cores; --timeout 7200 "
                     "--censor-after 0: the paper's 2 h limit, every run run)",
     ),
     "smoke": Profile(
