@@ -186,6 +186,9 @@ def _solve_options(args: argparse.Namespace, task: Any) -> Any:
     modes = parse_modes(args.mode, task)
     if args.parallel and args.backend != "asp":
         raise UsageError("--parallel is only available with --backend asp")
+    if args.optimal and args.backend == "asp" and task.uses_costs:
+        raise UsageError("--optimal is only available with --backend search on a task with action costs: the asp "
+                         "backend's plans are shortest in length, but it does not minimise their cost")
     if args.horizon is not None and args.horizon > args.max_horizon:
         raise UsageError(f"--horizon {args.horizon} exceeds --max-horizon {args.max_horizon}")
     return SolveOptions(
@@ -611,7 +614,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument(
         "--optimal", action="store_true",
         help="search backend: use an optimal engine, so the first plan is a shortest/cheapest one "
-        "(default: satisficing)",
+        "(default: satisficing). The asp backend's plans are always shortest; it refuses --optimal on a "
+        "task with action costs, whose cost it does not minimise",
     )
     s.add_argument("-q", "--quiet", action="store_true", help="no progress messages on stderr (default: shown)")
     s.set_defaults(func=cmd_solve)

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from conftest import HOP, ROOT, RunCli, write
+from conftest import DATA, HOP, ROOT, RunCli, write
 
 from attachplan import cli, solving
 from attachplan import model as m
@@ -405,6 +405,10 @@ def test_solve_usage_errors(bypass: tuple[Path, Path], run_cli: RunCli) -> None:
     assert result.code == 2 and "no check 'nosuch'" in result.err
     result = run_cli("solve", *bypass, "--backend", "search", "--parallel")
     assert result.code == 2 and "--parallel is only available with --backend asp" in result.err
+    feat = (DATA / "asp_feat" / "domain.pddl", DATA / "asp_feat" / "p01.pddl")  # has action costs
+    result = run_cli("solve", *feat, "--optimal")
+    assert result.code == 2 and "does not minimise their cost" in result.err and not result.out
+    assert run_cli("solve", *bypass, "--optimal").code == 0  # unit costs: asp's shortest plans are optimal
     assert run_cli("solve", *bypass, "--plans", "0").code == 2
     assert run_cli("solve", *bypass, "--timeout", "-1").code == 2
 
