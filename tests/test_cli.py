@@ -9,6 +9,7 @@ end to end on the hop tasks.
 from __future__ import annotations
 
 import argparse
+import importlib.resources
 import importlib.util
 import json
 import subprocess
@@ -213,21 +214,21 @@ def test_compiled_manipulation_solved_by_fast_downward(instance: str, tmp_path: 
     domain, problem = here / "domain.pddl", here / f"{instance}.pddl"
     if not problem.is_file():
         pytest.skip("no manipulation instances in this checkout")
-    up = pytest.importorskip("unified_planning.shortcuts")
-    from unified_planning.io import PDDLReader
+    fd = pytest.importorskip("up_fast_downward")
+    driver = Path(str(importlib.resources.files(fd).joinpath("downward", "fast-downward.py")))
+    if not driver.is_file():
+        pytest.skip(f"up_fast_downward has no planner driver at {driver}")
 
     out = tmp_path / "compiled"
     compiled = run_cli("compile", domain, problem, "--to", "pddl", "--out", out)
     assert compiled.code == 0, compiled.err
-    up.get_environment().credits_stream = None
-    up_problem = PDDLReader().parse_problem(str(out / "domain.pddl"), str(out / "problem.pddl"))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        with up.OneshotPlanner(name="fast-downward") as planner:
-            result = planner.solve(up_problem)
-    assert result.plan is not None
-    lines = [f"({a.action.name} {' '.join(str(p) for p in a.actual_parameters)})" for a in result.plan.actions]
-    plan = write(tmp_path / "fd.plan", "\n".join(lines) + "\n")
+    # Fast Downward's own driver on the files: unified-planning's PDDL reader needs many minutes
+    # and gigabytes for the ~24 000 precomputed facts of the compiled problem
+    plan = tmp_path / "fd.plan"
+    proc = subprocess.run([sys.executable, str(driver), "--plan-file", str(plan), "--alias", "lama-first",
+                           str(out / "domain.pddl"), str(out / "problem.pddl")],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert proc.returncode == 0 and plan.is_file(), proc.stdout[-2000:]
     validated = run_cli("validate", domain, problem, plan)
     assert validated.code == 0, validated.out
 
