@@ -29,7 +29,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from experiments.campaign.grid import RunSpec  # noqa: E402
-from experiments.campaign.runner import Limits, execute, instance_rank  # noqa: E402
+from experiments.campaign.runner import Limits, execute, instance_rank, ladder_key  # noqa: E402
 from experiments.campaign.store import Record, Store, atomic_write_text  # noqa: E402
 from experiments.tables import finished as finished_run  # noqa: E402
 
@@ -49,7 +49,7 @@ def first_censored_per_ladder(records: list[Record]) -> list[Record]:
     for rec in records:
         if rec.get("outcome") != "censored":
             continue
-        key = (rec["domain"], rec["method"], rec["backend"], rec["plan_mode"])
+        key = ladder_key(rec)
         if key not in best or instance_rank(rec["problem_file"]) < instance_rank(best[key]["problem_file"]):
             best[key] = rec
     return [best[k] for k in sorted(best)]

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import csv
 import io
-import re
 import statistics
 from collections import defaultdict
 from collections.abc import Iterable, Mapping, Sequence
@@ -38,6 +37,7 @@ from typing import Any
 
 from experiments.campaign.grid import METHOD_BY_SLUG, METHODS
 from experiments.campaign.store import Record, atomic_write_text
+from experiments.instances import header_counts
 
 LIMIT_OUTCOMES = ("timeout", "memout", "censored")
 """Runs stopped by a limit; ``censored`` runs were not started because their ladder
@@ -398,14 +398,9 @@ def plan_count_disagreements(records: Iterable[Record]) -> list[str]:
 
 
 def generator_count(problem_file: str) -> int | None:
-    """The number of shortest plans a generated instance's header comment states (``N shortest plans``)."""
-    try:
-        with open(problem_file, encoding="utf-8") as fh:
-            head = fh.readline()
-    except OSError:
-        return None
-    found = re.search(r"(\d+) shortest plans?", head) if head.lstrip().startswith(";") else None
-    return int(found.group(1)) if found else None
+    """The number of shortest plans a generated instance's header comment states."""
+    counts = header_counts(problem_file)
+    return counts[1] if counts else None
 
 
 def consistency_markdown(records: Sequence[Record]) -> str:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -102,6 +101,8 @@ def header_counts(problem: Path) -> tuple[int, int]:
     The generators prove both by an exact search over the real geometry,
     independently of the backends, so tests use them as an oracle.
     """
-    found = re.search(r"shortest plan (\d+) steps, (\d+) shortest plans", problem.read_text().splitlines()[0])
-    assert found, problem
-    return int(found.group(1)), int(found.group(2))
+    from experiments.instances import header_counts as read_header
+
+    counts = read_header(problem)
+    assert counts, problem
+    return counts

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import resource
 import signal
 import sys
@@ -34,6 +33,7 @@ from typing import IO, Any
 
 from experiments.campaign.grid import ROOT, RunSpec
 from experiments.campaign.store import Record, Store
+from experiments.instances import header_counts
 
 CLI_BOOT = "import sys; from attachplan.cli import main; sys.exit(main())"
 """What the ``attachplan`` console script does; run with this interpreter."""
@@ -191,24 +191,26 @@ def execute(spec: RunSpec, limits: Limits, scratch: Path, commit: str = "") -> R
         own_rss = stats.get("peak_rss_mb") if stats else None
         peak = max([x for x in (max_rss, own_rss) if isinstance(x, (int, float))], default=None)
         outcome = classify(exit_code, killed, stats, stderr, wall, limits)
-        return {
-            "key": spec.key,
-            **{k: v for k, v in asdict(spec).items() if k != "modes"},
-            "modes": dict(spec.modes),
-            "kind": "peer" if spec.peer else "attachplan",
-            "command": cmd,
-            "exit_code": exit_code,
-            "killed": killed,
-            "outcome": outcome,
-            "wall_s": round(wall, 3),
-            "peak_mb": peak,
-            "stats": stats,
-            "stderr_tail": stderr if outcome not in ("solved", "unsolvable") else stderr[-300:],
-            "limits": asdict(limits),
-            "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-            "commit": commit,
-            "problem_sha256": _sha256(spec.problem_file),
-        }
+        return make_record(
+            spec, limits, commit, command=cmd, exit_code=exit_code, killed=killed, outcome=outcome,
+            wall_s=round(wall, 3), peak_mb=peak, stats=stats,
+            stderr_tail=stderr if outcome not in ("solved", "unsolvable") else stderr[-300:],
+        )
+
+
+def make_record(spec: RunSpec, limits: Limits, commit: str, **result: Any) -> Record:
+    """A run's record: the spec, the limits, when and on what checkout, and ``result`` (outcome, times...)."""
+    return {
+        "key": spec.key,
+        **{k: v for k, v in asdict(spec).items() if k != "modes"},
+        "modes": dict(spec.modes),
+        "kind": "peer" if spec.peer else "attachplan",
+        **result,
+        "limits": asdict(limits),
+        "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "commit": commit,
+        "problem_sha256": _sha256(spec.problem_file),
+    }
 
 
 def _spawn(cmd: Sequence[str], out: IO[bytes], err: IO[bytes], limits: Limits, cwd: Path) -> int:
@@ -279,19 +281,13 @@ class ProgressBar:
             if self.tty:
                 self._draw(spec.key)
 
-    def finished(self, record: Record) -> None:
+    def finished(self, record: Record, *, started: bool = True) -> None:
+        """A run ended (``started`` False: recorded without being run, e.g. censored)."""
         with self.lock:
-            self.running -= 1
+            self.running -= started
             self.done += 1
             self.outcomes[record["outcome"]] += 1
             self._draw(f"{record['key']}: {record['outcome']} {record['wall_s']:.1f}s")
-
-    def finished_censored(self, record: Record) -> None:
-        """A run recorded without being started (its ladder was censored)."""
-        with self.lock:
-            self.done += 1
-            self.outcomes[record["outcome"]] += 1
-            self._draw(f"{record['key']}: censored")
 
     def line(self, last: str) -> str:
         width = 30
@@ -391,28 +387,20 @@ def _run_flat(runs: Sequence[RunSpec], one: Callable[[RunSpec], Record | None], 
 
 # ---------------------------------------------------------------- ladders: censoring after a streak of limits
 
-LADDER_LIMIT_OUTCOMES = ("timeout", "memout")
-"""Outcomes that extend a ladder's streak (as does an all-plans run cut by the limit); any other ends it."""
-
-_HSTAR = re.compile(r"shortest plan (\d+) steps")
-
-
 def instance_rank(problem_file: str) -> tuple[float, str]:
     """Difficulty order of an instance: the generator's H* (header comment), then the file name.
 
     An instance without the header sorts after every instance with one.
     """
-    try:
-        with open(problem_file, encoding="utf-8") as fh:
-            head = fh.readline()
-    except OSError:
-        head = ""
-    m = _HSTAR.search(head)
-    return (float(m.group(1)) if m else float("inf"), Path(problem_file).stem)
+    counts = header_counts(problem_file)
+    return (float(counts[0]) if counts else float("inf"), Path(problem_file).stem)
 
 
-def ladder_key(spec: RunSpec) -> tuple[str, str, str, str]:
-    return (spec.domain, spec.method, spec.backend, spec.plan_mode)
+def ladder_key(run: RunSpec | Record) -> tuple[str, str, str, str]:
+    """The ladder of a run or of its record: (domain, method, backend, plan mode)."""
+    if isinstance(run, RunSpec):
+        return (run.domain, run.method, run.backend, run.plan_mode)
+    return (str(run.get("domain")), str(run.get("method")), str(run.get("backend")), str(run.get("plan_mode")))
 
 
 @dataclass
@@ -440,11 +428,14 @@ class _Ladder:
         return None
 
     def note(self, rec: Record) -> None:
-        from experiments.tables import partial_all
+        """A limit (timeout, memout, an all-plans run cut by the limit) extends the streak; a finish ends it."""
+        from experiments.tables import limited  # tables imports the campaign package, which imports us
 
-        if rec.get("outcome") in LADDER_LIMIT_OUTCOMES or partial_all(rec):
+        if rec.get("outcome") == "censored":
+            return
+        if limited(rec):
             self.streak.append(str(rec["key"]))
-        elif rec.get("outcome") != "censored":
+        else:
             self.streak = []
 
     def next_rank(self) -> tuple[float, str]:
@@ -453,25 +444,8 @@ class _Ladder:
 
 def censored_record(spec: RunSpec, limits: Limits, by: Sequence[str], commit: str) -> Record:
     """The record of a run not started because its ladder hit ``len(by)`` limits in a row."""
-    return {
-        "key": spec.key,
-        **{k: v for k, v in asdict(spec).items() if k != "modes"},
-        "modes": dict(spec.modes),
-        "kind": "peer" if spec.peer else "attachplan",
-        "command": [],
-        "exit_code": None,
-        "killed": False,
-        "outcome": "censored",
-        "censored_by": list(by),
-        "wall_s": 0.0,
-        "peak_mb": None,
-        "stats": None,
-        "stderr_tail": "",
-        "limits": asdict(limits),
-        "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-        "commit": commit,
-        "problem_sha256": _sha256(spec.problem_file),
-    }
+    return make_record(spec, limits, commit, command=[], exit_code=None, killed=False, outcome="censored",
+                       censored_by=list(by), wall_s=0.0, peak_mb=None, stats=None, stderr_tail="")
 
 
 def build_ladders(runs: Sequence[RunSpec], history: Sequence[Record]) -> list[_Ladder]:
@@ -481,7 +455,7 @@ def build_ladders(runs: Sequence[RunSpec], history: Sequence[Record]) -> list[_L
         grouped.setdefault(ladder_key(spec), []).append((instance_rank(spec.problem_file), spec, None))
     pending_keys = {spec.key for spec in runs}
     for rec in history:
-        key = (str(rec.get("domain")), str(rec.get("method")), str(rec.get("backend")), str(rec.get("plan_mode")))
+        key = ladder_key(rec)
         if key in grouped and rec.get("key") not in pending_keys:
             grouped[key].append((instance_rank(str(rec.get("problem_file", ""))), None, rec))
     return [_Ladder(steps) for steps in grouped.values()]
@@ -525,7 +499,7 @@ def _run_ladders(runs: Sequence[RunSpec], history: Sequence[Record], one: Callab
             rec = censored_record(spec, limits, by, commit)
             store.save(rec)
             records.append(rec)
-            bar.finished_censored(rec)
+            bar.finished(rec, started=False)
 
     def worker() -> None:
         while True:
