@@ -102,16 +102,42 @@ class World:
         return (function, *args) in self._task.values
 
 
+class UndeclaredRead(Exception):
+    """A check asked its :class:`State` for a predicate outside its ``:reads``."""
+
+    def __init__(self, predicate: str, reads: frozenset[str]):
+        super().__init__(predicate)
+        self.predicate = predicate
+        self.reads = reads
+
+
 @dataclass(frozen=True)
 class State:
-    """The true atoms of a check's ``:reads`` predicates in one state."""
+    """The true atoms of a check's ``:reads`` predicates in one state.
+
+    ``reads`` is the set of predicates the state may be asked about (``None``:
+    every fluent, as the render hook gets it).  Asking for another predicate
+    raises :class:`UndeclaredRead`, which stops the run (exit 3): a check that
+    reads an undeclared predicate would otherwise see an empty set and answer
+    wrongly without a word.  ``reads`` takes no part in equality or hashing,
+    so states are keys of K by their atoms alone.
+    """
 
     atoms_: frozenset[m.GroundAtom]
+    reads: frozenset[str] | None = field(default=None, compare=False)
+
+    def _allow(self, predicate: str) -> None:
+        if self.reads is not None and predicate not in self.reads:
+            raise UndeclaredRead(predicate, self.reads)
 
     def atoms(self, predicate: str) -> frozenset[tuple[str, ...]]:
+        """Argument tuples of the true atoms of ``predicate``."""
+        self._allow(predicate)
         return frozenset(a[1:] for a in self.atoms_ if a[0] == predicate)
 
     def __contains__(self, atom: object) -> bool:
+        if isinstance(atom, tuple) and atom and isinstance(atom[0], str):
+            self._allow(atom[0])
         return atom in self.atoms_
 
     def __iter__(self) -> Iterator[m.GroundAtom]:
@@ -123,7 +149,7 @@ class State:
     @staticmethod
     def restrict(atoms: Iterable[m.GroundAtom], reads: Iterable[str]) -> State:
         keep = frozenset(reads)
-        return State(frozenset(a for a in atoms if a[0] in keep))
+        return State(frozenset(a for a in atoms if a[0] in keep), keep)
 
 
 # ---------------------------------------------------------------- binding
@@ -335,6 +361,13 @@ class KnowledgeBase:
                 value = fn.func(self.world, *args, state=key[2])
             else:
                 value = fn.func(self.world, *args)
+        except UndeclaredRead as exc:
+            declared = " ".join(sorted(exc.reads)) or "nothing"
+            raise AttachmentFailure(
+                f"check '{name}' read predicate '{exc.predicate}', which is not in its :reads ({declared}); "
+                f"add it to the declaration: :reads ({' '.join(sorted(exc.reads | {exc.predicate}))})",
+                self._span(name),
+            ) from None
         except Exception as exc:  # noqa: BLE001 - user code
             raise AttachmentFailure(f"check {_fmt(key)} raised {type(exc).__name__}: {exc}", self._span(name)) from None
         finally:

@@ -3,8 +3,9 @@
 :func:`render_plan` simulates the plan with the real checks (so a picture
 never shows an infeasible plan as if it were fine: it raises instead), and
 hands the state history to the domain's drawing function: a check module may
-define a module-level ``render(world, states, plan, out)``; it is looked up in
-the module of the domain's first check.  :func:`draw_frames` and
+define a module-level ``render(world, states, plan, out)`` (``states``: one
+:class:`~attachplan.attachments.State` per state S0 ... Sn, every fluent
+readable); it is looked up in the module of the domain's first check.  :func:`draw_frames` and
 :func:`step_label` are helpers for such functions (matplotlib, Agg backend):
 ``.gif`` output gives one frame per state, anything else one image with a
 panel per state.
@@ -18,12 +19,13 @@ from pathlib import Path
 from typing import Any
 
 from attachplan import model as m
-from attachplan.attachments import CheckFunction, KnowledgeBase, World
+from attachplan.attachments import CheckFunction, KnowledgeBase, State, World
 from attachplan.errors import Span, UsageError
 from attachplan.semantics import Semantics
 from attachplan.task import Task
 
-RenderFunction = Callable[[World, list[frozenset[m.GroundAtom]], m.Plan, Path], None]
+RenderFunction = Callable[[World, list[State], m.Plan, Path], None]
+"""``render(world, states, plan, out)``: the hook a check module may define (docs/api.md)."""
 
 
 def find_renderer(task: Task, functions: Mapping[str, CheckFunction]) -> RenderFunction:
@@ -55,7 +57,8 @@ def render_plan(task: Task, plan: m.Plan, functions: Mapping[str, CheckFunction]
 
     The plan is simulated with the real checks first; an infeasible plan is a
     UsageError naming the first failure.  The drawing gets the full states
-    S0 ... Sn (frozensets of fluent atoms) and the plan.
+    S0 ... Sn as :class:`~attachplan.attachments.State` objects (the same
+    type checks get, with every fluent predicate readable) and the plan.
     """
     out = Path(out)
     if out.suffix.lower() not in {".png", ".gif", ".pdf", ".svg"}:
@@ -65,7 +68,7 @@ def render_plan(task: Task, plan: m.Plan, functions: Mapping[str, CheckFunction]
     sim = Semantics(task).simulate(plan, lambda n, a, s: kb.holds(n, a, s))
     if sim.failure is not None:
         raise UsageError(f"render: the plan is not feasible: {sim.failure.message}", _span(task))
-    render(kb.world, list(sim.states), plan, out)
+    render(kb.world, [State(frozenset(s)) for s in sim.states], plan, out)
 
 
 def step_label(plan: Any, i: int) -> str:

@@ -118,17 +118,15 @@ def leg_direction(world: World, leg: str) -> Point2:
     return (world.value("sx", leg), world.value("sy", leg))
 
 
-def grounded_feet(state: State | frozenset[tuple[str, ...]]) -> dict[str, str]:
+def grounded_feet(state: State) -> dict[str, str]:
     """leg -> cell for every leg that is on the ground in ``state``."""
-    atoms = state.atoms_ if isinstance(state, State) else state
-    on_ground = {a[1] for a in atoms if a[0] == "on-ground"}
-    return {a[1]: a[2] for a in atoms if a[0] == "leg-at" and a[1] in on_ground}
+    on_ground = {leg for (leg,) in state.atoms("on-ground")}
+    return {leg: cell for (leg, cell) in state.atoms("leg-at") if leg in on_ground}
 
 
-def cm_cell(state: State | frozenset[tuple[str, ...]]) -> str | None:
+def cm_cell(state: State) -> str | None:
     """The cell under the CM, or None if there is not exactly one."""
-    atoms = state.atoms_ if isinstance(state, State) else state
-    cells = [a[1] for a in atoms if a[0] == "cm-at"]
+    cells = [c for (c,) in state.atoms("cm-at")]
     return cells[0] if len(cells) == 1 else None
 
 
@@ -169,7 +167,7 @@ def balanced(world: World, *, state: State) -> bool:
 # ---------------------------------------------------------------- pictures
 
 
-def render(world: World, states: list[frozenset[tuple[str, ...]]], plan: Any, out: Path) -> None:
+def render(world: World, states: list[State], plan: Any, out: Path) -> None:
     """Draw the plan: grid, obstacles, feet, support polygon and CM per state.
 
     ``.gif`` gives one frame per state; anything else a multi-panel image.
@@ -190,7 +188,7 @@ def render(world: World, states: list[frozenset[tuple[str, ...]]], plan: Any, ou
     legs = world.objects("leg")
     colours = dict(zip(legs, ["tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink"]))
 
-    def draw(ax: Any, state: frozenset[tuple[str, ...]], title: str) -> None:
+    def draw(ax: Any, state: State, title: str) -> None:
         ax.set_xlim(min(xs) - 0.5, max(xs) + 0.5)
         ax.set_ylim(min(ys) - 0.5, max(ys) + 0.5)
         ax.set_aspect("equal")

@@ -34,7 +34,7 @@ from typing import Any
 import fcl
 import numpy as np
 
-from attachplan import World, check
+from attachplan import State, World, check
 
 Vec3 = tuple[float, float, float]
 Segment = tuple[np.ndarray, np.ndarray, float]
@@ -378,7 +378,7 @@ def _arm_polyline(world: World, arm_index: int, cell: str) -> list[np.ndarray] |
     return value
 
 
-def render(world: World, states: list[frozenset[tuple[str, ...]]], plan: Any, out: Path) -> None:
+def render(world: World, states: list[State], plan: Any, out: Path) -> None:
     """Top view per state: obstacles (darker = taller; hatched if taller than
     the rod's underside), resting rods, the carried rod and both arms."""
     import matplotlib
@@ -397,7 +397,7 @@ def render(world: World, states: list[frozenset[tuple[str, ...]]], plan: Any, ou
     labels = ["initial state"] + [step_label(plan, i) for i in range(len(states) - 1)]
     goals = _goal_rods(world)
 
-    def draw(ax: Any, state: frozenset[tuple[str, ...]], title: str) -> None:
+    def draw(ax: Any, state: State, title: str) -> None:
         ax.set_xlim(-2.0, 12.0)
         ax.set_ylim(-1.0, 11.0)
         ax.set_aspect("equal")
@@ -416,15 +416,14 @@ def render(world: World, states: list[frozenset[tuple[str, ...]]], plan: Any, ou
             (ax_, ay), (bx, by) = cell_xy(world, a), cell_xy(world, b)
             ax.plot([ax_, bx], [ay, by], color=rod_colour.get(rod, "k"), linewidth=6, alpha=0.2)
         ends: dict[str, list[str]] = {}
-        for atom in state:
-            if atom[0] == "rod-end":
-                ends.setdefault(atom[1], []).append(atom[2])
+        for rod, cell in state.atoms("rod-end"):
+            ends.setdefault(rod, []).append(cell)
         for rod, cs in ends.items():
             pts = [cell_xy(world, c) for c in sorted(cs)]
             ax.plot([p[0] for p in pts], [p[1] for p in pts], color=rod_colour.get(rod, "k"), linewidth=3)
-        e1 = [a[1] for a in state if a[0] == "end1"]
-        e2 = [a[1] for a in state if a[0] == "end2"]
-        held = [a[1] for a in state if a[0] == "holding"]
+        e1 = [c for (c,) in state.atoms("end1")]
+        e2 = [c for (c,) in state.atoms("end2")]
+        held = [r for (r,) in state.atoms("holding")]
         for i, cell_list in enumerate((e1, e2)):
             bx, by, _ = ARMS[i].base
             ax.plot(bx, by, "s", color="0.2", markersize=6)

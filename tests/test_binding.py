@@ -192,3 +192,44 @@ def test_numpy_bool_is_a_bool(tmp_path: Path, run_cli: RunCli) -> None:
     domain = _domain(tmp_path, name)
     plan = write(tmp_path / "plan", "(go c1 c2)\n(go c2 c3)\n")
     assert run_cli("validate", domain, tmp_path / "problem.pddl", plan).code == 0
+
+
+STATEFUL_DOMAIN = """\
+(define (domain s)
+  (:requirements :typing :attachments)
+  (:types cell)
+  (:predicates (at ?c - cell) (visited ?c - cell) (next ?a ?b - cell))
+  (:attachments (:check (fine) :reads (at) :python "%(module)s:fine"))
+  (:constraints (always (fine)))
+  (:action go
+    :parameters (?a ?b - cell)
+    :precondition (and (at ?a) (next ?a ?b))
+    :effect (and (not (at ?a)) (at ?b) (visited ?b))))
+"""
+
+STATEFUL = """\
+from attachplan import check
+
+
+@check
+def fine(world, *, state):
+    return %(body)s
+"""
+
+
+@pytest.mark.parametrize(
+    "body", ['len(state.atoms("visited")) < 5', '("visited", "c2") not in state'], ids=["atoms", "contains"]
+)
+@pytest.mark.parametrize("command", ["solve", "validate"])
+def test_undeclared_read_exit_3(tmp_path: Path, run_cli: RunCli, body: str, command: str) -> None:
+    """A check that asks its state for a predicate outside :reads stops the run, naming check, predicate and fix."""
+    name = _module()
+    write(tmp_path / f"{name}.py", STATEFUL % {"body": body})
+    domain = write(tmp_path / "domain.pddl", STATEFUL_DOMAIN % {"module": name})
+    problem = write(tmp_path / "problem.pddl", PROBLEM)
+    args = [domain, problem] + ([write(tmp_path / "plan", "(go c1 c2)\n(go c2 c3)\n")] if command == "validate" else [])
+    result = run_cli(command, *args)
+    assert result.code == 3, result.err
+    assert "check 'fine' read predicate 'visited', which is not in its :reads (at); " in result.err
+    assert "add it to the declaration: :reads (at visited)" in result.err
+    assert "Traceback" not in result.err

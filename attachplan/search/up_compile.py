@@ -359,7 +359,7 @@ class _Compiler:
             args = tuple(back[v.name] for v in values[:n])
             if decl.reads is None:
                 return bool(func(world, *args))
-            state = State(frozenset(a for a, v in zip(reads, values[n:]) if v))
+            state = State(frozenset(a for a, v in zip(reads, values[n:]) if v), frozenset(decl.reads))
             return bool(func(world, *args, state=state))
 
         f = InterpretedFunction(self.names.fresh("fluent", f"if-{name}"), self.BoolType(), signature, evaluate,
