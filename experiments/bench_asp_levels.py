@@ -10,7 +10,7 @@ Levels: ``pre`` puts pure checks at pre and state-dependent ones at int (the
 paper's PRE/INT where pre alone is impossible); ``int``, ``filt``, ``repl``
 put every check at that level; ``repl-restart`` is ``repl --restart``.
 
-    /work/venv/bin/python experiments/bench_asp_levels.py [--repeats 3] [--timeout 120] [--quick]
+    python -m experiments.bench_asp_levels [--repeats 3] [--timeout 120] [--quick]
 """
 
 from __future__ import annotations
@@ -25,8 +25,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from experiments.instances import ipc_dir
+
 ROOT = Path(__file__).resolve().parent.parent
-IPC = Path("/work/shared/ipc")
+IPC = ipc_dir()
 
 LEVELS = ("pre", "int", "filt", "repl", "repl-restart")
 

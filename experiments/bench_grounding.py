@@ -1,6 +1,6 @@
 """Time grounding (:func:`attachplan.grounding.ground`) on the largest IPC problem of each domain.
 
-Usage: ``python experiments/bench_grounding.py [IPC_DIR] [--all] [--search [--timeout S]]``.
+Usage: ``python -m experiments.bench_grounding [IPC_DIR] [--all] [--search [--timeout S]]``.
 Prints, per domain, the problem (the largest file, or every problem with
 ``--all``), the time to parse and check the task, the time to ground it
 (relaxed program through gringo, then instantiation into NNF operators), and
@@ -19,6 +19,7 @@ from attachplan.attachments import KnowledgeBase
 from attachplan.checker import load_task
 from attachplan.grounding import ground
 from attachplan.solving import Deadline
+from experiments.instances import ipc_dir
 
 
 def problems(ipc: Path, every: bool) -> list[tuple[Path, Path]]:
@@ -34,7 +35,8 @@ def problems(ipc: Path, every: bool) -> list[tuple[Path, Path]]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("ipc", nargs="?", default="/work/shared/ipc", type=Path)
+    parser.add_argument("ipc", nargs="?", default=ipc_dir(), type=Path,
+                        help="IPC set (default: $ATTACHPLAN_IPC, else tests/data/ipc)")
     parser.add_argument("--all", action="store_true", help="every problem, not only the largest per domain")
     parser.add_argument("--search", action="store_true", help="also time the lazy search on every p01")
     parser.add_argument("--timeout", type=float, default=60.0, help="search time limit per problem (s)")

@@ -1,5 +1,6 @@
-"""What both instance generators share: writing a found plan and re-validating it,
-and reading back the header comment they write.
+"""What the generators and benchmarks share: writing a found plan and
+re-validating it, reading back the header comment the generators write, and
+where the IPC benchmark set is.
 
 Both go through attachplan's own plan formatter and validator, so a generated
 ``pNN.plan`` is exactly what ``attachplan solve`` would print and what
@@ -8,6 +9,7 @@ Both go through attachplan's own plan formatter and validator, so a generated
 
 from __future__ import annotations
 
+import os
 import re
 from collections.abc import Sequence
 from pathlib import Path
@@ -17,6 +19,8 @@ from attachplan.attachments import bind_checks
 from attachplan.model import Plan, PlanStep
 from attachplan.plans import format_plan
 from attachplan.validate import validate_plan
+
+ROOT = Path(__file__).resolve().parent.parent
 
 Step = Sequence[str]
 """A ground action as ``(name, arg, ...)``."""
@@ -54,3 +58,9 @@ def header_counts(problem_file: str | Path) -> tuple[int, int] | None:
         return None
     found = _HEADER.search(head) if head.lstrip().startswith(";") else None
     return (int(found.group(1)), int(found.group(2))) if found else None
+
+
+def ipc_dir() -> Path:
+    """The IPC set benchmarks run on: ``$ATTACHPLAN_IPC`` (its first directory), else the vendored test set."""
+    env = [d for d in os.environ.get("ATTACHPLAN_IPC", "").split(os.pathsep) if d]
+    return Path(env[0]) if env else ROOT / "tests" / "data" / "ipc"

@@ -17,17 +17,41 @@ HOP = DATA / "hop"
 PDDL = ROOT / "pddl"
 
 
-def _ipc_dir() -> Path:
-    """The IPC test set: $ATTACHPLAN_IPC, else ../shared/ipc beside the checkout, else /work/shared/ipc."""
-    env = os.environ.get("ATTACHPLAN_IPC")
-    if env:
-        return Path(env)
-    beside = ROOT.parent / "shared" / "ipc"
-    return beside if beside.is_dir() else Path("/work/shared/ipc")
+IPC = DATA / "ipc"
+"""The vendored IPC test set: 25 domains, their first 3 problems (tests/data/ipc/README.md)."""
 
 
-IPC = _ipc_dir()
-IPC_DOMAINS = sorted(p.name for p in IPC.iterdir() if (p / "domain.pddl").is_file()) if IPC.is_dir() else []
+def _ipc_domains() -> dict[str, Path]:
+    """Every IPC domain the tests cover: name -> directory.
+
+    The vendored set always; with ``$ATTACHPLAN_IPC`` (os.pathsep-separated
+    directories of ``DOMAIN/domain.pddl`` folders) also those, named
+    ``extra/DOMAIN``.
+    """
+    out = {p.name: p for p in sorted(IPC.iterdir()) if (p / "domain.pddl").is_file()}
+    for root in os.environ.get("ATTACHPLAN_IPC", "").split(os.pathsep):
+        if root:
+            extra = Path(root)
+            if not extra.is_dir():
+                raise pytest.UsageError(f"$ATTACHPLAN_IPC: {extra} is not a directory")
+            out.update({f"extra/{p.name}": p for p in sorted(extra.iterdir()) if (p / "domain.pddl").is_file()})
+    return out
+
+
+IPC_DIRS = _ipc_domains()
+IPC_DOMAINS = sorted(IPC_DIRS)
+
+
+def ipc_files(domain: str, problem: str = "p01") -> tuple[Path, Path]:
+    """(domain file, problem file) of an IPC domain's problem."""
+    d = IPC_DIRS[domain]
+    return d / "domain.pddl", d / f"{problem}.pddl"
+
+
+def ipc_name(domain: str) -> str:
+    """The domain's own name (without the ``extra/`` prefix), for per-domain expectations."""
+    return domain.removeprefix("extra/")
+
 
 UP_UNREADABLE = frozenset(
     {"floortile-opt11-strips", "logistics00", "tidybot-opt11-strips", "tyreworld", "storage"}
@@ -39,16 +63,16 @@ def ipc_problems(first_only: bool = False) -> list[tuple[str, str]]:
     """(domain, problem stem) of every IPC problem (only p01 with ``first_only``)."""
     out = []
     for d in IPC_DOMAINS:
-        for p in sorted((IPC / d).glob("p*.pddl")):
+        for p in sorted(IPC_DIRS[d].glob("p*.pddl")):
             if not first_only or p.stem == "p01":
                 out.append((d, p.stem))
     return out
 
 
 def pddl_files() -> list[Path]:
-    """Every PDDL file the round trip covers: IPC, tests/data and our pddl/ domains."""
-    files = sorted(IPC.glob("*/*.pddl")) if IPC.is_dir() else []
-    files += sorted(DATA.rglob("*.pddl"))
+    """Every PDDL file the round trip covers: IPC (vendored and extra), tests/data and our pddl/ domains."""
+    files = sorted({p for d in IPC_DIRS.values() for p in d.glob("*.pddl")})
+    files += sorted(p for p in DATA.rglob("*.pddl") if not p.is_relative_to(IPC))
     files += sorted(PDDL.rglob("*.pddl")) if PDDL.is_dir() else []
     return files
 

@@ -9,7 +9,7 @@ only with ``-m slow``.
 from __future__ import annotations
 
 import pytest
-from conftest import IPC, UP_UNREADABLE
+from conftest import IPC_DOMAINS, UP_UNREADABLE, ipc_files, ipc_name
 
 from attachplan import model as m
 from attachplan.asp.backend import solve
@@ -47,7 +47,7 @@ def up_validate(domain: str, plan: m.Plan) -> bool:
     from unified_planning.shortcuts import get_environment
 
     get_environment().credits_stream = None
-    problem = PDDLReader().parse_problem(str(IPC / domain / "domain.pddl"), str(IPC / domain / "p01.pddl"))
+    problem = PDDLReader().parse_problem(str(ipc_files(domain)[0]), str(ipc_files(domain)[1]))
     actions = {a.name.lower(): a for a in problem.actions}
     objects = {o.name.lower(): o for o in problem.all_objects}
     up_plan = SequentialPlan(
@@ -58,13 +58,13 @@ def up_validate(domain: str, plan: m.Plan) -> bool:
 
 
 def solve_p01(domain: str, max_horizon: int, timeout: float) -> tuple[Status, list[m.Plan], int | None]:
-    task = load_task(IPC / domain / "domain.pddl", IPC / domain / "p01.pddl")
+    task = load_task(*ipc_files(domain))
     kb = KnowledgeBase(task, bind_checks(task))
     result = solve(task, kb, SolveOptions(max_horizon=max_horizon), quiet, Deadline(timeout))
     sem = Semantics(task)
     for plan in result.plans:
         assert sem.simulate(plan, optimistic).ok
-        if domain not in UP_UNREADABLE:
+        if ipc_name(domain) not in UP_UNREADABLE:
             assert up_validate(domain, plan), plan
     return result.status, result.plans, result.horizon
 
@@ -96,7 +96,7 @@ PARALLEL = {"gripper": 7, "depot": 5, "driverlog": 6, "logistics00": 9}
 def test_ipc_parallel_plans_validate(domain: str) -> None:
     from attachplan.validate import validate_plan
 
-    task = load_task(IPC / domain / "domain.pddl", IPC / domain / "p01.pddl")
+    task = load_task(*ipc_files(domain))
     kb = KnowledgeBase(task, bind_checks(task))
     result = solve(task, kb, SolveOptions(parallel=True, max_horizon=PARALLEL[domain]), quiet, Deadline(120))
     assert result.status is Status.SOLVED and result.horizon == PARALLEL[domain]
@@ -107,11 +107,13 @@ def test_ipc_parallel_plans_validate(domain: str) -> None:
     assert report.feasible, report.text()
 
 
-@pytest.mark.parametrize("domain", sorted(p.name for p in IPC.iterdir() if (p / "p01.pddl").is_file()))
+@pytest.mark.parametrize("domain", [d for d in IPC_DOMAINS if ipc_files(d)[1].is_file()])
 def test_ipc_every_domain_compiles_and_grounds(domain: str) -> None:
     # every construct of every IPC domain compiles to a program gringo grounds; horizon 1 is cheap
-    task = load_task(IPC / domain / "domain.pddl", IPC / domain / "p01.pddl")
+    task = load_task(*ipc_files(domain))
     kb = KnowledgeBase(task, bind_checks(task))
     result = solve(task, kb, SolveOptions(horizon=1), quiet, Deadline(120))
     assert result.status in (Status.SOLVED, Status.UNSOLVABLE)
-    assert (result.status is Status.SOLVED) == (FAST.get(domain) == 1)
+    name = ipc_name(domain)
+    if name in FAST or name in SLOW:  # a known domain: horizon 1 solves it exactly when its H* is 1
+        assert (result.status is Status.SOLVED) == (FAST.get(name) == 1)

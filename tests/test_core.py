@@ -6,6 +6,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from conftest import ipc_files, ipc_problems
 
 from attachplan import check, load_task
 from attachplan import model as m
@@ -16,7 +17,6 @@ from attachplan.semantics import Semantics, optimistic
 from attachplan.syntax import parse_domain, parse_problem
 
 HOP = Path(__file__).parent / "data" / "hop"
-IPC = Path(__file__).resolve().parents[2] / "shared" / "ipc"
 
 
 def steps(*lines: str) -> m.Plan:
@@ -171,10 +171,9 @@ def test_either_and_subtypes() -> None:
     assert task.objects_of(("truck", "place")) == ("t1", "x", "y")
 
 
-@pytest.mark.skipif(not IPC.is_dir(), reason="shared IPC set not present")
 def test_every_ipc_problem_checks() -> None:
-    problems = sorted(IPC.glob("*/p*.pddl"))
-    assert len(problems) >= 25
-    for p in problems:
-        task = load_task(p.parent / "domain.pddl", p)
+    problems = ipc_problems()
+    assert len(problems) >= 75
+    for d, p in problems:
+        task = load_task(*ipc_files(d, p))
         assert task.domain.actions and task.init

@@ -14,7 +14,7 @@ import re
 from pathlib import Path
 
 import pytest
-from conftest import HOP, IPC
+from conftest import HOP, IPC_DIRS, ipc_files
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -27,9 +27,9 @@ from attachplan.syntax import parse_domain, parse_problem, read_domain
 TOKEN = re.compile(r"\(|\)|;[^\n]*|\"[^\"\n]*\"|[^\s()]+")
 
 SOURCES = [(HOP / "domain.pddl", HOP / "p1.pddl")] + [
-    (IPC / d / "domain.pddl", IPC / d / "p01.pddl")
+    ipc_files(d)
     for d in ("miconic-simpleadl", "briefcaseworld", "elevators-opt11-strips", "tyreworld")
-    if (IPC / d / "domain.pddl").is_file()
+    if d in IPC_DIRS
 ]
 
 MUTATIONS = st.lists(

@@ -15,6 +15,7 @@ from functools import cache
 from pathlib import Path
 
 import pytest
+from conftest import IPC_DOMAINS, ipc_files
 
 from attachplan import model as m
 from attachplan.checker import load_task
@@ -36,9 +37,7 @@ from attachplan.grounding import (
 from attachplan.semantics import Semantics, optimistic
 from attachplan.task import Task
 
-IPC = Path("/work/shared/ipc")
 HOP = Path(__file__).parent / "data" / "hop"
-DOMAINS = sorted(p.name for p in IPC.iterdir() if (p / "domain.pddl").is_file()) if IPC.is_dir() else []
 
 
 def _fd_driver() -> Path | None:
@@ -105,7 +104,7 @@ def _up_fd_plan(domain: str, problem: str) -> list[m.PlanStep] | None:
 
 
 def _load(domain: str, problem: str = "p01") -> tuple[Task, Grounding]:
-    task = load_task(IPC / domain / "domain.pddl", IPC / domain / f"{problem}.pddl")
+    task = load_task(*ipc_files(domain, problem))
     return task, ground(task)
 
 
@@ -113,7 +112,7 @@ def _no_checks(c: GCheck, s: frozenset[tuple[str, ...]]) -> bool:
     return True
 
 
-@pytest.mark.parametrize("domain", DOMAINS)
+@pytest.mark.parametrize("domain", IPC_DOMAINS)
 def test_ipc_p01_fd_plan_uses_relevant_actions(domain: str, tmp_path_factory: pytest.TempPathFactory) -> None:
     task, g = _load(domain)
     assert g.actions and len(g.actions) == len(set(g.actions)) == len(g.operators)
@@ -121,7 +120,7 @@ def test_ipc_p01_fd_plan_uses_relevant_actions(domain: str, tmp_path_factory: py
     assert all(a[0] in task.fluent_predicates for a in g.reachable_atoms)
     assert g.goal_reachable
     plan = fd_plan(
-        str(IPC / domain / "domain.pddl"), str(IPC / domain / "p01.pddl"), str(tmp_path_factory.mktemp("fd"))
+        str(ipc_files(domain)[0]), str(ipc_files(domain)[1]), str(tmp_path_factory.mktemp("fd"))
     )
     if plan is None:
         pytest.skip("no Fast Downward plan (neither FD nor UP reads the file)")
@@ -147,7 +146,7 @@ def test_ipc_p01_fd_plan_uses_relevant_actions(domain: str, tmp_path_factory: py
     assert sem.simulate(m.Plan.sequential(plan), optimistic).ok
 
 
-@pytest.mark.parametrize("domain", DOMAINS)
+@pytest.mark.parametrize("domain", IPC_DOMAINS)
 def test_ipc_ground_operators_agree_with_semantics(domain: str) -> None:
     """Every relevant operator's ground precondition equals the lifted one in sample states."""
     task, g = _load(domain)

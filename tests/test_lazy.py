@@ -14,6 +14,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from conftest import IPC_DOMAINS, UP_UNREADABLE, ipc_files, ipc_name
 
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase, bind_checks
@@ -24,11 +25,7 @@ from attachplan.semantics import Semantics, State, optimistic
 from attachplan.solving import Deadline, Level, Status
 from attachplan.task import Task
 
-IPC = Path("/work/shared/ipc")
 HOP = Path(__file__).parent / "data" / "hop"
-DOMAINS = sorted(p.name for p in IPC.iterdir() if (p / "domain.pddl").is_file()) if IPC.is_dir() else []
-UP_UNREADABLE = {"floortile-opt11-strips", "logistics00", "tidybot-opt11-strips", "tyreworld", "storage"}
-"""IPC domains unified-planning's PDDLReader rejects (LIBRARIES.md)."""
 SLOW = {"fridge", "floortile-opt11-strips", "termes-opt18"}
 
 HOP2 = """(define (problem hop-2) (:domain hop)
@@ -226,7 +223,7 @@ def test_max_length_bound(hop2: tuple[Path, Path]) -> None:
 
 
 def _ipc(domain: str, problem: str = "p01") -> tuple[Task, KnowledgeBase, Grounding]:
-    task = load_task(IPC / domain / "domain.pddl", IPC / domain / f"{problem}.pddl")
+    task = load_task(*ipc_files(domain, problem))
     return task, KnowledgeBase(task, {}), ground(task)
 
 
@@ -238,7 +235,7 @@ def _up_validate(domain: str, problem: str, plan: m.Plan) -> bool | None:
         from unified_planning.shortcuts import PlanValidator, get_environment
 
         get_environment().credits_stream = None
-        up = PDDLReader().parse_problem(str(IPC / domain / "domain.pddl"), str(IPC / domain / f"{problem}.pddl"))
+        up = PDDLReader().parse_problem(str(ipc_files(domain)[0]), str(ipc_files(domain, problem)[1]))
     except Exception:  # noqa: BLE001 - UP fails on 5 IPC domains
         return None
     actions = {a.name.lower(): a for a in up.actions}
@@ -249,7 +246,7 @@ def _up_validate(domain: str, problem: str, plan: m.Plan) -> bool | None:
     return bool(result.status.name == "VALID")
 
 
-@pytest.mark.parametrize("domain", [pytest.param(d, marks=pytest.mark.slow) if d in SLOW else d for d in DOMAINS])
+@pytest.mark.parametrize("domain", [pytest.param(d, marks=pytest.mark.slow) if d in SLOW else d for d in IPC_DOMAINS])
 def test_ipc_p01_solved_and_valid(domain: str) -> None:
     task, kb, g = _ipc(domain)
     out = LazySearch(task, kb, g, {}, Deadline(180)).first_plan()
@@ -261,7 +258,10 @@ def test_ipc_p01_solved_and_valid(domain: str) -> None:
     assert sim.ok, sim.failure
     assert out.costs[0] == (sim.cost if task.uses_costs else len(plan))
     verdict = _up_validate(domain, "p01", plan)
-    assert verdict is (None if domain in UP_UNREADABLE else True)
+    if verdict is None:  # UP cannot read the files: only the domains known to fail may say so
+        assert ipc_name(domain) in UP_UNREADABLE or domain.startswith("extra/")
+    else:
+        assert verdict is True
 
 
 @pytest.mark.parametrize("domain", ["gripper", "depot", "driverlog", "satellite", "hiking-opt14-strips", "tpp"])

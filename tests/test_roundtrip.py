@@ -45,12 +45,11 @@ def test_round_trip(path: Path) -> None:
 
 
 def test_round_trip_covers_every_ipc_file() -> None:
-    from conftest import IPC
+    from conftest import IPC, IPC_DIRS
 
-    if not IPC.is_dir():
-        pytest.skip("no IPC test set")
-    ipc = [p for p in FILES if p.is_relative_to(IPC)]
-    assert len(ipc) == len(list(IPC.glob("*/*.pddl"))) and len(ipc) >= 75
+    for d in IPC_DIRS.values():
+        assert set(d.glob("*.pddl")) <= set(FILES)
+    assert len([p for p in FILES if p.is_relative_to(IPC)]) == 100  # 25 vendored domains, 3 problems each
 
 
 def test_printed_task_checks_to_the_same_task(tmp_path: Path) -> None:

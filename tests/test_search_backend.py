@@ -8,6 +8,7 @@ import itertools
 from pathlib import Path
 
 import pytest
+from conftest import IPC_DOMAINS, UP_UNREADABLE, ipc_files, ipc_name
 
 from attachplan import load_task
 from attachplan import model as m
@@ -17,9 +18,7 @@ from attachplan.solving import Deadline, Level, SolveOptions, SolveResult, Statu
 from attachplan.task import Task
 
 HOP = Path(__file__).parent / "data" / "hop"
-IPC = Path(__file__).resolve().parents[2] / "shared" / "ipc"
 HAVE_ASP = importlib.util.find_spec("attachplan.asp.backend") is not None
-UP_READER_FAILS = {"floortile-opt11-strips", "logistics00", "tidybot-opt11-strips", "tyreworld", "storage"}
 """Domains UP's own PDDLReader cannot read (LIBRARIES.md); attachplan must still solve them."""
 
 HOP_PROBLEMS = {
@@ -114,18 +113,15 @@ def brute_hstar(task: Task, max_length: int) -> tuple[int | None, set[tuple[m.Pl
 # ---------------------------------------------------------------- IPC
 
 
-IPC_DOMAINS = sorted(p.name for p in IPC.iterdir()) if IPC.is_dir() else []
-
-
 def up_reader_plan(domain: str, plan: m.Plan) -> object | None:
     """The plan on UP's own reading of the files (None where UP's reader fails)."""
     from unified_planning.io import PDDLReader
     from unified_planning.plans import ActionInstance, SequentialPlan
 
     try:
-        problem = PDDLReader().parse_problem(str(IPC / domain / "domain.pddl"), str(IPC / domain / "p01.pddl"))
+        problem = PDDLReader().parse_problem(str(ipc_files(domain)[0]), str(ipc_files(domain)[1]))
     except Exception:  # noqa: BLE001 - UP's reader is the thing under suspicion here
-        assert domain in UP_READER_FAILS, f"UP's reader unexpectedly failed on {domain}"
+        assert ipc_name(domain) in UP_UNREADABLE or domain.startswith("extra/"), f"UP's reader failed on {domain}"
         return None
     actions = {a.name.lower(): a for a in problem.actions}
     objects = {o.name.lower(): o for o in problem.all_objects}
@@ -141,7 +137,7 @@ def test_ipc_first_problem(domain: str) -> None:
 
     from attachplan.search.up_compile import compile_task
 
-    task = load_task(IPC / domain / "domain.pddl", IPC / domain / "p01.pddl")
+    task = load_task(*ipc_files(domain))
     result, _ = run(task)
     assert result.status is Status.SOLVED, result.message
     (plan,) = result.plans
@@ -325,7 +321,7 @@ def test_attachplan_lazy_refuses_foreign_problems() -> None:
     from attachplan.search.up_compile import up_environment
 
     register(up_environment())
-    problem = PDDLReader().parse_problem(str(IPC / "gripper" / "domain.pddl"), str(IPC / "gripper" / "p01.pddl"))
+    problem = PDDLReader().parse_problem(str(ipc_files("gripper")[0]), str(ipc_files("gripper")[1]))
     with OneshotPlanner(name="attachplan-lazy") as planner:
         result = planner.solve(problem)
     assert result.status is S.UNSUPPORTED_PROBLEM

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from conftest import IPC_DOMAINS, ipc_files
 
 from attachplan import load_task
 from attachplan import model as m
@@ -14,7 +15,6 @@ from attachplan.solving import Level, SolveOptions
 from attachplan.task import Task
 
 HOP = Path(__file__).parent / "data" / "hop"
-IPC = Path(__file__).resolve().parents[2] / "shared" / "ipc"
 
 # A domain with a check used in both polarities (pure and state-dependent) and
 # names PDDL allows but UP would refuse: 'ball' is a type, a predicate and an
@@ -168,13 +168,10 @@ def test_compile_text_pre_facts() -> None:
     assert kb.stats["can-hop"].distinct == 6
 
 
-IPC_DOMAINS = sorted(p.name for p in IPC.iterdir()) if IPC.is_dir() else []
-
-
 @pytest.mark.parametrize("domain", IPC_DOMAINS)
 def test_ipc_compiles(domain: str) -> None:
     """Every IPC p01 compiles, with one UP action per schema and every object under its own name."""
-    task = load_task(IPC / domain / "domain.pddl", IPC / domain / "p01.pddl")
+    task = load_task(*ipc_files(domain))
     c = compile_task(task)
     assert len(c.problem.actions) == len(task.actions)
     assert {c.names.back("object", o.name) for o in c.problem.all_objects} == set(task.object_types)

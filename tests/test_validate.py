@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from conftest import HOP, IPC, UP_UNREADABLE, RunCli, ipc_problems, write
+from conftest import HOP, UP_UNREADABLE, RunCli, ipc_files, ipc_name, ipc_problems, write
 
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase, bind_checks
@@ -173,7 +173,7 @@ def _up_problem_and_plan(domain: str, problem: str) -> tuple[Any, list[m.PlanSte
     from unified_planning.io import PDDLReader
 
     up = _up()
-    up_problem = PDDLReader().parse_problem(str(IPC / domain / "domain.pddl"), str(IPC / domain / f"{problem}.pddl"))
+    up_problem = PDDLReader().parse_problem(*(str(f) for f in ipc_files(domain, problem)))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         with up.OneshotPlanner(name="fast-downward") as planner:
@@ -218,7 +218,7 @@ def _corruptions(steps: list[m.PlanStep]) -> list[tuple[str, list[m.PlanStep]]]:
 
 def _check_agreement(domain: str, problem: str) -> None:
     up_problem, steps = _up_problem_and_plan(domain, problem)
-    task: Task = load_task(IPC / domain / "domain.pddl", IPC / domain / f"{problem}.pddl")
+    task: Task = load_task(*ipc_files(domain, problem))
     plan = m.Plan.sequential(steps)
     ours = validate_plan(task, plan, classical=True)
     assert ours.feasible, ours.text()
@@ -232,8 +232,8 @@ def _check_agreement(domain: str, problem: str) -> None:
     assert not all(verdicts), "no corruption made the plan invalid: the test would prove nothing"
 
 
-UP_READABLE_FIRST = [(d, p) for d, p in ipc_problems(first_only=True) if d not in UP_UNREADABLE]
-UP_READABLE_REST = [(d, p) for d, p in ipc_problems() if d not in UP_UNREADABLE and p != "p01"]
+UP_READABLE_FIRST = [(d, p) for d, p in ipc_problems(first_only=True) if ipc_name(d) not in UP_UNREADABLE]
+UP_READABLE_REST = [(d, p) for d, p in ipc_problems() if ipc_name(d) not in UP_UNREADABLE and p != "p01"]
 
 
 @pytest.mark.parametrize(("domain", "problem"), UP_READABLE_FIRST, ids=[d for d, _ in UP_READABLE_FIRST])
