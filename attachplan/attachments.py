@@ -21,11 +21,12 @@ from types import ModuleType
 from typing import Any
 
 from attachplan import model as m
+from attachplan.bundled import DOMAINS_DIR
 from attachplan.errors import AttachmentFailure, BindingError, Span
 from attachplan.task import Task
 
-BUNDLED_DOMAINS = Path(__file__).resolve().parent.parent / "domains"
-"""The project's bundled ``domains/`` directory (check modules of the paper's domains)."""
+BUNDLED_DOMAINS = DOMAINS_DIR
+"""The bundled check modules of the paper's domains (``domains/`` of a checkout, or the wheel's copy)."""
 
 
 # ---------------------------------------------------------------- the decorator
