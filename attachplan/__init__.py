@@ -2,11 +2,16 @@
 
 The public Python API for check modules (SPEC §3) is :func:`check`,
 :class:`World` and :class:`State`; :func:`load_task` parses and checks a
-domain and problem.
+domain and problem.  Importing attachplan also makes its lazy search
+available to unified-planning as the engine ``attachplan-lazy``
+(:mod:`attachplan.up_plugin`; unified-planning itself is not imported).
 """
 
 from attachplan.attachments import CheckFunction, KnowledgeBase, State, World, check
 from attachplan.checker import load_domain, load_task
+from attachplan.up_plugin import install as _install_up_engine
+
+_install_up_engine()
 
 __all__ = ["check", "CheckFunction", "World", "State", "KnowledgeBase", "load_task", "load_domain"]
 __version__ = "0.1.0"

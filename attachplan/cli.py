@@ -191,6 +191,15 @@ def _solve_options(args: argparse.Namespace, task: Any) -> Any:
                          "backend's plans are shortest in length, but it does not minimise their cost")
     if args.horizon is not None and args.horizon > args.max_horizon:
         raise UsageError(f"--horizon {args.horizon} exceeds --max-horizon {args.max_horizon}")
+    engine = args.engine or DEFAULT_ENGINE
+    if args.backend == "search":
+        installed = _installed_engines()
+        if engine not in installed:
+            raise UsageError(f"--engine {engine}: no such unified-planning engine is installed "
+                             f"(installed one-shot planners: {', '.join(_plain(installed))})")
+    elif args.engine is not None:
+        _err(f"attachplan: warning: --engine {args.engine} is ignored: the {args.backend} backend plans itself; "
+             "--engine picks the search backend's engine")
     return SolveOptions(
         modes=modes,
         plans=args.plans,
@@ -199,12 +208,27 @@ def _solve_options(args: argparse.Namespace, task: Any) -> Any:
         max_horizon=args.max_horizon,
         parallel=args.parallel,
         timeout=args.timeout,
-        engine=args.engine,
+        engine=engine,
         pre_scope=args.pre_scope,
         restart=args.restart,
         optimal=args.optimal,
         max_candidates=args.max_candidates,
     )
+
+
+DEFAULT_ENGINE = "fast-downward"
+
+
+def _installed_engines() -> list[str]:
+    """The one-shot planners unified-planning has here (imports it: about a second)."""
+    from attachplan.search.engine import oneshot_engines
+
+    return oneshot_engines()
+
+
+def _plain(engines: list[str]) -> list[str]:
+    """Engine names without UP's meta-engine variants (``oversubscription[fast-downward]``)."""
+    return [e for e in engines if "[" not in e]
 
 
 def _known_first(kb: Any) -> Callable[[str, tuple[str, ...], frozenset[m.GroundAtom]], bool]:
@@ -331,6 +355,8 @@ def _solve_exit(result: Any, args: argparse.Namespace, texts: list[str]) -> int:
 
     note = f": {result.message}" if result.message else ""
     if texts:
+        if args.quiet:  # -q: nothing on stderr for a successful run
+            return errors.EXIT_OK
         where = f" in {args.out}" if args.out is not None else ""
         if result.status is Status.LIMIT:
             _err(f"attachplan: a limit stopped the run after {len(texts)} plan(s){note}")
@@ -472,6 +498,7 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
+    from attachplan.bundled import install_hint
     from attachplan.plans import read_plan
 
     out = Path(args.output)
@@ -486,17 +513,66 @@ def cmd_render(args: argparse.Namespace) -> int:
         render_plan(task, plan, functions, out)
     except ImportError as exc:  # the drawing code's optional dependencies (matplotlib, pillow)
         missing = getattr(exc, "name", None) or str(exc)
-        raise UsageError(f"rendering needs the optional package '{missing}': pip install -e \".[render]\"") from None
+        raise UsageError(f"rendering needs the optional package '{missing}': {install_hint('render')}") from None
     _err(f"attachplan: wrote {out}")
+    return errors.EXIT_OK
+
+
+# ---------------------------------------------------------------- examples
+
+
+def cmd_examples(args: argparse.Namespace) -> int:
+    import shutil
+
+    from attachplan.bundled import PDDL_DIR, example_domains
+
+    names = example_domains()
+    if args.name is None:
+        if args.copy is not None:
+            raise UsageError("examples --copy needs the NAME of an example (attachplan examples lists them)")
+        for name in names:
+            instances = sorted((PDDL_DIR / name).glob("p*.pddl"))
+            print(f"{name:16} {len(instances):3} instances  {PDDL_DIR / name}")
+        return errors.EXIT_OK
+    if args.name not in names:
+        raise UsageError(f"no bundled example '{args.name}' (examples: {', '.join(names) or 'none'})")
+    source = PDDL_DIR / args.name
+    if args.copy is None:
+        print(source)
+        return errors.EXIT_OK
+    target = Path(args.copy) / args.name
+    if target.exists():
+        raise UsageError(f"{target} already exists; choose another directory or remove it")
+    try:
+        shutil.copytree(source, target)
+    except OSError as exc:
+        raise _cannot_write(target, exc) from None
+    _err(f"attachplan: copied {args.name} to {target}; try: attachplan solve {target / 'domain.pddl'} "
+         f"{target / 'p01.pddl'}")
     return errors.EXIT_OK
 
 
 # ---------------------------------------------------------------- the parser
 
 
+ENGINES_PLACEHOLDER = "{engines}"
+"""Stands in the --engine help for the installed engines, listed only when help is printed
+(listing them imports unified-planning, which every other use of the parser avoids)."""
+
+
 class _Formatter(argparse.RawDescriptionHelpFormatter):
     def __init__(self, prog: str) -> None:
         super().__init__(prog, max_help_position=32, width=100)
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if ENGINES_PLACEHOLDER in text:
+            try:
+                names = ", ".join(_plain(_installed_engines()))
+            except Exception as exc:  # noqa: BLE001 - help must print even if UP is broken
+                names = f"(cannot list: {type(exc).__name__}: {exc})"
+            text = text.replace(ENGINES_PLACEHOLDER, names)
+        return text
 
 
 def _attachments_option(p: argparse.ArgumentParser) -> None:
@@ -517,7 +593,8 @@ def _mode_option(p: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         help="integration level pre|int|filt|repl|auto for every check, or CHECK=LEVEL for one (repeatable, "
-        "later wins; default: int for every check)",
+        "later wins; default: int for every check). auto = pre for a pure check, int for a state-dependent "
+        "one (docs/levels.md)",
     )
 
 
@@ -549,7 +626,10 @@ def build_parser() -> argparse.ArgumentParser:
         "solve",
         help="plan: print feasible plans",
         description="Find feasible plans: valid for the classical part, with every check atom evaluating as "
-        "required. Plans go to stdout (or --out DIR), progress and diagnostics to stderr.",
+        "required. Plans go to stdout (or --out DIR), progress and diagnostics to stderr. The asp backend's "
+        "plans are shortest (fewest steps; with --parallel, fewest parallel steps); the search backend's first "
+        "plan is satisficing (any length) unless --optimal. --plans all gives every feasible plan of the "
+        "shortest feasible length on both backends.",
         epilog=EXIT_CODES,
         formatter_class=_Formatter,
     )
@@ -560,8 +640,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="asp = clingo; search = unified-planning engines and attachplan's lazy search (default: asp)",
     )
     s.add_argument(
-        "--engine", metavar="NAME", default="fast-downward",
-        help="the unified-planning engine the search backend hands classical problems to (default: fast-downward)",
+        "--engine", metavar="NAME", default=None,
+        help="the unified-planning engine the search backend hands classical problems to; installed here: "
+        f"{ENGINES_PLACEHOLDER} (default: {DEFAULT_ENGINE})",
     )
     _mode_option(s)
     s.add_argument(
@@ -617,7 +698,11 @@ def build_parser() -> argparse.ArgumentParser:
         "(default: satisficing). The asp backend's plans are always shortest; it refuses --optimal on a "
         "task with action costs, whose cost it does not minimise",
     )
-    s.add_argument("-q", "--quiet", action="store_true", help="no progress messages on stderr (default: shown)")
+    s.add_argument(
+        "-q", "--quiet", action="store_true",
+        help="nothing on stderr for a successful run: no progress, no summary; warnings and errors are still "
+        "printed (default: progress shown)",
+    )
     s.set_defaults(func=cmd_solve)
 
     v = sub.add_parser(
@@ -695,6 +780,20 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("-o", "--output", metavar="FILE", required=True, help="FILE.png or FILE.gif (required)")
     _attachments_option(r)
     r.set_defaults(func=cmd_render)
+
+    e = sub.add_parser(
+        "examples",
+        help="list, locate or copy the bundled example domains",
+        description="The robotics domains that ship with attachplan (PDDL files, instances with their "
+        "generator-proven shortest plans; their check modules are found automatically). Without NAME: list "
+        "them; with NAME: print its folder; with --copy DIR: copy the folder to DIR/NAME to run or edit.",
+        epilog="example: attachplan examples legged --copy . && attachplan solve legged/domain.pddl "
+        "legged/p01.pddl\nexit codes: 0 done, 2 unknown example or the target exists",
+        formatter_class=_Formatter,
+    )
+    e.add_argument("name", metavar="NAME", nargs="?", default=None, help="an example's name (default: list all)")
+    e.add_argument("--copy", metavar="DIR", default=None, help="copy the example's folder into DIR (default: no copy)")
+    e.set_defaults(func=cmd_examples)
     return parser
 
 

@@ -189,6 +189,7 @@ class SolveResult:
             "solver_restarts": self.solver_restarts,
             "peak_rss_mb": peak_rss_mb(),
             "versions": versions(),
+            "message": self.message or None,
             **({"extra": self.extra} if self.extra else {}),
         }
 

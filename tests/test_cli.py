@@ -24,6 +24,7 @@ from conftest import DATA, HOP, ROOT, RunCli, write
 from attachplan import cli, solving
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
+from attachplan.bundled import install_hint
 from attachplan.errors import AttachmentFailure
 from attachplan.solving import Deadline, SolveOptions, SolveResult, Status
 from attachplan.task import Task
@@ -90,7 +91,7 @@ def _subparsers() -> dict[str, argparse.ArgumentParser]:
 
 def test_every_option_documents_its_default() -> None:
     subs = _subparsers()
-    assert set(subs) == {"solve", "validate", "compile", "check", "render"}
+    assert set(subs) == {"solve", "validate", "compile", "check", "render", "examples"}
     for name, sub in subs.items():
         for action in sub._actions:
             if isinstance(action, argparse._HelpAction) or not action.option_strings:
@@ -106,7 +107,7 @@ def test_solve_has_every_spec_option() -> None:
     assert set(spec.split()) | set(extra.split()) <= options
 
 
-@pytest.mark.parametrize("command", ["solve", "validate", "compile", "check", "render"])
+@pytest.mark.parametrize("command", ["solve", "validate", "compile", "check", "render", "examples"])
 def test_help(command: str, run_cli: RunCli) -> None:
     result = run_cli(command, "--help")
     assert result.code == 0 and "usage: attachplan " + command in result.out
@@ -482,7 +483,7 @@ def test_render_missing_optional_dependency(
     plan = write(tmp_path / "p.plan", "(hop c0 c1)\n")
     result = run_cli("render", *bypass, plan, "-o", tmp_path / "x.png")
     assert result.code == 2 and "rendering needs the optional package 'matplotlib'" in result.err
-    assert ".[render]" in result.err and "Traceback" not in result.err
+    assert install_hint("render") in result.err and "Traceback" not in result.err
 
 
 # ---------------------------------------------------------------- solve end to end (real backends)

@@ -32,3 +32,15 @@ def example_domains() -> list[str]:
     if not PDDL_DIR.is_dir():
         return []
     return sorted(p.name for p in PDDL_DIR.iterdir() if (p / "domain.pddl").is_file())
+
+
+def from_checkout() -> bool:
+    """Whether attachplan runs from a source checkout (editable install or the tree itself)."""
+    return not (_HERE / "pddl").is_dir() and (_CHECKOUT / "pyproject.toml").is_file()
+
+
+def install_hint(extra: str) -> str:
+    """The command that installs an optional extra, for the way attachplan was installed."""
+    if from_checkout():
+        return f'pip install -e "{_CHECKOUT}[{extra}]"'
+    return f'pip install "attachplan[{extra}]"'

@@ -31,7 +31,9 @@ from unified_planning.engines import PlanGenerationResultStatus as ResultStatus
 from unified_planning.engines.mixins.oneshot_planner import OneshotPlannerMixin, OptimalityGuarantee
 from unified_planning.model import ProblemKind
 
-NAME = "attachplan-lazy"
+from attachplan.up_plugin import ENGINE_CLASS, ENGINE_MODULE, ENGINE_NAME
+
+NAME = ENGINE_NAME
 
 _TABLE: dict[int, tuple[weakref.ref[Any], Any]] = {}
 """id(problem) -> (weak reference to the problem, its Compiled record)."""
@@ -166,4 +168,15 @@ def register(env: Any = None) -> None:
     factory = env.factory
     if NAME in factory.engines:
         return
-    factory.add_engine(NAME, __name__, "AttachplanLazy")
+    factory.add_engine(NAME, ENGINE_MODULE, ENGINE_CLASS)
+
+
+def oneshot_engines(env: Any = None) -> list[str]:
+    """Names of the one-shot planners installed in a UP environment (default: the global one), ours included."""
+    if env is None:
+        from attachplan.search.up_compile import up_environment
+
+        env = up_environment()
+    register(env)
+    factory = env.factory
+    return sorted(n for n in factory.engines if factory.engine(n).is_oneshot_planner())
