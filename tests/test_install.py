@@ -66,7 +66,7 @@ def test_readme_demo_plans_from_any_directory(installed: tuple[Path, Path, dict[
          work, env)
     report = _run(["attachplan", "validate", "manipulation/domain.pddl", "manipulation/p01.pddl", "plans/plan.1"],
                   work, env)
-    assert "feasible" in report.lower()
+    assert "Plan valid" in report
 
 
 def test_render_hint_and_render_from_a_wheel_install(installed: tuple[Path, Path, dict[str, str]]) -> None:
