@@ -5,30 +5,30 @@ stdout carries only plans (or the compiled program / report); progress,
 warnings (``FILE:LINE:COL: warning: ...``) and errors
 (``FILE:LINE:COL: error: ...``) go to stderr.  Every
 :class:`~attachplan.errors.AttachplanError` ends the run with its message and
-exit code, never with a traceback; Ctrl-C ends it with exit code 11.  Files
-(plans, statistics, compiled output) are written atomically — a temporary file
-renamed into place — so an interrupted or failed run leaves nothing
-half-written.
+exit code, never with a traceback.  ``--timeout``, SIGINT and SIGTERM stop
+a run from its first second (:mod:`attachplan.stopping`): the plans found so
+far and the statistics are written, exit code 11.  Files (plans, statistics,
+compiled output) are written by :mod:`attachplan.outputs`: atomically, never
+through a planted symbolic link, with the user's umask.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
+import math
 import os
-import signal
 import sys
-import tempfile
 import threading
 import traceback
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from attachplan import errors
 from attachplan import model as m
 from attachplan.errors import AttachplanError, UsageError
+from attachplan.outputs import check_dir, check_file, write_file, write_plan_set
 
 EXIT_INTERNAL = 70
 """An unexpected exception: a bug in attachplan (EX_SOFTWARE); the traceback is printed."""
@@ -58,59 +58,6 @@ class _StderrProgress:
     def __call__(self, message: str) -> None:
         if not self.quiet:
             _err(f"attachplan: {message}")
-
-
-STREAM_PREFIXES = ("/dev/", "/proc/")
-_OWN_STREAMS = {
-    f"{prefix}{n}": name
-    for n, name in ((1, "stdout"), (2, "stderr"))
-    for prefix in ("/dev/fd/", "/proc/self/fd/")
-} | {"/dev/stdout": "stdout", "/dev/stderr": "stderr"}
-
-
-def write_atomic(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file and a rename.
-
-    ``/dev/stdout`` and ``/dev/stderr`` (also as ``/dev/fd/1``, ``/dev/fd/2``)
-    are written to this process's own streams; other streams — devices,
-    pipes, anything under /dev or /proc — are appended to, never replaced.  A symbolic link to a
-    regular file has its target replaced, so the link survives.
-    """
-    target = Path(path)
-    absolute = str(target.absolute())
-    own = _OWN_STREAMS.get(absolute)
-    if own is not None:  # our own stdout/stderr: share the stream (and its file offset)
-        stream = getattr(sys, own)
-        stream.write(text)
-        stream.flush()
-        return
-    is_stream = absolute.startswith(STREAM_PREFIXES) or (target.exists() and not target.is_file())
-    if is_stream:
-        try:
-            with open(target, "a", encoding="utf-8") as fh:
-                fh.write(text)
-        except OSError as exc:
-            raise _cannot_write(target, exc) from None
-        return
-    if target.is_symlink():
-        target = target.resolve()
-    directory = target.parent
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{target.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                fh.write(text)
-            os.replace(tmp, target)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-    except OSError as exc:
-        raise _cannot_write(target, exc) from None
-
-
-def _cannot_write(target: Path, exc: OSError) -> AttachplanError:
-    return AttachplanError(f"cannot write {target}: {exc.strerror or exc}", errors.Span(str(target), 0, 0))
 
 
 def _print_warnings(warnings: Sequence[Any]) -> None:
@@ -172,8 +119,9 @@ def _seconds(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be positive: {text}")
+    if not math.isfinite(value) or value <= 0 or value > threading.TIMEOUT_MAX:
+        raise argparse.ArgumentTypeError(
+            f"must be a finite positive number of seconds, at most {threading.TIMEOUT_MAX:.0f}: {text}")
     return value
 
 
@@ -262,45 +210,55 @@ def _write_stats(path: str | None, result: Any, task: Any, kb: Any, options: Any
     if path is None:
         return
     stats = result.stats_json(task, kb, options, backend, total)
-    write_atomic(path, json.dumps(stats, indent=2) + "\n")
+    write_file(path, json.dumps(stats, indent=2) + "\n")
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
     from attachplan.attachments import KnowledgeBase
     from attachplan.errors import AttachmentFailure
-    from attachplan.solving import BackendMissing, Deadline, SolveResult, Status, load_backend
+    from attachplan.solving import BackendMissing, SolveResult, Status, empty_stats, load_backend
+    from attachplan.stopping import RunStopped
 
-    deadline = Deadline(args.timeout)
+    deadline = args.deadline  # armed by main() before anything is read: --timeout covers parsing too
     progress = _StderrProgress(args.quiet)
-    task = _load_task(args.domain, args.problem)
-    options = _solve_options(args, task)
-    kb = KnowledgeBase(task, _bind(task, args.attachments))
+    task = kb = options = None
+
+    def stats_of(result: SolveResult) -> None:
+        if args.stats is None:
+            return
+        if task is None or kb is None or options is None:
+            data = empty_stats(result.status, result.message, deadline.elapsed())
+            write_file(args.stats, json.dumps(data, indent=2) + "\n")
+        else:
+            _write_stats(args.stats, result, task, kb, options, args.backend, deadline.elapsed())
+
+    if args.stats is not None:
+        check_file(args.stats)  # before any work: a bad output path is bad usage, found at once
+    if args.out is not None:
+        check_dir(args.out)
     try:
-        backend = load_backend(args.backend)
-    except BackendMissing as exc:
-        raise UsageError(f"{exc.message}; try --backend {'search' if args.backend == 'asp' else 'asp'}") from None
-    if options.modes:
-        progress("modes " + " ".join(f"{c}={lv}" for c, lv in sorted(options.modes.items())))
-    try:
-        with _watchdog(args.timeout):
-            result = backend(task, kb, options, progress, deadline)
-    except HardTimeout:
-        overrun = f"timeout: the backend was stopped {HARD_TIMEOUT_GRACE:g} s after the {args.timeout:g} s limit"
-        late = SolveResult(Status.LIMIT, message=overrun)
-        _write_stats(args.stats, late, task, kb, options, args.backend, deadline.elapsed())
-        _err(f"attachplan: {late.message}")
+        task = _load_task(args.domain, args.problem)
+        options = _solve_options(args, task)
+        kb = KnowledgeBase(task, _bind(task, args.attachments))
+        try:
+            backend = load_backend(args.backend)
+        except BackendMissing as exc:
+            raise UsageError(f"{exc.message}; try --backend {'search' if args.backend == 'asp' else 'asp'}") from None
+        if options.modes:
+            progress("modes " + " ".join(f"{c}={lv}" for c, lv in sorted(options.modes.items())))
+        result = backend(task, kb, options, progress, deadline)
+    except RunStopped as exc:
+        stats_of(SolveResult(Status.LIMIT, message=exc.reason))
+        _err(f"attachplan: {exc.reason} before the first plan")
         return errors.EXIT_LIMIT
     except AttachmentFailure as exc:
-        failed = SolveResult(Status.ERROR, message=exc.message)
-        _write_stats(args.stats, failed, task, kb, options, args.backend, deadline.elapsed())
+        stats_of(SolveResult(Status.ERROR, message=exc.message))
         raise
     except KeyboardInterrupt:
-        stopped = SolveResult(Status.LIMIT, message="interrupted")
-        _write_stats(args.stats, stopped, task, kb, options, args.backend, deadline.elapsed())
+        stats_of(SolveResult(Status.LIMIT, message="interrupted"))
         raise
     except MemoryError:
-        exhausted = SolveResult(Status.LIMIT, message="out of memory")
-        _write_stats(args.stats, exhausted, task, kb, options, args.backend, deadline.elapsed())
+        stats_of(SolveResult(Status.LIMIT, message="out of memory"))
         raise
     # The statistics are those of planning: fixed before the plans are re-simulated for their costs.
     stats = result.stats_json(task, kb, options, args.backend, deadline.elapsed())
@@ -308,52 +266,23 @@ def cmd_solve(args: argparse.Namespace) -> int:
         texts = _plan_outputs(task, kb, result.plans)
     finally:
         if args.stats is not None:
-            write_atomic(args.stats, json.dumps(stats, indent=2) + "\n")
+            write_file(args.stats, json.dumps(stats, indent=2) + "\n")
     if args.out is not None:
-        for i, text in enumerate(texts, 1):
-            write_atomic(Path(args.out) / f"plan.{i}", text)
+        write_plan_set(Path(args.out), texts)
     else:
         sys.stdout.write("".join(texts))
         sys.stdout.flush()
     return _solve_exit(result, args, texts)
 
 
-HARD_TIMEOUT_GRACE = 2.0
-"""Seconds past ``--timeout`` after which the CLI stops a backend that has not stopped itself."""
-
-
-class HardTimeout(BaseException):
-    """Raised by the watchdog when a backend overruns ``--timeout`` (a BaseException, so
-    that no ``except Exception`` in planning code swallows it)."""
-
-
-@contextlib.contextmanager
-def _watchdog(timeout: float | None) -> Iterator[None]:
-    """Interrupt the enclosed code with HardTimeout at ``timeout`` + grace (main thread, POSIX only).
-
-    Backends watch the Deadline themselves and return status ``limit``; this
-    is the safety net for one that does not.
-    """
-    if timeout is None or not hasattr(signal, "SIGALRM") or threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def fire(signum: int, frame: Any) -> None:
-        raise HardTimeout
-
-    previous = signal.signal(signal.SIGALRM, fire)
-    signal.setitimer(signal.ITIMER_REAL, timeout + HARD_TIMEOUT_GRACE)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
-
-
 def _solve_exit(result: Any, args: argparse.Namespace, texts: list[str]) -> int:
     from attachplan.solving import Status
 
     note = f": {result.message}" if result.message else ""
+    if args.deadline.signal is not None:  # stopped by a signal: what was found is written, and it is a limit
+        where = f" in {args.out}" if args.out is not None and texts else ""
+        _err(f"attachplan: {args.deadline.stopped}; {len(texts)} plan(s) found so far{where}")
+        return errors.EXIT_LIMIT
     if texts:
         if args.quiet:  # -q: nothing on stderr for a successful run
             return errors.EXIT_OK
@@ -405,6 +334,8 @@ def cmd_compile(args: argparse.Namespace) -> int:
     from attachplan.attachments import KnowledgeBase
     from attachplan.solving import Level, SolveOptions, parse_modes
 
+    if args.out is not None:
+        check_dir(args.out)
     task = _load_task(args.domain, args.problem)
     if args.to == "pddl":
         from attachplan.compile_pddl import compile_pddl, refuse_unsupported
@@ -419,8 +350,8 @@ def cmd_compile(args: argparse.Namespace) -> int:
         for c in sorted(compiled.evaluated):
             _err(f"attachplan: check {c}: {compiled.evaluated[c]} instances evaluated, {compiled.true_facts[c]} true")
         if args.out is not None:
-            write_atomic(Path(args.out) / "domain.pddl", compiled.domain_text)
-            write_atomic(Path(args.out) / "problem.pddl", compiled.problem_text)
+            write_file(Path(args.out) / "domain.pddl", compiled.domain_text)
+            write_file(Path(args.out) / "problem.pddl", compiled.problem_text)
         else:
             sys.stdout.write(compiled.domain_text + "\n" + compiled.problem_text)
         return errors.EXIT_OK
@@ -437,7 +368,7 @@ def cmd_compile(args: argparse.Namespace) -> int:
     if not text.endswith("\n"):
         text += "\n"
     if args.out is not None:
-        write_atomic(Path(args.out) / filename, text)
+        write_file(Path(args.out) / filename, text)
     else:
         sys.stdout.write(text)
     return errors.EXIT_OK
@@ -546,7 +477,7 @@ def cmd_examples(args: argparse.Namespace) -> int:
     try:
         shutil.copytree(source, target)
     except OSError as exc:
-        raise _cannot_write(target, exc) from None
+        raise UsageError(f"cannot copy to {target}: {exc.strerror or exc}") from None
     _err(f"attachplan: copied {args.name} to {target}; try: attachplan solve {target / 'domain.pddl'} "
          f"{target / 'p01.pddl'}")
     return errors.EXIT_OK
@@ -802,11 +733,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command; return its exit code (SPEC §5)."""
+    from attachplan.solving import Deadline
+    from attachplan.stopping import RunStopped, guard
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.deadline = Deadline(getattr(args, "timeout", None))
     try:
-        code: int = args.func(args)
+        with guard(args.deadline):
+            code: int = args.func(args)
         return code
+    except RunStopped as exc:
+        _err(f"attachplan: {exc.reason}")
+        return errors.EXIT_LIMIT
     except AttachplanError as exc:
         _err(exc.render())
         return exc.exit_code

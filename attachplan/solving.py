@@ -11,13 +11,15 @@ figures they measure.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import platform
 import resource
 import sys
+import threading
 import time
 from collections import Counter
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from enum import Enum
 from importlib import metadata
@@ -194,6 +196,23 @@ class SolveResult:
         }
 
 
+STATS_KEYS = (
+    "instance", "domain", "backend", "modes", "status", "time_first_s", "time_all_s", "time_precompute_s",
+    "time_total_s", "horizon", "plans_found", "candidates_first", "candidates_all", "infeasible_first",
+    "infeasible_all", "feasible_pct", "checks", "learned_constraints", "solver_restarts", "peak_rss_mb",
+    "versions", "message",
+)
+"""The keys of every statistics object (docs/statistics.md), in order."""
+
+
+def empty_stats(status: Status, message: str, total_s: float) -> dict[str, Any]:
+    """The statistics of a run stopped before its task was read: every figure null."""
+    out: dict[str, Any] = dict.fromkeys(STATS_KEYS)
+    out.update(status=str(status), message=message or None, time_total_s=_r(total_s), plans_found=0,
+               peak_rss_mb=peak_rss_mb(), versions=versions())
+    return out
+
+
 @dataclass
 class CandidateLog:
     """The plans a backend checked with the real semantics, and the paper's counts of them.
@@ -282,22 +301,68 @@ def versions() -> dict[str, str]:
 
 
 class Deadline:
-    """A wall-clock limit for the whole run (``--timeout``)."""
+    """When the run must stop: the wall-clock limit (``--timeout``), or an earlier request.
+
+    :meth:`stop` (a signal, or :mod:`attachplan.stopping`'s timer) marks the
+    deadline as passed, so every backend's ``expired()`` check sees it, and
+    calls the interrupt callbacks registered with :meth:`interrupting` (clingo's
+    ``Control.interrupt`` while it solves).  It may be called from any thread.
+    """
 
     def __init__(self, seconds: float | None):
         self.start = time.monotonic()
         self.seconds = seconds
+        self.stopped: str | None = None
+        """Why the run was asked to stop (None: it was not)."""
+        self.signal: int | None = None
+        """The signal that stopped the run, if one did."""
+        self.shielded = 0
+        """How many :meth:`interrupting` scopes are open (inside them, no exception may be raised)."""
+        self._callbacks: list[Callable[[], None]] = []
+        self._lock = threading.Lock()
 
     def elapsed(self) -> float:
         return time.monotonic() - self.start
 
     def remaining(self) -> float | None:
+        if self.stopped is not None:
+            return 0.0
         if self.seconds is None:
             return None
         return max(0.0, self.seconds - self.elapsed())
 
     def expired(self) -> bool:
-        return self.seconds is not None and self.elapsed() >= self.seconds
+        return self.stopped is not None or (self.seconds is not None and self.elapsed() >= self.seconds)
+
+    def reason(self) -> str:
+        """Why the run stops: the stop request's reason, else the time limit."""
+        return self.stopped or f"time limit of {self.seconds:g} s reached"
+
+    def stop(self, reason: str, signum: int | None = None) -> None:
+        """Ask the run to stop (idempotent: the first reason is kept); interrupts a running solver."""
+        with self._lock:
+            if self.stopped is None:
+                self.stopped, self.signal = reason, signum
+            callbacks = list(self._callbacks)
+        for callback in callbacks:
+            callback()
+
+    @contextlib.contextmanager
+    def interrupting(self, interrupt: Callable[[], None]) -> Iterator[None]:
+        """A scope inside native code (a clingo solve): a stop request calls ``interrupt``
+        instead of raising, and the code inside notices the interruption itself."""
+        with self._lock:
+            self._callbacks.append(interrupt)
+            self.shielded += 1
+            already = self.stopped is not None
+        try:
+            if already:
+                interrupt()
+            yield
+        finally:
+            with self._lock:
+                self._callbacks.remove(interrupt)
+                self.shielded -= 1
 
 
 class Progress(Protocol):

@@ -21,7 +21,7 @@ from typing import Any
 import pytest
 from conftest import DATA, HOP, ROOT, RunCli, write
 
-from attachplan import cli, solving
+from attachplan import cli, outputs, solving
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
 from attachplan.bundled import install_hint
@@ -378,10 +378,9 @@ def test_solve_backend_overrunning_timeout_is_stopped(
             time.sleep(0.05)
 
     _fake_backend(monkeypatch, backend)
-    monkeypatch.setattr(cli, "HARD_TIMEOUT_GRACE", 0.3)
     stats = tmp_path / "s.json"
     result = run_cli("solve", *bypass, "--stats", stats, "--timeout", "0.2")
-    assert result.code == 11 and "timeout" in result.err
+    assert result.code == 11 and "time limit of 0.2 s reached" in result.err
     assert json.loads(stats.read_text())["status"] == "limit"
 
 
@@ -427,21 +426,9 @@ def test_write_to_own_stderr(capsys: pytest.CaptureFixture[str]) -> None:
     import sys as _sys
 
     print("before", file=_sys.stderr)
-    cli.write_atomic("/dev/stderr", "STATS\n")
+    outputs.write_file("/dev/stderr", "STATS\n")
     print("after", file=_sys.stderr)
     assert capsys.readouterr().err == "before\nSTATS\nafter\n"
-
-
-def test_write_atomic_keeps_links(tmp_path: Path) -> None:
-    """A symbolic link (as /dev/stderr is) is written through, never replaced by a file."""
-    target = write(tmp_path / "real.txt", "old")
-    link = tmp_path / "link.txt"
-    link.symlink_to(target)
-    cli.write_atomic(link, "new")
-    assert link.is_symlink() and target.read_text() == "new"
-    cli.write_atomic(tmp_path / "a" / "b.txt", "x")
-    cli.write_atomic(tmp_path / "a" / "b.txt", "y")
-    assert (tmp_path / "a" / "b.txt").read_text() == "y" and len(list((tmp_path / "a").iterdir())) == 1
 
 
 # ---------------------------------------------------------------- render

@@ -39,6 +39,7 @@ from attachplan.attachments import KnowledgeBase, State
 from attachplan.errors import UsageError
 from attachplan.semantics import Semantics, Simulation
 from attachplan.solving import CandidateLog, Deadline, Level, Progress, SolveOptions, SolveResult, Status
+from attachplan.stopping import RunStopped
 from attachplan.task import Task
 
 
@@ -163,7 +164,8 @@ class _Session:
             timer.daemon = True
             timer.start()
         try:
-            with self.ctl.solve(yield_=True) as handle:
+            # a stop request (signal, time limit) interrupts clingo instead of raising through its callbacks
+            with deadline.interrupting(self.ctl.interrupt), self.ctl.solve(yield_=True) as handle:
                 yield from handle
                 result = handle.get()
         finally:
@@ -236,10 +238,11 @@ class _Run:
                     if opts.horizon is not None
                     else f"no feasible plan up to horizon {last}"
                 )
-        except _Interrupted as stop:
+        except (_Interrupted, RunStopped) as stop:
             status = Status.LIMIT
             horizon = session.horizon if session.horizon >= 0 else None
-            message = (str(stop) or f"time limit of {self.deadline.seconds} s reached") + (
+            reason = stop.reason if isinstance(stop, RunStopped) else str(stop) or self.deadline.reason()
+            message = reason + (
                 f" with {len(self.plans)} plans found" if self.plans else " before the first plan"
             )
         return self._finish(status, horizon, message)

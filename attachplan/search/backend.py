@@ -47,6 +47,7 @@ from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
 from attachplan.semantics import Semantics, Simulation
 from attachplan.solving import CandidateLog, Deadline, Level, Progress, SolveOptions, SolveResult, Status
+from attachplan.stopping import RunStopped
 from attachplan.task import Task
 
 ENUMERATOR = "symk"
@@ -197,7 +198,7 @@ class _Run:
     def timeout(self) -> float | None:
         rem = self.deadline.remaining()
         if rem is not None and rem <= 0:
-            raise _Stop(Status.LIMIT, f"timeout after {self.deadline.elapsed():.1f} s")
+            raise _Stop(Status.LIMIT, self.deadline.reason())
         return rem
 
     def level(self, check: str) -> Level:
@@ -361,7 +362,7 @@ class _Run:
                     restart = True
                     break
                 if self.deadline.expired():
-                    raise _Stop(Status.LIMIT, f"timeout after {self.deadline.elapsed():.1f} s")
+                    raise _Stop(Status.LIMIT, self.deadline.reason())
             if not restart:
                 if self.plans:
                     self.horizon = hstar
@@ -457,6 +458,8 @@ class _Run:
             # backend): the statistics must not claim a complete enumeration.
             # The CLI still exits 0 when plans were found (SPEC §5).
             status, message = stop.status, stop.message
+        except RunStopped as stopped:  # a signal or the time limit, raised wherever the run was
+            status, message = Status.LIMIT, stopped.reason
         if status is Status.SOLVED and not self.plans:
             status = Status.UNSOLVABLE
         if self.horizon is None and self.plans:
