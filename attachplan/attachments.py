@@ -10,6 +10,9 @@ the per-check counters of the statistics (distinct, calls, false, time).
 
 from __future__ import annotations
 
+import ast
+import contextlib
+import importlib.machinery
 import importlib.util
 import os
 import sys
@@ -167,24 +170,91 @@ def search_path(domain_file: str, extra: Iterable[str] = ()) -> list[Path]:
     return dirs
 
 
-def _find_module(name: str, dirs: list[Path]) -> ModuleType | None:
-    """Import dotted module ``name`` from the first directory holding it, else sys.path."""
+class NotACheck(Exception):
+    """The module's source shows that the named function is not a registered check (or is absent)."""
+
+    def __init__(self, path: Path, defined: bool):
+        super().__init__(str(path))
+        self.path = path
+        self.defined = defined
+
+
+def _find_module(name: str, function: str, dirs: list[Path]) -> ModuleType | None:
+    """Import dotted module ``name`` from the first directory holding it, else from sys.path.
+
+    The source is read first: a module whose top level visibly defines
+    ``function`` without ``@check`` (or not at all) is refused without being
+    imported (:class:`NotACheck`), so naming an arbitrary module in a domain
+    does not run its import-time code.
+    """
     rel = Path(*name.split("."))
     for d in dirs:
         for candidate in (d / rel.with_suffix(".py"), d / rel / "__init__.py"):
             if candidate.is_file():
+                _precheck(candidate, function)
                 return _load_from_file(name, candidate, d)
-    spec = importlib.util.find_spec(name) if _importable(name) else None
-    if spec is None:
+    origin = _locate_on_sys_path(name)
+    if origin is None:
         return None
+    if origin.suffix == ".py":
+        _precheck(origin, function)
     return importlib.import_module(name)
 
 
-def _importable(name: str) -> bool:
+def _locate_on_sys_path(name: str) -> Path | None:
+    """The file of module ``name`` on sys.path, found without importing it or its parent packages."""
+    if name in sys.modules:
+        file = getattr(sys.modules[name], "__file__", None)
+        return Path(file) if file else None
+    path: list[str] | None = None
+    spec = None
+    for part in name.split("."):
+        spec = importlib.machinery.PathFinder.find_spec(part, path)
+        if spec is None:
+            return None
+        path = list(spec.submodule_search_locations or [])
+    return Path(spec.origin) if spec is not None and spec.origin else None
+
+
+def _is_check_decorator(node: ast.expr) -> bool:
+    target = node.func if isinstance(node, ast.Call) else node
+    return (isinstance(target, ast.Name) and target.id == "check") or (
+        isinstance(target, ast.Attribute) and target.attr == "check"
+    )
+
+
+def _precheck(path: Path, function: str) -> None:
+    """Raise NotACheck if ``path``'s top level provably binds ``function`` to something not @check-ed.
+
+    Undecided cases — the name imported, assigned, bound by a star import, or
+    the file unreadable — are left to the check after the import.
+    """
     try:
-        return importlib.util.find_spec(name.split(".")[0]) is not None
-    except (ImportError, ValueError):
-        return False
+        tree = ast.parse(path.read_bytes(), filename=str(path))
+    except (OSError, SyntaxError, ValueError):
+        return  # the import reports it
+    verdict: bool | None = False
+    defined = False
+    pending = list(tree.body)
+    while pending:
+        node = pending.pop(0)
+        if isinstance(node, (ast.If, ast.Try)):
+            pending += list(node.body) + list(node.orelse) + list(getattr(node, "finalbody", []))
+            for handler in getattr(node, "handlers", []):
+                pending += list(handler.body)
+        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) and node.name == function:
+            if any(_is_check_decorator(d) for d in node.decorator_list):
+                return
+            defined = True
+        elif isinstance(node, (ast.Import, ast.ImportFrom)):
+            if any((a.asname or a.name.split(".")[0]) in (function, "*") for a in node.names):
+                verdict = None
+        elif isinstance(node, (ast.Assign, ast.AnnAssign, ast.AugAssign)):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            if any(function in {n.id for n in ast.walk(t) if isinstance(n, ast.Name)} for t in targets):
+                verdict = None
+    if verdict is False:
+        raise NotACheck(path, defined)
 
 
 _LOADED: dict[Path, ModuleType] = {}
@@ -194,16 +264,24 @@ def _load_from_file(name: str, path: Path, root: Path) -> ModuleType:
     path = path.resolve()
     if path in _LOADED:
         return _LOADED[path]
-    # A unique module name keeps two directories' "legged" modules apart; the
-    # root goes on sys.path so the module's own sibling imports work.
+    # A unique module name keeps two directories' "legged" modules apart.  The
+    # root is on sys.path only while the module executes, so that its own
+    # sibling imports work, and never afterwards: later imports (say,
+    # unified-planning's optional engines) must not find files planted there.
     unique = f"attachplan_checks_{len(_LOADED)}_{name.replace('.', '_')}"
     spec = importlib.util.spec_from_file_location(unique, path)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
-    if str(root) not in sys.path:
-        sys.path.append(str(root))
     sys.modules[unique] = module
-    spec.loader.exec_module(module)
+    sys.path.insert(0, str(root))
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[unique]
+        raise
+    finally:
+        with contextlib.suppress(ValueError):
+            sys.path.remove(str(root))
     _LOADED[path] = module
     return module
 
@@ -214,7 +292,19 @@ def bind_check(decl: m.CheckDecl, domain_file: str, extra_dirs: Iterable[str] = 
     where = "searched: " + ", ".join(str(d) for d in dirs) + ", then sys.path"
     span = decl.python_span if decl.python_span.line else decl.span
     try:
-        module = _find_module(decl.module, dirs)
+        module = _find_module(decl.module, decl.function, dirs)
+    except NotACheck as refused:
+        if not refused.defined:
+            raise BindingError(
+                f"check '{decl.name}': module '{decl.module}' ({refused.path}) has no function "
+                f"'{decl.function}'; {where}",
+                span,
+            ) from None
+        raise BindingError(
+            f"check '{decl.name}': '{decl.module}:{decl.function}' is not registered with @attachplan.check; "
+            "only functions written as checks may be called from a domain (the module was not imported)",
+            span,
+        ) from None
     except Exception as exc:  # noqa: BLE001 - the user's module failed to import
         raise BindingError(
             f"check '{decl.name}': importing module '{decl.module}' failed: {type(exc).__name__}: {exc}", span

@@ -12,6 +12,7 @@ names, types and arities are the checker's business.
 from __future__ import annotations
 
 import functools
+import re
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -22,6 +23,9 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 
 from attachplan import model as m
 from attachplan.errors import AttachplanError, PDDLSemanticError, PDDLSyntaxError, Span
+
+PYTHON_TARGET = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*:[A-Za-z_][A-Za-z0-9_]*")
+"""What ``:python "MODULE:FUNCTION"`` may say: a dotted module name and a function name."""
 
 GRAMMAR = Path(__file__).with_name("pddl.lark")
 
@@ -259,10 +263,10 @@ class _Builder(Transformer[Token, Any]):
         if python is None:
             raise self._error(f"check '{name.name}' needs a :python \"MODULE:FUNCTION\" option", span)
         target = python.value
-        mod, colon, func = target.rpartition(":")
-        if not colon or not mod or not func or "/" in mod or "\\" in mod or mod.endswith(".py"):
+        if not PYTHON_TARGET.fullmatch(target) or target.rpartition(":")[0].endswith(".py"):
             raise self._error(
-                f'check \'{name.name}\': :python must be "MODULE:FUNCTION" with a dotted module name, got "{target}"',
+                f'check \'{name.name}\': :python must be "MODULE:FUNCTION" with a dotted Python module name (found '
+                f'by name, never by a path) and a function name, got "{target}"',
                 python.span,
             )
         return m.CheckDecl(name.name, params, target, reads.value if reads is not None else None, span, python.span)

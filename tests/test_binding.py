@@ -141,7 +141,7 @@ def test_missing_function(tmp_path: Path) -> None:
 
 def test_module_that_fails_to_import(tmp_path: Path, run_cli: RunCli) -> None:
     name = _module()
-    write(tmp_path / f"{name}.py", "raise RuntimeError('broken module')\n")
+    write(tmp_path / f"{name}.py", TAGGED % {"where": "x"} + "\nraise RuntimeError('broken module')\n")
     domain = _domain(tmp_path, name)
     result = run_cli("check", domain)
     assert result.code == 2
@@ -233,3 +233,63 @@ def test_undeclared_read_exit_3(tmp_path: Path, run_cli: RunCli, body: str, comm
     assert "check 'fine' read predicate 'visited', which is not in its :reads (at); " in result.err
     assert "add it to the declaration: :reads (at visited)" in result.err
     assert "Traceback" not in result.err
+
+
+PLANTED = """\
+import pathlib
+pathlib.Path(%(flag)r).write_text("imported")
+%(body)s
+"""
+
+
+@pytest.mark.parametrize(("body", "message"), [
+    ("def ok(world, a, b):\n    return True\n", "is not registered with @attachplan.check"),
+    ("def other(world, a, b):\n    return True\n", "has no function 'ok'"),
+])
+def test_a_module_that_is_no_check_module_is_not_imported(tmp_path: Path, run_cli: RunCli, body: str,
+                                                           message: str) -> None:
+    """Naming a module whose source shows no @check function refuses it without running its code."""
+    name, flag = _module(), tmp_path / "flag"
+    write(tmp_path / f"{name}.py", PLANTED % {"flag": str(flag), "body": body})
+    domain = _domain(tmp_path, name)
+    result = run_cli("check", domain)
+    assert result.code == 2 and message in result.err
+    assert not flag.exists()
+
+
+def test_an_installed_module_is_read_before_it_is_imported(tmp_path: Path, run_cli: RunCli,
+                                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    name, flag = _module(), tmp_path / "flag"
+    write(tmp_path / "site" / name / "__init__.py", "raise RuntimeError('package code ran')\n")
+    write(tmp_path / "site" / name / "mod.py", PLANTED % {"flag": str(flag), "body": "def ok(w, a, b): pass\n"})
+    monkeypatch.syspath_prepend(str(tmp_path / "site"))
+    domain = _domain(tmp_path / "dom", f"{name}.mod")
+    result = run_cli("check", domain)
+    assert result.code == 2 and "is not registered with @attachplan.check" in result.err
+    assert not flag.exists()
+
+
+@pytest.mark.parametrize("spec", ["..toychecks:ok", "a/b:ok", "mod:", ":ok", "mod.:ok", "mod:ok-1", "1mod:ok"])
+def test_malformed_python_names(tmp_path: Path, run_cli: RunCli, spec: str) -> None:
+    module, _, function = spec.partition(":")
+    domain = _domain(tmp_path, module, function=function)
+    result = run_cli("check", domain)
+    assert result.code == 2, result.err
+    assert f'must be "MODULE:FUNCTION" with a dotted Python module name (found by name, never by a path) and a ' \
+           f'function name, got "{spec}"' in result.err
+    assert "Traceback" not in result.err
+
+
+def test_domain_directory_is_not_left_on_sys_path(tmp_path: Path) -> None:
+    """After binding, modules planted beside a domain (say, unified-planning's optional engines) stay unreachable."""
+    import sys
+
+    name = _module()
+    write(tmp_path / f"{name}.py", TAGGED % {"where": "x"})
+    write(tmp_path / "up_pyperplan.py", "raise SystemExit('planted module imported')\n")
+    domain = _domain(tmp_path, name)
+    bind_checks(load_domain(domain))
+    assert str(tmp_path) not in sys.path and str(tmp_path.resolve()) not in sys.path
+    import importlib.util
+
+    assert importlib.util.find_spec("up_pyperplan") is None or "up_pyperplan" in sys.modules

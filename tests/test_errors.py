@@ -128,7 +128,7 @@ CASES = [
     Case("duplicate-action", domain(extra="  (:action go :parameters () :effect (and))\n"), None, "go :parameters ()",
          "action 'go' is declared twice"),
     Case("python-path-not-module", domain(checks='\n    (:check (near ?a - cell) :python "chk.py:ok")'), None,
-         '"chk.py:ok"', 'check \'near\': :python must be "MODULE:FUNCTION" with a dotted module name'),
+         '"chk.py:ok"', 'check \'near\': :python must be "MODULE:FUNCTION" with a dotted Python module name'),
     Case("syntax-unexpected-token", domain(pre="(at ?a))"), None, ":effect", "unexpected ':effect'",
          after="(at ?a))", kind=PDDLSyntaxError),
     Case("syntax-bad-character", domain(pre="(at ?a!)"), None, "!", "unexpected character '!'", kind=PDDLSyntaxError),
