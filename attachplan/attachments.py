@@ -363,6 +363,8 @@ class KnowledgeBase:
 
     task: Task
     functions: Mapping[str, CheckFunction]
+    isolated: Any = None
+    """An :class:`~attachplan.isolation.IsolatedEvaluator` (``--isolate``), or None: checks run in-process."""
     world: World = field(init=False)
     results: dict[CheckKey, bool] = field(default_factory=dict)
     stats: dict[str, CheckStats] = field(default_factory=dict)
@@ -416,6 +418,14 @@ class KnowledgeBase:
         for name, todo in misses.items():
             todo = list(dict.fromkeys(todo))
             fn = self.functions[name]
+            if self.isolated is not None and self.task.checks[name].reads is None:
+                start = time.perf_counter()
+                what = f"'{name}' (batch of {len(todo)}, first {_fmt(todo[0])})"
+                values = self.isolated.batch(todo, what, self._span(name))
+                self.stats[name].time_s += time.perf_counter() - start
+                for k, v in zip(todo, values):
+                    self._store(k, v)
+                continue
             if fn.batch_func is None or self.task.checks[name].reads is not None:
                 for k in todo:
                     self._store(k, self._call(k))
@@ -423,7 +433,7 @@ class KnowledgeBase:
             start = time.perf_counter()
             try:
                 values = fn.batch_func(self.world, [k[1] for k in todo])
-            except Exception as exc:  # noqa: BLE001 - user code
+            except (Exception, SystemExit, KeyboardInterrupt) as exc:  # noqa: BLE001 - user code
                 raise AttachmentFailure(
                     f"check '{name}' (batch of {len(todo)}, first {_fmt(todo[0])}) raised {type(exc).__name__}: {exc}",
                     self._span(name),
@@ -444,6 +454,16 @@ class KnowledgeBase:
         return self.task.checks[name].span
 
     def _call(self, key: CheckKey) -> bool:
+        if self.isolated is None:
+            return self.call_in_process(key)
+        start = time.perf_counter()
+        try:
+            return self.isolated.call(key, _fmt(key), self._span(key[0]))
+        finally:
+            self.stats[key[0]].time_s += time.perf_counter() - start
+
+    def call_in_process(self, key: CheckKey) -> bool:
+        """Call the check function of one instance here, validating its value (no caching, no lookup count)."""
         name, args = key[0], key[1]
         fn = self.functions[name]
         start = time.perf_counter()
@@ -459,7 +479,7 @@ class KnowledgeBase:
                 f"add it to the declaration: :reads ({' '.join(sorted(exc.reads | {exc.predicate}))})",
                 self._span(name),
             ) from None
-        except Exception as exc:  # noqa: BLE001 - user code
+        except (Exception, SystemExit, KeyboardInterrupt) as exc:  # noqa: BLE001 - user code, whatever it raises
             raise AttachmentFailure(f"check {_fmt(key)} raised {type(exc).__name__}: {exc}", self._span(name)) from None
         finally:
             self.stats[name].time_s += time.perf_counter() - start

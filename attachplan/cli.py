@@ -15,13 +15,14 @@ through a planted symbolic link, with the user's umask.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
 import sys
 import threading
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -189,6 +190,24 @@ def _known_first(kb: Any) -> Callable[[str, tuple[str, ...], frozenset[m.GroundA
     return oracle
 
 
+@contextlib.contextmanager
+def _checks_print_to_stderr() -> Iterator[None]:
+    """While planning, stdout is stderr — for Python prints and for native code writing to fd 1 alike —
+    so a check that prints cannot put text among the plans (which are written afterwards)."""
+    sys.stdout.flush()
+    saved_fd = os.dup(1)
+    saved = sys.stdout
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
+    try:
+        yield
+    finally:
+        sys.stdout.flush()
+        sys.stdout = saved
+        os.dup2(saved_fd, 1)
+        os.close(saved_fd)
+
+
 def _plan_outputs(task: Any, kb: Any, plans: list[m.Plan]) -> list[str]:
     """Each plan in IPC text with its cost (simulated); warns if a plan is not feasible."""
     from attachplan.plans import format_plan
@@ -232,21 +251,35 @@ def cmd_solve(args: argparse.Namespace) -> int:
         else:
             _write_stats(args.stats, result, task, kb, options, args.backend, deadline.elapsed())
 
+    # Output paths are fixed now: a check that changes the working directory cannot move them.
+    if args.stats is not None and args.stats != "-":
+        args.stats = os.path.abspath(args.stats)
+    if args.out is not None:
+        args.out = os.path.abspath(args.out)
     if args.stats is not None:
         check_file(args.stats)  # before any work: a bad output path is bad usage, found at once
     if args.out is not None:
         check_dir(args.out)
+    isolated = None
     try:
         task = _load_task(args.domain, args.problem)
         options = _solve_options(args, task)
-        kb = KnowledgeBase(task, _bind(task, args.attachments))
+        functions = _bind(task, args.attachments)
+        if args.isolate:
+            from attachplan.isolation import IsolatedEvaluator
+
+            isolated = IsolatedEvaluator(str(args.domain), str(args.problem), args.attachments,
+                                         remaining=deadline.remaining)
+        kb = KnowledgeBase(task, functions, isolated=isolated)
         try:
             backend = load_backend(args.backend)
         except BackendMissing as exc:
             raise UsageError(f"{exc.message}; try --backend {'search' if args.backend == 'asp' else 'asp'}") from None
         if options.modes:
             progress("modes " + " ".join(f"{c}={lv}" for c, lv in sorted(options.modes.items())))
-        result = backend(task, kb, options, progress, deadline)
+        with _checks_print_to_stderr():
+            result = backend(task, kb, options, progress, deadline)
+            texts = _plan_outputs(task, kb, result.plans)
     except RunStopped as exc:
         stats_of(SolveResult(Status.LIMIT, message=exc.reason))
         _err(f"attachplan: {exc.reason} before the first plan")
@@ -260,13 +293,13 @@ def cmd_solve(args: argparse.Namespace) -> int:
     except MemoryError:
         stats_of(SolveResult(Status.LIMIT, message="out of memory"))
         raise
-    # The statistics are those of planning: fixed before the plans are re-simulated for their costs.
-    stats = result.stats_json(task, kb, options, args.backend, deadline.elapsed())
-    try:
-        texts = _plan_outputs(task, kb, result.plans)
     finally:
-        if args.stats is not None:
-            write_file(args.stats, json.dumps(stats, indent=2) + "\n")
+        if isolated is not None:
+            isolated.close()
+    # The statistics are those of planning (the re-simulation of the plans for their costs counts nothing).
+    stats = result.stats_json(task, kb, options, args.backend, deadline.elapsed())
+    if args.stats is not None:
+        write_file(args.stats, json.dumps(stats, indent=2) + "\n")
     if args.out is not None:
         write_plan_set(Path(args.out), texts)
     else:
@@ -628,6 +661,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="search backend: use an optimal engine, so the first plan is a shortest/cheapest one "
         "(default: satisficing). The asp backend's plans are always shortest; it refuses --optimal on a "
         "task with action costs, whose cost it does not minimise",
+    )
+    s.add_argument(
+        "--isolate", action="store_true",
+        help="run the check functions in worker processes: a check that crashes, exits, hangs past --timeout "
+        "or changes the working directory is reported (exit 3) instead of breaking the run; pre "
+        "evaluates in parallel on every core (default: in-process)",
     )
     s.add_argument(
         "-q", "--quiet", action="store_true",

@@ -1,0 +1,171 @@
+"""``--isolate``: check functions run in worker processes, so a check cannot break the planner.
+
+A check that segfaults, calls ``os._exit``, hangs past the time limit,
+changes the working directory or prints to stdout would, in-process, kill the
+run without statistics, stop it silently, or corrupt its output.  With
+:class:`IsolatedEvaluator` each evaluation is sent to one of a few worker
+processes (``multiprocessing``, *spawn*: no state of the planner — clingo,
+threads, signal handlers — is inherited).  Each worker loads the same task
+and binds the same check functions, and evaluates through its own
+in-process :class:`~attachplan.attachments.KnowledgeBase`, so every result
+is validated exactly as in-process (bool, undeclared reads).  A worker that
+dies or outlives the run's deadline is reported as an
+:class:`~attachplan.errors.AttachmentFailure` of that check and those
+arguments (exit 3); the run's statistics are still written.  A worker's
+stdout is its stderr.
+
+Precomputation (:meth:`IsolatedEvaluator.batch`) splits a check's instances
+over all workers, each using the check's ``.batch`` form on its share, so
+``pre`` runs in parallel on every core.  The cost is a round trip through a
+pipe per lazy evaluation (measured by ``experiments/bench_isolate.py``).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+import sys
+from collections.abc import Sequence
+from multiprocessing.connection import Connection
+from typing import Any
+
+from attachplan.errors import AttachmentFailure, Span
+
+Key = tuple[Any, ...]
+
+
+def _worker(conn: Connection, domain: str, problem: str, dirs: list[str]) -> None:
+    """A worker's loop: requests ``(kind, payload)`` in, ``("ok", value)`` or ``("error", message)`` out."""
+    os.dup2(2, 1)  # a check's prints go to stderr, never into the plans on stdout
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when the run stops
+    from attachplan.attachments import KnowledgeBase, bind_checks
+    from attachplan.checker import load_task
+    from attachplan.errors import AttachplanError
+
+    task = load_task(domain, problem)
+    kb = KnowledgeBase(task, bind_checks(task, dirs))
+    conn.send(("ready", None))
+    while True:
+        try:
+            kind, payload = conn.recv()
+        except EOFError:
+            return
+        try:
+            if kind == "call":
+                conn.send(("ok", kb.call_in_process(payload)))
+            elif kind == "batch":
+                conn.send(("ok", kb.evaluate_many(payload)))
+            else:
+                return
+        except AttachplanError as exc:
+            conn.send(("error", exc.message))
+
+
+class _Worker:
+    def __init__(self, ctx: Any, domain: str, problem: str, dirs: list[str]):
+        self.conn, child = ctx.Pipe()
+        self.process = ctx.Process(target=_worker, args=(child, domain, problem, dirs), daemon=True)
+        self.process.start()
+        child.close()
+        self.ready = False
+
+    def send(self, message: tuple[str, Any]) -> None:
+        self.conn.send(message)
+
+    def stop(self) -> None:
+        if self.process.is_alive():
+            self.process.kill()
+        self.process.join(timeout=5)
+        self.conn.close()
+
+
+class IsolatedEvaluator:
+    """Evaluates check instances in ``workers`` worker processes (see the module doc)."""
+
+    def __init__(self, domain: str, problem: str, dirs: Sequence[str], workers: int | None = None,
+                 remaining: Any = None):
+        self._args = (domain, problem, list(dirs))
+        self._ctx = multiprocessing.get_context("spawn")
+        self._n = max(1, workers or os.cpu_count() or 1)
+        self._workers: list[_Worker] = []
+        self._remaining = remaining or (lambda: None)
+        """Seconds left in the run (None: no limit); a worker past it is a hanging check."""
+        # the first worker loads the task and the check modules now, before planning (not in any check's time)
+        self._ready(self._get(1)[0], Span(domain, 0, 0))
+
+    # -- the pool
+    def _get(self, n: int) -> list[_Worker]:
+        while len(self._workers) < n:
+            self._workers.append(_Worker(self._ctx, *self._args))
+        return self._workers[:n]
+
+    def _receive(self, worker: _Worker, what: str, span: Span) -> Any:
+        remaining = self._remaining()
+        wait = None if remaining is None else max(remaining, 0.0) + 1.0
+        try:
+            if not worker.conn.poll(wait):
+                self._drop(worker)
+                raise AttachmentFailure(f"check {what} did not return within the time limit (--isolate)", span)
+            status, value = worker.conn.recv()
+        except (EOFError, OSError, ConnectionError):
+            worker.process.join(timeout=5)
+            code = worker.process.exitcode
+            self._drop(worker)
+            cause = (f"killed by signal {signal.Signals(-code).name}" if code is not None and code < 0 else
+                     f"exit code {code}")
+            raise AttachmentFailure(f"check {what} ended its worker process ({cause}) (--isolate)", span) from None
+        if status == "error":
+            raise AttachmentFailure(str(value), span)
+        return value
+
+    def _drop(self, worker: _Worker) -> None:
+        worker.stop()
+        self._workers.remove(worker)
+
+    def _ready(self, worker: _Worker, span: Span) -> None:
+        if not worker.ready:
+            self._receive(worker, "modules (loading them)", span)
+            worker.ready = True
+
+    # -- evaluation
+    def call(self, key: Key, what: str, span: Span) -> bool:
+        (worker,) = self._get(1)
+        self._ready(worker, span)
+        worker.send(("call", key))
+        return bool(self._receive(worker, what, span))
+
+    def batch(self, keys: list[Key], what: str, span: Span) -> list[bool]:
+        """Values of many pure instances, split evenly over every worker."""
+        n = min(self._n, len(keys))
+        workers = self._get(n)
+        for w in workers:
+            self._ready(w, span)
+        shares = [keys[i::n] for i in range(n)]
+        for w, share in zip(workers, shares):
+            w.send(("batch", share))
+        results = [self._receive(w, what, span) for w in workers]
+        out: list[bool] = [False] * len(keys)
+        for i, values in enumerate(results):
+            out[i::n] = values
+        return out
+
+    def close(self) -> None:
+        for w in self._workers:
+            try:
+                w.send(("stop", None))
+            except (OSError, ValueError):
+                pass
+            w.stop()
+        self._workers.clear()
+
+    def __enter__(self) -> IsolatedEvaluator:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def available() -> bool:
+    """Whether worker processes can be started here."""
+    return sys.platform != "emscripten"
