@@ -3,14 +3,17 @@
 The checker reports the first error it finds as a
 :class:`~attachplan.errors.PDDLSemanticError` with the span of the offending
 name: undeclared types, predicates, functions, checks, objects and
-variables; wrong arities; name clashes; ``:reads`` naming a non-fluent;
-check atoms in effects or in ``:init``.  Missing or unknown requirement flags
-are warnings (SPEC §1).
+variables; wrong arities; an argument (variable, constant, object) that
+cannot be of its parameter's type, in every atom of preconditions, effects,
+goals and constraints; name clashes; ``:reads`` naming a non-fluent; check
+atoms in effects or in ``:init``.  Warnings (the run goes on): unknown
+requirement flags, checks without the ``:attachments`` flag (SPEC §1), a
+check no atom uses, a variable of a supertype where a subtype is required.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from attachplan import model as m
@@ -104,18 +107,26 @@ def check_domain(domain: m.Domain) -> DomainInfo:
     constants = _check_objects(domain.constants, ancestors, {}, "constant")
     scope = _Scope(predicates, functions, checks, constants, ancestors)
     scope.free_objects = []
+    scope.object_kind = "constant"
+    _check_bodies(domain, scope)
     occurrences: dict[str, list[str]] = {c: [] for c in checks}
     for a in domain.actions:
-        _check_params(a.params, ancestors, f"action '{a.name}'")
-        variables = _bind({}, a.params, f"action '{a.name}'")
-        scope.formula(a.precondition, variables)
         _note_checks(a.precondition, checks, occurrences, f"action {a.name}")
-        scope.effects(a.effects, variables)
         for cond in effect_conditions(a.effects):
             _note_checks(cond, checks, occurrences, f"action {a.name}")
     for constraint in domain.constraints:
-        scope.formula(constraint, {})
         _note_checks(constraint, checks, occurrences, "constraint")
+    if checks and ":attachments" not in domain.requirements:
+        first = domain.checks[0]
+        warnings.append(
+            Warning_(
+                f"the domain declares checks (check '{first.name}' here) but its :requirements "
+                "do not list :attachments",
+                first.span,
+            )
+        )
+    warnings += scope.warnings
+    warnings += _unused_checks(checks, occurrences, in_problem=False)
     return DomainInfo(
         domain=domain,
         ancestors=ancestors,
@@ -132,6 +143,38 @@ def check_domain(domain: m.Domain) -> DomainInfo:
             for o in {o.name: o for o in scope.free_objects}.values()
         ),
     )
+
+
+def _check_bodies(domain: m.Domain, scope: _Scope) -> None:
+    """Resolve every name and type in the actions and constraints of ``domain``."""
+    for a in domain.actions:
+        _check_params(a.params, scope.ancestors, f"action '{a.name}'")
+        variables = _bind({}, a.params, f"action '{a.name}'")
+        scope.formula(a.precondition, variables)
+        scope.effects(a.effects, variables)
+    for constraint in domain.constraints:
+        scope.formula(constraint, {})
+
+
+def _unused_checks(
+    checks: Mapping[str, m.CheckDecl], occurrences: Mapping[str, Sequence[str]], in_problem: bool
+) -> list[Warning_]:
+    """A warning for every check no atom uses; without a problem, its goal is not known yet."""
+    if in_problem:
+        text = "is declared but used nowhere (in no precondition, effect condition, constraint or goal)"
+    else:
+        text = "is used in no precondition, effect condition or constraint of the domain (only a goal can still use it)"
+    return [Warning_(f"check '{c.name}' {text}", c.span) for name, c in checks.items() if not occurrences[name]]
+
+
+def _is_subtype(sub: str, types: tuple[str, ...], ancestors: Mapping[str, frozenset[str]]) -> bool:
+    """Whether type ``sub`` fits ``(either types)``: one of them is ``sub`` or a supertype of it."""
+    anc = ancestors.get(sub, frozenset({sub, m.OBJECT}))
+    return any(t in anc for t in types)
+
+
+def _type_text(types: tuple[str, ...]) -> str:
+    return types[0] if len(types) == 1 else f"(either {' '.join(types)})"
 
 
 def _check_requirements(reqs: tuple[str, ...], span: Span, warnings: list[Warning_]) -> None:
@@ -237,6 +280,10 @@ class _Scope:
         self.objects, self.ancestors = objects, ancestors
         self.free_objects: list[m.Obj] | None = None
         """In a domain: names that are not constants, to be resolved by the problem."""
+        self.object_kind = "object"
+        """What ``objects`` are called in messages: ``constant`` in a domain, ``object`` in a problem."""
+        self.warnings: list[Warning_] = []
+        """Arguments whose type fits only some objects of a variable's type."""
 
     def term(self, t: m.Term, variables: Mapping[str, tuple[str, ...]]) -> None:
         if isinstance(t, m.Var):
@@ -261,11 +308,60 @@ class _Scope:
             raise _error(f"'{a.pred}' is a function, not a predicate", a.span)
         else:
             raise _error(f"undeclared predicate or check '{a.pred}'", a.span)
+        kind = "check" if a.pred in self.checks else "predicate"
         if len(a.args) != len(decl.params):
-            kind = "check" if a.pred in self.checks else "predicate"
             raise _error(f"{kind} '{a.pred}' takes {len(decl.params)} argument(s), got {len(a.args)}", a.span)
         for t in a.args:
             self.term(t, variables)
+        self.arg_types(a.args, decl.params, f"{kind} '{a.pred}'", variables)
+
+    def arg_types(
+        self, args: tuple[m.Term, ...], params: tuple[m.Typed, ...], what: str, variables: Mapping[str, tuple[str, ...]]
+    ) -> None:
+        """Refuse an argument that cannot be of its parameter's type (the caret on the argument).
+
+        An object or constant fits when one of its declared types is a
+        parameter type or a subtype of one.  A variable is an error when
+        none of its types can hold an object of a parameter type (no common
+        subtype); when only some objects it ranges over fit (a ``vehicle``
+        variable for a ``truck`` parameter) it is a warning: VAL rejects
+        that, Fast Downward accepts it.  A domain's free objects are typed
+        when the problem is checked.
+        """
+        for t, p in zip(args, params):
+            if isinstance(t, m.Var):
+                types = variables[t.name]
+                misfit = [vt for vt in types if not _is_subtype(vt, p.types, self.ancestors)]
+                if not misfit:
+                    continue
+                if not any(self._overlap(vt, p.types) for vt in types):
+                    raise _error(
+                        f"variable '{t.name}' of type {_type_text(types)} does not fit parameter "
+                        f"{p.name} - {_type_text(p.types)} of {what}",
+                        t.span,
+                    )
+                self.warnings.append(
+                    Warning_(
+                        f"variable '{t.name}' of type {_type_text(types)} may be an object that does not fit "
+                        f"parameter {p.name} - {_type_text(p.types)} of {what} ({misfit[0]} is not "
+                        f"{_type_text(p.types)} or a subtype of it; VAL rejects this, Fast Downward accepts it)",
+                        t.span,
+                    )
+                )
+                continue
+            if t.name not in self.objects:
+                continue  # a domain's free object: checked again with the problem's objects
+            types = self.objects[t.name]
+            if not any(_is_subtype(ot, p.types, self.ancestors) for ot in types):
+                raise _error(
+                    f"{self.object_kind} '{t.name}' of type {_type_text(types)} does not fit parameter "
+                    f"{p.name} - {_type_text(p.types)} of {what}",
+                    t.span,
+                )
+
+    def _overlap(self, t: str, types: tuple[str, ...]) -> bool:
+        """Whether an object can be of type ``t`` and of one of ``types`` (they have a common subtype)."""
+        return any(t in anc and any(u in anc for u in types) for anc in self.ancestors.values())
 
     def formula(self, f: m.Formula, variables: Mapping[str, tuple[str, ...]]) -> None:
         if isinstance(f, m.Atom):
@@ -297,6 +393,7 @@ class _Scope:
             raise _error(f"function '{e.name}' takes {len(decl.params)} argument(s), got {len(e.args)}", e.span)
         for t in e.args:
             self.term(t, variables)
+        self.arg_types(e.args, decl.params, f"function '{e.name}'", variables)
 
     def effects(self, effects: tuple[m.Effect, ...], variables: Mapping[str, tuple[str, ...]]) -> None:
         for e in effects:
@@ -338,13 +435,15 @@ def check_problem(info: DomainInfo, problem: m.Problem) -> Task:
                 free.span,
             )
     warnings = [w for w in warnings if not w.message.endswith("declare it as an object")]
+    if info.free_objects:
+        # the types of the free objects are known now (the domain's warnings were given already)
+        _check_bodies(domain, _Scope(info.predicates, info.functions, info.checks, objects, info.ancestors))
     scope = _Scope(info.predicates, info.functions, info.checks, objects, info.ancestors)
     init: set[m.GroundAtom] = set()
     for a in problem.init:
         if a.pred in info.checks:
             raise _error(f"check atom '{a.pred}' in :init: check values come from their Python function", a.span)
         scope.atom(a, {}, allow_checks=False)
-        _check_arg_types(a, info, objects)
         init.add((a.pred, *(t.name for t in a.args)))
     values: dict[tuple[str, ...], float] = {}
     for fv in problem.init_values:
@@ -353,6 +452,10 @@ def check_problem(info: DomainInfo, problem: m.Problem) -> Task:
     scope.formula(problem.goal, {})
     occurrences = {c: list(v) for c, v in info.check_occurrences.items()}
     _note_checks(problem.goal, info.checks, occurrences, "goal")
+    # the domain's unused-check warnings did not know the goal: the task's replace them
+    in_domain = _unused_checks(info.checks, info.check_occurrences, in_problem=False)
+    warnings = [w for w in warnings if w not in in_domain] + _unused_checks(info.checks, occurrences, in_problem=True)
+    warnings += scope.warnings  # quantified variables of the goal
     objects_of_type: dict[str, list[str]] = {t: [] for t in info.ancestors}
     for name, types in objects.items():
         supers: set[str] = set()
@@ -372,13 +475,3 @@ def check_problem(info: DomainInfo, problem: m.Problem) -> Task:
         problem_path=problem.span.file,
     )
 
-
-def _check_arg_types(a: m.Atom, info: DomainInfo, objects: Mapping[str, tuple[str, ...]]) -> None:
-    decl = info.predicates[a.pred]
-    for t, p in zip(a.args, decl.params):
-        if not any(info.is_subtype(ot, p.types) for ot in objects[t.name]):
-            raise _error(
-                f"object '{t.name}' of type {'/'.join(objects[t.name])} does not fit parameter "
-                f"{p.name} - {'/'.join(p.types)} of '{a.pred}'",
-                t.span,
-            )

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
-from conftest import RunCli, write
+from conftest import DATA, HOP, IPC, PDDL, RunCli, ipc_files, ipc_problems, write
 
 from attachplan.checker import load_domain, load_task
 from attachplan.errors import AttachplanError, PDDLSemanticError, PDDLSyntaxError
@@ -57,6 +57,20 @@ def domain(pre: str = "(at ?a)", eff: str = "(not (at ?a))", checks: str = "", e
 
 def problem(init: str = "", goal: str = "(at c2)") -> str:
     return PROBLEM % {"init": init, "goal": goal}
+
+
+def typed(pre: str = "(at ?a)", eff: str = "(not (at ?a))", constraint: str = "", params: str = "") -> str:
+    """``domain()`` with more types (robot, arm) and a robot parameter ?r, for the type checks of arguments."""
+    text = domain(pre, eff).replace("(:types cell)", "(:types cell robot arm)")
+    text = text.replace("(free ?c - cell))", "(free ?c - cell) (idle ?r - robot) (near ?x - (either robot arm)))")
+    text = text.replace(":parameters (?a - cell)", f":parameters (?a - cell ?r - robot{params})")
+    text = text.replace(':python "chk:ok")', ':python "chk:ok")\n    (:check (busy ?r - robot) :python "chk:ok")', 1)
+    if constraint:
+        text = text.replace("  (:action", f"  (:constraints (always {constraint}))\n  (:action")
+    return text
+
+
+TYPED_PROBLEM = problem().replace("c1 c2 - cell)", "c1 c2 - cell r1 - robot)")
 
 
 @dataclass(frozen=True)
@@ -129,6 +143,49 @@ CASES = [
          "action 'go' is declared twice"),
     Case("python-path-not-module", domain(checks='\n    (:check (near ?a - cell) :python "chk.py:ok")'), None,
          '"chk.py:ok"', 'check \'near\': :python must be "MODULE:FUNCTION" with a dotted module name'),
+    # -- the type of every argument (variable, constant, object) against its parameter's
+    Case("type-variable-in-precondition", typed(pre="(and (at ?a) (idle ?a))"), None, "?a))",
+         "variable '?a' of type cell does not fit parameter ?r - robot of predicate 'idle'", after="(idle"),
+    Case("type-variable-in-effect", typed(eff="(not (at ?r))"), None, "?r))",
+         "variable '?r' of type robot does not fit parameter ?c - cell of predicate 'at'", after="(not (at"),
+    Case("type-variable-in-when-condition", typed(eff="(when (free ?r) (not (at ?a)))"), None, "?r)",
+         "variable '?r' of type robot does not fit parameter ?c - cell of predicate 'free'", after="(when (free"),
+    Case("type-variable-in-when-effect", typed(eff="(when (free ?a) (idle ?a))"), None, "?a))",
+         "variable '?a' of type cell does not fit parameter ?r - robot of predicate 'idle'", after="(idle"),
+    Case("type-forall-effect", typed(eff="(forall (?x - robot) (not (free ?x)))"), None, "?x)))",
+         "variable '?x' of type robot does not fit parameter ?c - cell of predicate 'free'", after="(free"),
+    Case("type-exists-precondition", typed(pre="(exists (?x - cell) (idle ?x))"), None, "?x))",
+         "variable '?x' of type cell does not fit parameter ?r - robot of predicate 'idle'", after="(idle"),
+    Case("type-forall-precondition", typed(pre="(forall (?x - robot) (imply (idle ?x) (at ?x)))"), None, "?x)))",
+         "variable '?x' of type robot does not fit parameter ?c - cell of predicate 'at'", after="(at"),
+    Case("type-check-atom", typed(pre="(and (at ?a) (ok ?r))"), None, "?r))",
+         "variable '?r' of type robot does not fit parameter ?a - cell of check 'ok'", after="(ok"),
+    Case("type-negated-check-atom", typed(pre="(not (busy ?a))"), None, "?a))",
+         "variable '?a' of type cell does not fit parameter ?r - robot of check 'busy'", after="(busy"),
+    Case("type-constant", typed(pre="(and (at ?a) (idle home))"), None, "home))",
+         "constant 'home' of type cell does not fit parameter ?r - robot of predicate 'idle'"),
+    Case("type-constraint", typed(constraint="(forall (?x - robot) (not (at ?x)))"), None, "?x)))",
+         "variable '?x' of type robot does not fit parameter ?c - cell of predicate 'at'", after="(not (at"),
+    Case("type-check-in-constraint", typed(constraint="(forall (?x - cell) (busy ?x))"), None, "?x))",
+         "variable '?x' of type cell does not fit parameter ?r - robot of check 'busy'", after="(busy"),
+    Case("type-either-parameter", typed(pre="(and (at ?a) (near ?a))"), None, "?a))",
+         "variable '?a' of type cell does not fit parameter ?x - (either robot arm) of predicate 'near'",
+         after="(near"),
+    Case("type-either-variable", typed(pre="(and (at ?a) (at ?e))", params=" ?e - (either robot arm)"), None,
+         "?e))", "variable '?e' of type (either robot arm) does not fit parameter ?c - cell of predicate 'at'",
+         after="(at ?a) (at"),
+    Case("type-function-in-cost", typed(eff="(and (not (at ?a)) (increase (total-cost) (w ?r)))"), None, "?r)))",
+         "variable '?r' of type robot does not fit parameter ?c - cell of function 'w'", after="(w"),
+    Case("type-object-in-goal", typed(), TYPED_PROBLEM.replace("(:goal (at c2))", "(:goal (and (at c2) (idle c2)))"),
+         "c2)))", "object 'c2' of type cell does not fit parameter ?r - robot of predicate 'idle'", after="(idle",
+         in_problem=True),
+    Case("type-check-object-in-goal", typed(), TYPED_PROBLEM.replace("(:goal (at c2))", "(:goal (busy c2))"),
+         "c2))", "object 'c2' of type cell does not fit parameter ?r - robot of check 'busy'", in_problem=True),
+    Case("type-variable-in-goal", typed(), TYPED_PROBLEM.replace("(:goal (at c2))", "(:goal (exists (?x - robot) "
+         "(at ?x)))"), "?x)))", "variable '?x' of type robot does not fit parameter ?c - cell of predicate 'at'",
+         after="(at", in_problem=True),
+    Case("type-free-object-in-domain", typed(pre="(and (at ?a) (at r1))"), TYPED_PROBLEM, "r1))",
+         "object 'r1' of type robot does not fit parameter ?c - cell of predicate 'at'"),
     Case("syntax-unexpected-token", domain(pre="(at ?a))"), None, ":effect", "unexpected ':effect'",
          after="(at ?a))", kind=PDDLSyntaxError),
     Case("syntax-bad-character", domain(pre="(at ?a!)"), None, "!", "unexpected character '!'", kind=PDDLSyntaxError),
@@ -230,3 +287,103 @@ def test_usage_errors_exit_2(tmp_path: Path, run_cli: RunCli) -> None:
     assert run_cli("solve").code == 2
     assert run_cli("nosuchcommand").code == 2
     assert run_cli("solve", "a", "b", "--plans", "zero").code == 2
+
+
+@dataclass(frozen=True)
+class WarningCase:
+    id: str
+    domain: str
+    problem: str | None
+    at: str
+    """The text the warning's position is on (first occurrence after ``after``)."""
+    message: str
+    after: str = ""
+    in_problem: bool = False
+
+
+WARNING_CASES = [
+    WarningCase("supertype-variable", typed(pre="(and (at ?a) (idle ?o))", params=" ?o - object"), None, "?o))",
+                "variable '?o' of type object may be an object that does not fit parameter ?r - robot of predicate "
+                "'idle' (object is not robot or a subtype of it; VAL rejects this, Fast Downward accepts it)",
+                after="(idle"),
+    WarningCase("either-variable-partly-fits", typed(pre="(and (at ?a) (busy ?e))", params=" ?e - (either cell robot)"),
+                None, "?e))", "variable '?e' of type (either cell robot) may be an object that does not fit "
+                "parameter ?r - robot of check 'busy' (cell is not robot or a subtype of it; VAL rejects this, "
+                "Fast Downward accepts it)", after="(busy"),
+    WarningCase("supertype-variable-in-goal", typed(pre="(and (at ?a) (busy ?r))"),
+                TYPED_PROBLEM.replace("(:goal (at c2))", "(:goal (forall (?x) (not (idle ?x))))"), "?x)))",
+                "variable '?x' of type object may be an object that does not fit parameter ?r - robot of predicate "
+                "'idle'", after="(idle", in_problem=True),
+    WarningCase("unused-check-domain", domain(), None, "ok ?a - cell",
+                "check 'ok' is used in no precondition, effect condition or constraint of the domain "
+                "(only a goal can still use it)"),
+    WarningCase("unused-check-task", domain(), problem(), "ok ?a - cell",
+                "check 'ok' is declared but used nowhere (in no precondition, effect condition, constraint or goal)"),
+    WarningCase("missing-attachments-requirement", domain(pre="(ok ?a)").replace(" :attachments)", ")"), None,
+                "ok ?a - cell", "the domain declares checks (check 'ok' here) but its :requirements do not list "
+                ":attachments"),
+]
+
+
+def _warning_files(tmp_path: Path, case: WarningCase) -> tuple[Path, Path | None]:
+    write(tmp_path / "chk.py", CHK)
+    d = write(tmp_path / "domain.pddl", case.domain)
+    p = write(tmp_path / "problem.pddl", case.problem) if case.problem is not None else None
+    return d, p
+
+
+@pytest.mark.parametrize("case", WARNING_CASES, ids=[c.id for c in WARNING_CASES])
+def test_warning_position_and_message(case: WarningCase, tmp_path: Path, run_cli: RunCli) -> None:
+    """A warning is FILE:LINE:COL: warning: MESSAGE on stderr; the run goes on (exit 0)."""
+    d, p = _warning_files(tmp_path, case)
+    source = case.problem if case.in_problem else case.domain
+    assert source is not None
+    line, column = _position(source, case.at, case.after)
+    file = str(p if case.in_problem else d)
+    warnings = (load_domain(d) if p is None else load_task(d, p)).warnings
+    found = [w for w in warnings if case.message in w.message]
+    assert len(found) == 1, warnings
+    assert (found[0].span.file, found[0].span.line, found[0].span.column) == (file, line, column)
+
+    result = run_cli("check", *([d] if p is None else [d, p]))
+    assert result.code == 0, result.err
+    lines = [x for x in result.err.splitlines() if case.message in x]
+    assert len(lines) == 1 and lines[0].startswith(f"{file}:{line}:{column}: warning: "), result.err
+
+
+def test_unused_check_warned_once(tmp_path: Path, run_cli: RunCli) -> None:
+    """With a problem, the task's warning replaces the domain's (which could not know the goal)."""
+    write(tmp_path / "chk.py", CHK)
+    d = write(tmp_path / "domain.pddl", domain())
+    p = write(tmp_path / "problem.pddl", problem())
+    err = run_cli("check", d, p).err
+    assert err.count("check 'ok'") == 1 and "is declared but used nowhere" in err
+
+
+@pytest.mark.parametrize(
+    ("pre", "eff", "goal", "constraint"),
+    [("(ok ?a)", "(not (at ?a))", "(at c2)", ""), ("(at ?a)", "(when (not (ok ?a)) (not (at ?a)))", "(at c2)", ""),
+     ("(at ?a)", "(not (at ?a))", "(and (at c2) (ok c2))", ""),
+     ("(at ?a)", "(not (at ?a))", "(at c2)", "(forall (?c - cell) (ok ?c))")],
+    ids=["precondition", "effect-condition", "goal", "constraint"],
+)
+def test_used_check_not_warned(tmp_path: Path, run_cli: RunCli, pre: str, eff: str, goal: str, constraint: str) -> None:
+    write(tmp_path / "chk.py", CHK)
+    extra = f"  (:constraints (always {constraint}))\n" if constraint else ""
+    text = domain(pre, eff).replace("  (:action", extra + "  (:action") if constraint else domain(pre, eff)
+    d = write(tmp_path / "domain.pddl", text)
+    p = write(tmp_path / "problem.pddl", problem(goal=goal))
+    result = run_cli("check", d, p)
+    assert result.code == 0 and "warning" not in result.err, result.err
+
+
+def test_no_warnings_on_the_benchmarks() -> None:
+    """The type and usage warnings do not fire on the IPC domains nor on the bundled domains (first problems)."""
+    pairs = [ipc_files(d, p) for d, p in ipc_problems(first_only=True)]
+    pairs += [(q.parent / "domain.pddl", q) for q in sorted(PDDL.glob("*/p01.pddl"))]
+    for q in sorted(DATA.glob("*/p*.pddl")):  # the test domains (asp_hop's problems are hop's)
+        if not q.is_relative_to(IPC):
+            pairs.append((q.parent / "domain.pddl" if (q.parent / "domain.pddl").is_file() else HOP / "domain.pddl", q))
+    assert len(pairs) >= 30
+    for d, p in pairs:
+        assert load_task(d, p).warnings == (), (d, p)
