@@ -11,6 +11,7 @@ the per-check counters of the statistics (distinct, calls, false, time).
 from __future__ import annotations
 
 import importlib.util
+import inspect
 import os
 import sys
 import time
@@ -209,7 +210,11 @@ def _load_from_file(name: str, path: Path, root: Path) -> ModuleType:
 
 
 def bind_check(decl: m.CheckDecl, domain_file: str, extra_dirs: Iterable[str] = ()) -> CheckFunction:
-    """The registered function for one check declaration, or a BindingError."""
+    """The registered function for one check declaration, or a BindingError.
+
+    Also refused: a function whose signature does not fit the declaration
+    (:func:`signature_problem`), so that the mistake is found before planning.
+    """
     dirs = search_path(domain_file, extra_dirs)
     where = "searched: " + ", ".join(str(d) for d in dirs) + ", then sys.path"
     span = decl.python_span if decl.python_span.line else decl.span
@@ -236,7 +241,64 @@ def bind_check(decl: m.CheckDecl, domain_file: str, extra_dirs: Iterable[str] = 
             "only functions written as checks may be called from a domain",
             span,
         )
+    problem = signature_problem(decl, func.func)
+    if problem is not None:
+        raise BindingError(f"check '{decl.name}': function '{decl.python}' {problem}", span)
     return func
+
+
+def signature_problem(decl: m.CheckDecl, func: Callable[..., Any]) -> str | None:
+    """Why ``func`` cannot be called as the planner calls ``decl``'s function, or None.
+
+    The call is ``func(world, arg1, ..., argn)``, one positional argument per
+    declared parameter, plus the keyword ``state=`` exactly when the check
+    has ``:reads`` (``**kwargs`` accepts it; a pure check's function must not
+    have a ``state`` keyword parameter).  A function whose signature cannot
+    be inspected passes.
+    """
+    try:
+        sig = inspect.signature(func)
+    except (TypeError, ValueError):
+        return None
+    params = list(sig.parameters.values())
+    shown = sig.replace(parameters=[p.replace(annotation=p.empty) for p in params], return_annotation=sig.empty)
+    n = 1 + len(decl.params)
+    positional = [p for p in params if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
+    state = sig.parameters.get("state")
+    state_keyword = state is not None and (
+        state.kind == state.KEYWORD_ONLY or (state.kind == state.POSITIONAL_OR_KEYWORD and state not in positional[:n])
+    )
+    if state_keyword:
+        positional = [p for p in positional if p is not state]
+    required = [p for p in positional if p.default is p.empty]
+    star = any(p.kind == p.VAR_POSITIONAL for p in params)
+    names = " ".join(t.name for t in decl.params)
+    expected = f"{n} positional argument{'s' * (n != 1)} (world" + (f" and one for each of {names})" if names else ")")
+    if len(required) > n or (not star and len(positional) < n):
+        if star:
+            found = f"at least {len(required)}"
+        elif len(required) == len(positional):
+            found = str(len(positional))
+        else:
+            found = f"{len(required)} to {len(positional)}"
+        return f"must take {expected}, but its signature {shown} takes {found}"
+    kwargs = any(p.kind == p.VAR_KEYWORD for p in params)
+    if decl.reads is not None and not (state_keyword or kwargs):
+        return (
+            f"must accept the keyword argument 'state' because the check declares :reads ({' '.join(decl.reads)}), "
+            f"but its signature {shown} has no keyword parameter 'state' (nor **kwargs)"
+        )
+    if decl.reads is None and state_keyword:
+        return (
+            f"has a keyword parameter 'state' (signature {shown}), but the check declares no :reads, so it is "
+            "called without a state; add :reads (PRED ...) to the declaration or remove the parameter"
+        )
+    try:
+        sig.bind(*range(n), **({} if decl.reads is None else {"state": None}))
+    except TypeError as exc:
+        with_state = "" if decl.reads is None else " and the keyword argument 'state'"
+        return f"cannot be called with {expected}{with_state}: its signature {shown} refuses it ({exc})"
+    return None
 
 
 def bind_checks(task_or_domain: Any, extra_dirs: Iterable[str] = ()) -> dict[str, CheckFunction]:

@@ -233,3 +233,95 @@ def test_undeclared_read_exit_3(tmp_path: Path, run_cli: RunCli, body: str, comm
     assert "check 'fine' read predicate 'visited', which is not in its :reads (at); " in result.err
     assert "add it to the declaration: :reads (at visited)" in result.err
     assert "Traceback" not in result.err
+
+
+PURE_OK = "check 'ok': function '%(module)s:ok' "
+STATEFUL_FINE = "check 'fine': function '%(module)s:fine' "
+TWO = "must take 3 positional arguments (world and one for each of ?a ?b), but its signature "
+SIGNATURE_ERRORS = [
+    ("pure", "ok(world, a)", PURE_OK + TWO + "(world, a) takes 2"),
+    ("pure", "ok(world, a, b, c)", PURE_OK + TWO + "(world, a, b, c) takes 4"),
+    ("pure", "ok(world, a, b, c, *rest)", PURE_OK + TWO + "(world, a, b, c, *rest) takes at least 4"),
+    ("pure", "ok(world, a=None)", PURE_OK + TWO + "(world, a=None) takes 1 to 2"),
+    ("pure", "ok(world: World, a: str) -> bool", PURE_OK + TWO + "(world, a) takes 2"),
+    ("pure", "ok(world, a, b, *, state)", PURE_OK + "has a keyword parameter 'state' (signature (world, a, b, *, "
+     "state)), but the check declares no :reads, so it is called without a state; add :reads (PRED ...) to the "
+     "declaration or remove the parameter"),
+    ("pure", "ok(world, a, b, state=None)", PURE_OK + "has a keyword parameter 'state' (signature (world, a, b, "
+     "state=None)), but the check declares no :reads"),
+    ("pure", "ok(world, a, b, *, scale)", PURE_OK + "cannot be called with 3 positional arguments (world and one for "
+     "each of ?a ?b): its signature (world, a, b, *, scale) refuses it (missing a required argument: 'scale')"),
+    ("stateful", "fine(world)", STATEFUL_FINE + "must accept the keyword argument 'state' because the check declares "
+     ":reads (at), but its signature (world) has no keyword parameter 'state' (nor **kwargs)"),
+    ("stateful", "fine(world, x, *, state)", STATEFUL_FINE + "must take 1 positional argument (world), but its "
+     "signature (world, x, *, state) takes 2"),
+    ("stateful", "fine(world, *, state, scale)", STATEFUL_FINE + "cannot be called with 1 positional argument (world) "
+     "and the keyword argument 'state': its signature (world, *, state, scale) refuses it (missing a required "
+     "argument: 'scale')"),
+]
+SIGNATURES_THAT_FIT = [
+    ("pure", "ok(world, a, b)"), ("pure", "ok(world, *args)"), ("pure", "ok(world, a, *rest)"),
+    ("pure", "ok(world, a, b, c=0)"), ("pure", "ok(world, a, b, **kwargs)"), ("pure", "ok(world, /, a, b)"),
+    ("stateful", "fine(world, *, state)"), ("stateful", "fine(world, state)"), ("stateful", "fine(world, **kwargs)"),
+    ("stateful", "fine(world, state=None)"), ("stateful", "fine(*args, **kwargs)"),
+]
+SIGNED = """\
+from attachplan import check, World
+
+
+@check
+def %(signature)s:
+    return True
+"""
+
+
+def _signed_domain(tmp_path: Path, kind: str, signature: str) -> tuple[str, Path, Path]:
+    name = _module()
+    write(tmp_path / f"{name}.py", SIGNED % {"signature": signature})
+    problem_text = PROBLEM if kind == "pure" else PROBLEM.replace("(:domain b)", "(:domain s)")
+    problem = write(tmp_path / "problem.pddl", problem_text)
+    text = (DOMAIN % {"module": name, "function": "ok"}) if kind == "pure" else STATEFUL_DOMAIN % {"module": name}
+    return name, write(tmp_path / "domain.pddl", text), problem
+
+
+@pytest.mark.parametrize(("kind", "signature", "message"), SIGNATURE_ERRORS, ids=[s for _, s, _ in SIGNATURE_ERRORS])
+def test_signature_does_not_fit(tmp_path: Path, run_cli: RunCli, kind: str, signature: str, message: str) -> None:
+    """A function that cannot be called as its declaration says is a binding error: caret on :python, exit 2."""
+    name, domain, problem = _signed_domain(tmp_path, kind, signature)
+    message = message % {"module": name}
+    with pytest.raises(BindingError) as info:
+        bind_checks(load_domain(domain))
+    line = domain.read_text().splitlines()[4]
+    column = line.index('"') + 1
+    assert info.value.span is not None
+    assert (info.value.span.file, info.value.span.line, info.value.span.column) == (str(domain), 5, column)
+    assert message in info.value.message and info.value.exit_code == 2
+    for command in ("check", "solve"):
+        result = run_cli(command, domain, problem)
+        assert result.code == 2, result.err
+        first, source, caret = result.err.splitlines()[:3]
+        assert first.startswith(f"{domain}:5:{column}: error: {message}")
+        assert source.strip() == line.strip() and len(caret) - len(caret.lstrip()) - 4 == column - 1
+        assert "Traceback" not in result.err
+
+
+@pytest.mark.parametrize(("kind", "signature"), SIGNATURES_THAT_FIT, ids=[s for _, s in SIGNATURES_THAT_FIT])
+def test_signature_fits(tmp_path: Path, run_cli: RunCli, kind: str, signature: str) -> None:
+    """*args, defaults, **kwargs and a keyword-passable state bind, and the function is then called fine."""
+    _, domain, problem = _signed_domain(tmp_path, kind, signature)
+    result = run_cli("solve", domain, problem)
+    assert result.code == 0 and "error" not in result.err and "warning" not in result.err, result.err
+    assert "(go c2 c3)" in result.out
+
+
+def test_signature_that_cannot_be_inspected_passes(tmp_path: Path, run_cli: RunCli) -> None:
+    name = _module()
+    write(
+        tmp_path / f"{name}.py",
+        "from attachplan import check\n\n\nclass Opaque:\n    __name__ = 'ok'\n    __signature__ = 'unknown'\n\n"
+        "    def __call__(self, world, a, b):\n        return True\n\n\nok = check(Opaque())\n",
+    )
+    domain = _domain(tmp_path, name)
+    with pytest.raises(TypeError):
+        __import__("inspect").signature(bind_checks(load_domain(domain))["ok"].func)
+    assert run_cli("solve", domain, tmp_path / "problem.pddl").code == 0
