@@ -184,6 +184,8 @@ CASES = [
     Case("type-variable-in-goal", typed(), TYPED_PROBLEM.replace("(:goal (at c2))", "(:goal (exists (?x - robot) "
          "(at ?x)))"), "?x)))", "variable '?x' of type robot does not fit parameter ?c - cell of predicate 'at'",
          after="(at", in_problem=True),
+    Case("type-object-in-init-value", typed(), TYPED_PROBLEM.replace("(at c1) ", "(at c1) (= (w r1) 3)"), "r1) 3",
+         "object 'r1' of type robot does not fit parameter ?c - cell of function 'w'", in_problem=True),
     Case("type-free-object-in-domain", typed(pre="(and (at ?a) (at r1))"), TYPED_PROBLEM, "r1))",
          "object 'r1' of type robot does not fit parameter ?c - cell of predicate 'at'"),
     Case("syntax-unexpected-token", domain(pre="(at ?a))"), None, ":effect", "unexpected ':effect'",
@@ -387,3 +389,17 @@ def test_no_warnings_on_the_benchmarks() -> None:
     assert len(pairs) >= 30
     for d, p in pairs:
         assert load_task(d, p).warnings == (), (d, p)
+
+
+def test_type_error_stops_solve_before_planning(tmp_path: Path, run_cli: RunCli) -> None:
+    """Issue 10's case: a wrongly typed variable in an action body is exit 2 naming it, not 'no feasible plan'."""
+    write(tmp_path / "chk.py", CHK)
+    d = write(tmp_path / "domain.pddl", typed(pre="(and (at ?a) (ok ?a) (idle ?a))"))
+    p = write(tmp_path / "problem.pddl", TYPED_PROBLEM)
+    line, column = _position(d.read_text(), "?a))", "(idle")
+    result = run_cli("solve", d, p)
+    assert result.code == 2
+    assert result.err.startswith(
+        f"{d}:{line}:{column}: error: variable '?a' of type cell does not fit parameter ?r - robot of predicate 'idle'"
+    )
+    assert result.out == "" and "Traceback" not in result.err
