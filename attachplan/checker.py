@@ -238,8 +238,12 @@ def _check_objects(
     kind: str,
 ) -> dict[str, tuple[str, ...]]:
     out = dict(known)
+    here: set[str] = set()
     for o in objs:
         _check_type(o.types, ancestors, o.span, f"{kind} '{o.name}'")
+        if o.name in here:
+            raise _error(f"{kind} '{o.name}' is declared twice", o.span)
+        here.add(o.name)
         if o.name in out and kind == "constant":
             raise _error(f"constant '{o.name}' is declared twice", o.span)
         if o.name in out and out[o.name] != o.types:
@@ -421,6 +425,12 @@ def check_problem(info: DomainInfo, problem: m.Problem) -> Task:
             Warning_(f"problem is for domain '{problem.domain_name}', but the domain is '{domain.name}'", problem.span)
         )
     _check_requirements(problem.requirements, problem.span, warnings)
+    if problem.metric is not None and m.TOTAL_COST not in info.functions:
+        raise _error(
+            f"the metric minimises ({m.TOTAL_COST}), but the domain declares no function {m.TOTAL_COST}: add "
+            f"({m.TOTAL_COST}) - number to its :functions and increase it in the actions' effects",
+            problem.metric.span,
+        )
     constants = {c.name: c.types for c in domain.constants}
     objects = _check_objects(problem.objects, info.ancestors, constants, "object")
     for o in problem.objects:

@@ -103,6 +103,11 @@ CASES = [
          in_problem=True),
     Case("undeclared-object-in-goal", domain(), problem(goal="(at nowhere)"), "nowhere",
          "undeclared object or constant 'nowhere'", in_problem=True),
+    Case("duplicate-object", domain(), problem().replace("c1 c2 - cell", "c1 c2 c1 - cell"), "c1 - cell",
+         "object 'c1' is declared twice", after="c1 c2 ", in_problem=True),
+    Case("metric-without-total-cost", domain(), problem().replace("(:goal (at c2)))", "(:goal (at c2))\n"
+         "  (:metric minimize (total-cost)))"), "minimize (total-cost)",
+         "the metric minimises (total-cost), but the domain declares no function total-cost", in_problem=True),
     Case("undeclared-object-in-domain", domain(pre="(at c9)"), problem(), "c9)",
          "undeclared object or constant 'c9' (neither a domain constant nor a problem object)"),
     Case("wrong-arity-predicate", domain(eff="(at ?a ?a)"), None, "at ?a ?a",
