@@ -483,7 +483,7 @@ class KnowledgeBase:
             if self.isolated is not None and self.task.checks[name].reads is None:
                 start = time.perf_counter()
                 what = f"'{name}' (batch of {len(todo)}, first {_fmt(todo[0])})"
-                values = self.isolated.batch(todo, what, self._span(name))
+                values = self.isolated.batch(todo, what, self._span(name), split=fn.batch_func is None)
                 self.stats[name].time_s += time.perf_counter() - start
                 for k, v in zip(todo, values):
                     self._store(k, v)

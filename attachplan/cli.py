@@ -30,6 +30,7 @@ from attachplan import errors
 from attachplan import model as m
 from attachplan.errors import AttachplanError, UsageError
 from attachplan.outputs import check_dir, check_file, write_file, write_plan_set
+from attachplan.registry import BACKENDS, DEFAULT_BACKEND, backend_info, compilers, with_capability
 
 EXIT_INTERNAL = 70
 """An unexpected exception: a bug in attachplan (EX_SOFTWARE); the traceback is printed."""
@@ -39,8 +40,11 @@ EXIT_CODES = """exit codes:
   1   validate: the plan is infeasible
   2   bad input (syntax, types, binding, usage), as FILE:LINE:COL: error: ...
   3   an attachment (check function) failed at run time
+  4   a planning engine failed (its own error, e.g. an error status from Fast Downward)
   10  proven: no feasible plan within the horizon bound
-  11  a limit (timeout, memory, plan cap before the first plan, Ctrl-C) stopped the run"""
+  11  a limit (timeout, memory, candidate cap) stopped the run before the first plan, or a signal
+      (SIGINT, SIGTERM) stopped it (the plans found so far are written)
+  70  an internal error: a bug in attachplan (the traceback is printed)"""
 
 
 # ---------------------------------------------------------------- small helpers
@@ -133,22 +137,26 @@ def _solve_options(args: argparse.Namespace, task: Any) -> Any:
     from attachplan.solving import SolveOptions, parse_modes
 
     modes = parse_modes(args.mode, task)
-    if args.parallel and args.backend != "asp":
-        raise UsageError("--parallel is only available with --backend asp")
-    if args.optimal and args.backend == "asp" and task.uses_costs:
-        raise UsageError("--optimal is only available with --backend search on a task with action costs: the asp "
-                         "backend's plans are shortest in length, but it does not minimise their cost")
+    info = backend_info(args.backend)
+    caps = info.capabilities
+    if args.parallel and not caps.parallel:
+        raise UsageError(f"--parallel: the {info.name} backend plans sequentially; parallel plans come from "
+                         f"--backend {' or '.join(with_capability('parallel'))}")
+    if args.optimal and not caps.optimal_option and (task.uses_costs or not caps.shortest):
+        raise UsageError(f"--optimal: the {info.name} backend's plans are shortest in length, but it does not "
+                         "minimise their cost; on a task with action costs use --backend "
+                         f"{' or '.join(with_capability('optimal_option'))}")
     if args.horizon is not None and args.horizon > args.max_horizon:
         raise UsageError(f"--horizon {args.horizon} exceeds --max-horizon {args.max_horizon}")
     engine = args.engine or DEFAULT_ENGINE
-    if args.backend == "search":
+    if caps.engines:
         installed = _installed_engines()
         if engine not in installed:
             raise UsageError(f"--engine {engine}: no such unified-planning engine is installed "
                              f"(installed one-shot planners: {', '.join(_plain(installed))})")
     elif args.engine is not None:
         _err(f"attachplan: warning: --engine {args.engine} is ignored: the {args.backend} backend plans itself; "
-             "--engine picks the search backend's engine")
+             f"--engine is for --backend {' or '.join(with_capability('engines'))}")
     return SolveOptions(
         modes=modes,
         plans=args.plans,
@@ -274,11 +282,14 @@ def cmd_solve(args: argparse.Namespace) -> int:
         try:
             backend = load_backend(args.backend)
         except BackendMissing as exc:
-            raise UsageError(f"{exc.message}; try --backend {'search' if args.backend == 'asp' else 'asp'}") from None
+            others = [b for b in BACKENDS if b != args.backend]
+            raise UsageError(f"{exc.message}; try --backend {' or '.join(others)}") from None
         if options.modes:
             progress("modes " + " ".join(f"{c}={lv}" for c, lv in sorted(options.modes.items())))
         with _checks_print_to_stderr():
             result = backend(task, kb, options, progress, deadline)
+            # The statistics are those of planning, fixed before the plans are re-simulated for their costs.
+            stats = result.stats_json(task, kb, options, args.backend, deadline.elapsed())
             texts = _plan_outputs(task, kb, result.plans)
     except RunStopped as exc:
         stats_of(SolveResult(Status.LIMIT, message=exc.reason))
@@ -296,8 +307,6 @@ def cmd_solve(args: argparse.Namespace) -> int:
     finally:
         if isolated is not None:
             isolated.close()
-    # The statistics are those of planning (the re-simulation of the plans for their costs counts nothing).
-    stats = result.stats_json(task, kb, options, args.backend, deadline.elapsed())
     if args.stats is not None:
         write_file(args.stats, json.dumps(stats, indent=2) + "\n")
     if args.out is not None:
@@ -327,9 +336,9 @@ def _solve_exit(result: Any, args: argparse.Namespace, texts: list[str]) -> int:
     if result.status is Status.LIMIT:
         _err(f"attachplan: a limit stopped the run before the first plan{note}")
         return errors.EXIT_LIMIT
-    if result.status is Status.ERROR:
-        _err(f"attachplan: error: the run failed{note}")
-        return errors.EXIT_ATTACHMENT
+    if result.status is Status.ERROR:  # a check's failure is an exception (exit 3); this is the engine's own
+        _err(f"attachplan: error: the planning engine failed{note}")
+        return errors.EXIT_ENGINE
     bound = f" of length <= {result.horizon}" if result.horizon is not None else ""
     _err(f"attachplan: no feasible plan{bound}{note}")
     return errors.EXIT_UNSOLVABLE
@@ -357,12 +366,6 @@ def cmd_validate(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------- compile
 
 
-_COMPILERS = {
-    "asp": ("attachplan.asp.compile:compile_text", "the asp backend's compiler", "program.lp"),
-    "up": ("attachplan.search.up_compile:compile_text", "the unified-planning compiler", "problem.up"),
-}
-
-
 def cmd_compile(args: argparse.Namespace) -> int:
     from attachplan.attachments import KnowledgeBase
     from attachplan.solving import Level, SolveOptions, parse_modes
@@ -388,8 +391,9 @@ def cmd_compile(args: argparse.Namespace) -> int:
         else:
             sys.stdout.write(compiled.domain_text + "\n" + compiled.problem_text)
         return errors.EXIT_OK
-    target, what, filename = _COMPILERS[args.to]
-    compile_text = _import_target(target, what)
+    compiler = compilers()[args.to]
+    compile_text = _import_target(compiler.target, compiler.what)
+    filename = compiler.filename
     options = SolveOptions(
         modes=parse_modes(args.mode, task),
         horizon=args.horizon,
@@ -600,8 +604,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("domain", metavar="DOMAIN", help="the domain file (PDDL with :attachments)")
     s.add_argument("problem", metavar="PROBLEM", help="the problem file")
     s.add_argument(
-        "--backend", choices=("asp", "search"), default="asp",
-        help="asp = clingo; search = unified-planning engines and attachplan's lazy search (default: asp)",
+        "--backend", choices=tuple(BACKENDS), default=DEFAULT_BACKEND,
+        help="; ".join(f"{b.name} = {b.summary}" for b in BACKENDS.values()) + f" (default: {DEFAULT_BACKEND})",
     )
     s.add_argument(
         "--engine", metavar="NAME", default=None,
@@ -708,7 +712,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     c.add_argument("domain", metavar="DOMAIN", help="the domain file")
     c.add_argument("problem", metavar="PROBLEM", help="the problem file")
-    c.add_argument("--to", choices=("asp", "up", "pddl"), required=True, help="the target language (required)")
+    c.add_argument("--to", choices=(*compilers(), "pddl"), required=True, help="the target language (required)")
     _mode_option(c)
     _pre_scope_option(c)
     c.add_argument(

@@ -19,6 +19,8 @@ EXIT_OK = 0
 EXIT_INFEASIBLE = 1
 EXIT_BAD_INPUT = 2
 EXIT_ATTACHMENT = 3
+EXIT_ENGINE = 4
+"""A planning engine's own failure (an error status from Fast Downward or SymK, say), not a check's."""
 EXIT_UNSOLVABLE = 10
 EXIT_LIMIT = 11
 

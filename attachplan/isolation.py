@@ -14,9 +14,11 @@ dies or outlives the run's deadline is reported as an
 arguments (exit 3); the run's statistics are still written.  A worker's
 stdout is its stderr.
 
-Precomputation (:meth:`IsolatedEvaluator.batch`) splits a check's instances
-over all workers, each using the check's ``.batch`` form on its share, so
-``pre`` runs in parallel on every core.  The cost is a round trip through a
+Precomputation (:meth:`IsolatedEvaluator.batch`) splits the instances of a
+check without a ``.batch`` form over all workers, so ``pre`` runs in parallel
+on every core; a ``.batch`` form gets all its instances in one worker (it
+shares work between them — inverse kinematics per cell, say — that a split
+would repeat in every worker).  The cost is a round trip through a
 pipe per lazy evaluation (measured by ``experiments/bench_isolate.py``).
 """
 
@@ -135,9 +137,10 @@ class IsolatedEvaluator:
         worker.send(("call", key))
         return bool(self._receive(worker, what, span))
 
-    def batch(self, keys: list[Key], what: str, span: Span) -> list[bool]:
-        """Values of many pure instances, split evenly over every worker."""
-        n = min(self._n, len(keys))
+    def batch(self, keys: list[Key], what: str, span: Span, split: bool = True) -> list[bool]:
+        """Values of many pure instances, split evenly over every worker (or all in one with ``split=False``:
+        a check's ``.batch`` form shares work between its instances, which splitting would repeat)."""
+        n = min(self._n if split else 1, len(keys))
         workers = self._get(n)
         for w in workers:
             self._ready(w, span)

@@ -1,8 +1,8 @@
 """What every backend shares: integration levels, options, results, statistics.
 
-A backend is a function ``solve(task, kb, options, progress) -> SolveResult``
-listed in :data:`BACKENDS` (an explicit registry, imported on demand so that
-the asp backend never pays for unified-planning's import and vice versa).
+A backend is a function ``solve(task, kb, options, progress, deadline) ->
+SolveResult`` declared in :mod:`attachplan.registry` (imported on demand, so
+that the asp backend never pays for unified-planning's import and vice versa).
 
 Statistics follow SPEC §6; :meth:`SolveResult.stats_json` fills the fields
 every backend shares (checks, versions, memory) so backends only set the
@@ -28,6 +28,7 @@ from typing import Any, Protocol
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
 from attachplan.errors import UsageError
+from attachplan.registry import BACKENDS
 from attachplan.semantics import Simulation, failure_cause
 from attachplan.task import Task
 
@@ -375,13 +376,6 @@ def quiet(message: str) -> None:
 
 Backend = Callable[[Task, KnowledgeBase, SolveOptions, Progress, Deadline], SolveResult]
 
-BACKENDS: dict[str, str] = {
-    "asp": "attachplan.asp.backend:solve",
-    "search": "attachplan.search.backend:solve",
-}
-"""Backend name -> ``module:function``; the function has the :data:`Backend` signature."""
-
-
 class BackendMissing(UsageError):
     """A component's module (a backend, a compiler, the renderer) cannot be imported."""
 
@@ -402,5 +396,5 @@ def import_target(target: str, what: str) -> Callable[..., Any]:
 
 
 def load_backend(name: str) -> Backend:
-    """The solve function of a backend listed in :data:`BACKENDS`."""
-    return import_target(BACKENDS[name], f"backend '{name}'")
+    """The solve function of a backend listed in :data:`attachplan.registry.BACKENDS`."""
+    return import_target(BACKENDS[name].solve, f"backend '{name}'")

@@ -6,6 +6,7 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -130,3 +131,24 @@ def header_counts(problem: Path) -> tuple[int, int]:
     counts = read_header(problem)
     assert counts, problem
     return counts
+
+
+def reference_plans(
+    task: Any, horizon: int | None, max_horizon: int = 12
+) -> tuple[int | None, set[tuple[Any, ...]]]:
+    """(H*, every feasible plan of length H*) by the reference backend — the tests' oracle.
+
+    The reference backend enumerates every ground action sequence exhaustively
+    (attachplan/reference/backend.py; itself checked against a brute force over
+    the semantics in tests/test_reference.py).  With ``horizon``, H* is that
+    horizon and the set may be empty.
+    """
+    from attachplan.attachments import KnowledgeBase, bind_checks
+    from attachplan.solving import Deadline, Level, SolveOptions, Status, load_backend, quiet
+
+    kb = KnowledgeBase(task, bind_checks(task))
+    options = SolveOptions(modes={c: Level.INT for c in task.checks}, plans=None, horizon=horizon,
+                           max_horizon=max(max_horizon, horizon or 0))
+    result = load_backend("reference")(task, kb, options, quiet, Deadline(600))
+    assert result.status in (Status.SOLVED, Status.UNSOLVABLE), result.message
+    return (result.horizon if horizon is None else horizon), {p.actions for p in result.plans}

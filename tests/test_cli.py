@@ -9,6 +9,7 @@ end to end on the hop tasks.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib.resources
 import importlib.util
 import json
@@ -21,7 +22,7 @@ from typing import Any
 import pytest
 from conftest import DATA, HOP, ROOT, RunCli, write
 
-from attachplan import cli, outputs, solving
+from attachplan import cli, outputs, registry, solving
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
 from attachplan.bundled import install_hint
@@ -405,7 +406,7 @@ def test_solve_usage_errors(bypass: tuple[Path, Path], run_cli: RunCli) -> None:
     result = run_cli("solve", *bypass, "--mode", "nosuch=int")
     assert result.code == 2 and "no check 'nosuch'" in result.err
     result = run_cli("solve", *bypass, "--backend", "search", "--parallel")
-    assert result.code == 2 and "--parallel is only available with --backend asp" in result.err
+    assert result.code == 2 and "--parallel: the search backend plans sequentially" in result.err
     feat = (DATA / "asp_feat" / "domain.pddl", DATA / "asp_feat" / "p01.pddl")  # has action costs
     result = run_cli("solve", *feat, "--optimal")
     assert result.code == 2 and "does not minimise their cost" in result.err and not result.out
@@ -415,10 +416,12 @@ def test_solve_usage_errors(bypass: tuple[Path, Path], run_cli: RunCli) -> None:
 
 
 def test_solve_backend_missing(bypass: tuple[Path, Path], monkeypatch: pytest.MonkeyPatch, run_cli: RunCli) -> None:
-    monkeypatch.setitem(solving.BACKENDS, "asp", "attachplan.no_such_backend:solve")
+    missing = dataclasses.replace(registry.BACKENDS["asp"], solve="attachplan.no_such_backend:solve")
+    monkeypatch.setitem(registry.BACKENDS, "asp", missing)
     result = run_cli("solve", *bypass)
     assert result.code == 2
-    assert "backend 'asp' is not available (attachplan.no_such_backend is missing)" in result.err
+    assert "backend 'asp' is not available (attachplan.no_such_backend is missing); try --backend search or " \
+        "reference" in result.err
 
 
 def test_write_to_own_stderr(capsys: pytest.CaptureFixture[str]) -> None:
@@ -477,14 +480,14 @@ def test_render_missing_optional_dependency(
 
 
 def _backend_available(name: str) -> bool:
-    module = solving.BACKENDS[name].partition(":")[0]
+    module = registry.BACKENDS[name].solve.partition(":")[0]
     try:
         return importlib.util.find_spec(module) is not None
     except ModuleNotFoundError:
         return False
 
 
-@pytest.mark.parametrize("backend", ["asp", "search"])
+@pytest.mark.parametrize("backend", list(registry.BACKENDS))
 def test_solve_end_to_end(backend: str, bypass: tuple[Path, Path], tmp_path: Path, run_cli: RunCli) -> None:
     if not _backend_available(backend):
         result = run_cli("solve", *bypass, "--backend", backend)
@@ -505,3 +508,20 @@ def test_solve_end_to_end(backend: str, bypass: tuple[Path, Path], tmp_path: Pat
 
 def test_attachment_failure_class_is_exit_3() -> None:
     assert AttachmentFailure("x").exit_code == 3
+
+
+def test_an_engine_failure_is_not_a_check_failure(
+    bypass: tuple[Path, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch, run_cli: RunCli
+) -> None:
+    """A backend's error status (the engine's own failure) exits 4, a check's failure 3 (docs/cli.md)."""
+
+    def backend(*args: Any) -> Any:
+        return SolveResult(Status.ERROR, message="engine 'fast-downward' returned INTERNAL_ERROR: translate failed")
+
+    _fake_backend(monkeypatch, backend)
+    stats = tmp_path / "s.json"
+    result = run_cli("solve", *bypass, "--stats", stats)
+    assert result.code == 4
+    assert "error: the planning engine failed: engine 'fast-downward' returned INTERNAL_ERROR" in result.err
+    data = json.loads(stats.read_text())
+    assert data["status"] == "error" and "translate failed" in data["message"]

@@ -31,7 +31,8 @@ from attachplan import check
 
 @check
 def can_hop(world, a, b):
-    if (a, b) == ("c1", "c2"):
+    %(always)s
+    if (a, b) == ("c2", "c1"):
         %(action)s
     return True
 
@@ -42,9 +43,9 @@ def safe(world, *, state):
 """
 
 
-def _domain(tmp_path: Path, action: str) -> Path:
+def _domain(tmp_path: Path, action: str, always: str = "pass") -> Path:
     name = "bad_" + os.urandom(4).hex()
-    write(tmp_path / f"{name}.py", BAD % {"action": action})
+    write(tmp_path / f"{name}.py", BAD % {"action": action, "always": always})
     return write(tmp_path / "domain.pddl", (HOP / "domain.pddl").read_text().replace('"hopchecks:', f'"{name}:'))
 
 
@@ -55,7 +56,7 @@ def _solve(tmp_path: Path, domain: Path, *extra: str) -> subprocess.CompletedPro
 
 
 def test_a_printing_check_cannot_corrupt_the_plans(tmp_path: Path, run_cli: RunCli) -> None:
-    domain = _domain(tmp_path, 'print("(hop c0 c3)"); os.write(1, b"; native noise\\n")')
+    domain = _domain(tmp_path, "pass", always='print("(hop c0 c3)"); os.write(1, b"; native noise\\n")')
     proc = _solve(tmp_path, domain)
     assert proc.returncode == 0, proc.stderr
     assert "(hop c0 c3)" in proc.stderr and "; native noise" in proc.stderr
@@ -68,7 +69,7 @@ def test_a_printing_check_cannot_corrupt_the_plans(tmp_path: Path, run_cli: RunC
 def test_exit_and_interrupt_in_a_check_are_its_failure(tmp_path: Path, action: str, raised: str) -> None:
     proc = _solve(tmp_path, _domain(tmp_path, action))
     assert proc.returncode == 3, proc.stderr
-    assert f"check (can-hop c1 c2) raised {raised}" in proc.stderr and "Traceback" not in proc.stderr
+    assert f"check (can-hop c2 c1) raised {raised}" in proc.stderr and "Traceback" not in proc.stderr
     assert json.loads((tmp_path / "stats.json").read_text())["status"] == "error"
 
 
@@ -88,7 +89,7 @@ def test_chdir_in_a_check_does_not_move_relative_outputs(tmp_path: Path) -> None
 def test_isolate_reports_a_check_that_breaks_its_process(tmp_path: Path, action: str, cause: str) -> None:
     proc = _solve(tmp_path, _domain(tmp_path, action), "--isolate", "--timeout", "20")
     assert proc.returncode == 3, proc.stderr
-    assert "check (can-hop c1 c2)" in proc.stderr and cause in proc.stderr and "Traceback" not in proc.stderr
+    assert "check (can-hop c2 c1)" in proc.stderr and cause in proc.stderr and "Traceback" not in proc.stderr
     data = json.loads((tmp_path / "stats.json").read_text())
     assert data["status"] == "error" and cause in data["message"]
 

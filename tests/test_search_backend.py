@@ -8,7 +8,7 @@ import itertools
 from pathlib import Path
 
 import pytest
-from conftest import IPC_DOMAINS, UP_UNREADABLE, ipc_files, ipc_name
+from conftest import IPC_DOMAINS, UP_UNREADABLE, ipc_files, ipc_name, reference_plans
 
 from attachplan import load_task
 from attachplan import model as m
@@ -64,50 +64,16 @@ def plan_set(result: SolveResult) -> set[tuple[m.PlanStep, ...]]:
     return {p.actions for p in result.plans}
 
 
-# ---------------------------------------------------------------- a brute-force oracle
+# ---------------------------------------------------------------- the oracle
 
 
 def brute_force(task: Task, length: int) -> set[tuple[m.PlanStep, ...]]:
-    """Every feasible sequential plan of exactly ``length`` steps, by depth-first search over ground actions."""
-    kb = KnowledgeBase(task, bind_checks(task))
-    sem = Semantics(task)
-
-    def oracle(n: str, a: tuple[str, ...], s: frozenset[m.GroundAtom]) -> bool:
-        return kb.holds(n, a, s)
-
-    ground = [
-        (action, tuple(b[p.name] for p in action.params))
-        for action in task.actions.values()
-        for b in sem.bindings(action.params, {})
-    ]
-    out: set[tuple[m.PlanStep, ...]] = set()
-
-    def ok(state: frozenset[m.GroundAtom]) -> bool:
-        return all(sem.holds(c, state, {}, oracle) for c in task.domain.constraints)
-
-    def dfs(state: frozenset[m.GroundAtom], prefix: tuple[m.PlanStep, ...]) -> None:
-        if len(prefix) == length:
-            if sem.holds(task.problem.goal, state, {}, oracle):
-                out.add(prefix)
-            return
-        for action, args in ground:
-            binding = dict(zip((p.name for p in action.params), args))
-            if sem.holds(action.precondition, state, binding, oracle):
-                nxt, _ = sem.apply(action, args, state, oracle)
-                if ok(nxt):
-                    dfs(nxt, (*prefix, m.PlanStep(action.name, args)))
-
-    if ok(task.fluent_init):
-        dfs(task.fluent_init, ())
-    return out
+    """Every feasible plan of exactly ``length`` steps (the reference backend)."""
+    return reference_plans(task, length)[1]
 
 
 def brute_hstar(task: Task, max_length: int) -> tuple[int | None, set[tuple[m.PlanStep, ...]]]:
-    for h in range(max_length + 1):
-        plans = brute_force(task, h)
-        if plans:
-            return h, plans
-    return None, set()
+    return reference_plans(task, None, max_length)
 
 
 # ---------------------------------------------------------------- IPC

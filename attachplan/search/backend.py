@@ -230,7 +230,7 @@ class _Run:
         if self.log.record(plan, sim, sim.cost):
             self.progress(f"search: first feasible plan (length {len(plan)}) after {self.log.candidates} candidate(s)")
         if sim.failure is not None and sim.failure.kind == "unknown-action":
-            raise _Stop(Status.ERROR, f"internal error: the engine's plan does not fit the task: "
+            raise _Stop(Status.ERROR, f"the engine's plan does not fit the task: "
                                       f"{sim.failure.message}")
         if self.log.at_cap(self.options.max_candidates):
             raise _Stop(Status.LIMIT, f"candidate limit of {self.options.max_candidates} reached")
@@ -321,8 +321,8 @@ class _Run:
                 self.horizon = len(plan)
                 return
             if not self.learns(sim):
-                raise _Stop(Status.ERROR, "internal error: an infeasible candidate taught nothing: "
-                                          f"{sim.failure.message if sim.failure else ''}")
+                raise RuntimeError("an infeasible candidate taught nothing (a bug: repl would loop): "
+                                   f"{sim.failure.message if sim.failure else ''}")
             self.learned += 1
             self.restarts += 1
             why = sim.failure.message if sim.failure else ""

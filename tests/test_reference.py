@@ -1,0 +1,143 @@
+"""The reference backend, and the backend registry it proves.
+
+The reference backend is the tests' oracle (conftest.reference_plans), so it
+is checked here once against a brute force over the semantics alone, with no
+grounding in between; then every backend that enumerates all plans must give
+its plan sets, at every level.
+"""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import pytest
+from conftest import PDDL, ROOT, RunCli, header_counts, reference_plans
+from test_search_backend import LEVEL_PAIRS, hop_task, plan_set, run
+
+from attachplan import load_task
+from attachplan import model as m
+from attachplan.attachments import KnowledgeBase, bind_checks
+from attachplan.registry import BACKENDS, with_capability
+from attachplan.semantics import Semantics
+from attachplan.solving import Status
+from attachplan.task import Task
+
+
+def semantics_brute_force(task: Task, length: int) -> set[tuple[m.PlanStep, ...]]:
+    """Every feasible sequential plan of exactly ``length`` steps, by depth-first search with Semantics."""
+    kb = KnowledgeBase(task, bind_checks(task))
+    sem = Semantics(task)
+
+    def oracle(n: str, a: tuple[str, ...], s: frozenset[m.GroundAtom]) -> bool:
+        return kb.holds(n, a, s)
+
+    ground = [
+        (action, tuple(b[p.name] for p in action.params))
+        for action in task.actions.values()
+        for b in sem.bindings(action.params, {})
+    ]
+    out: set[tuple[m.PlanStep, ...]] = set()
+
+    def ok(state: frozenset[m.GroundAtom]) -> bool:
+        return all(sem.holds(c, state, {}, oracle) for c in task.domain.constraints)
+
+    def dfs(state: frozenset[m.GroundAtom], prefix: tuple[m.PlanStep, ...]) -> None:
+        if len(prefix) == length:
+            if sem.holds(task.problem.goal, state, {}, oracle):
+                out.add(prefix)
+            return
+        for action, args in ground:
+            binding = dict(zip((p.name for p in action.params), args))
+            if sem.holds(action.precondition, state, binding, oracle):
+                nxt, _ = sem.apply(action, args, state, oracle)
+                if ok(nxt):
+                    dfs(nxt, (*prefix, m.PlanStep(action.name, args)))
+
+    if ok(task.fluent_init):
+        dfs(task.fluent_init, ())
+    return out
+
+
+@pytest.mark.parametrize("name", ["back", "flag", "blocked"])
+def test_reference_equals_brute_force_over_the_semantics(tmp_path: Path, name: str) -> None:
+    task = hop_task(tmp_path, name)
+    for h in range(6):
+        assert reference_plans(task, h)[1] == semantics_brute_force(task, h), h
+
+
+def test_reference_equals_brute_force_with_negated_checks(tmp_path: Path) -> None:
+    from test_up_compile import write_neg
+
+    task = write_neg(tmp_path)
+    for h in range(5):
+        assert reference_plans(task, h)[1] == semantics_brute_force(task, h), h
+
+
+ALL_PLANS = with_capability("all_plans")
+
+
+@pytest.mark.parametrize("backend", ALL_PLANS)
+@pytest.mark.parametrize("modes", LEVEL_PAIRS, ids=lambda d: f"{d['can-hop']}-{d['safe']}")
+@pytest.mark.parametrize("name,horizon", [("back", None), ("back", 5), ("flag", None)])
+def test_every_backend_every_level_same_plans(tmp_path: Path, backend: str, modes: dict[str, str], name: str,
+                                              horizon: int | None) -> None:
+    task = hop_task(tmp_path, name)
+    hstar, expected = reference_plans(task, horizon, 8)
+    assert expected
+    result, _ = run(task, backend, modes=modes, plans=None, horizon=horizon, max_horizon=8)
+    assert result.status is Status.SOLVED, result.message
+    assert result.horizon == hstar and plan_set(result) == expected and len(result.plans) == len(expected)
+
+
+@pytest.mark.parametrize("level", ["pre", "int", "filt", "repl"])
+def test_reference_levels_on_an_unsolvable_problem(tmp_path: Path, level: str) -> None:
+    task = hop_task(tmp_path, "blocked")
+    result, _ = run(task, "reference", modes={"can-hop": level, "safe": "int"}, plans=None, max_horizon=5)
+    assert result.status is Status.UNSOLVABLE and not result.plans
+
+
+def test_reference_repl_learns_and_filt_does_not(tmp_path: Path) -> None:
+    task = hop_task(tmp_path, "flag")
+    repl, kb = run(task, "reference", modes={"can-hop": "pre", "safe": "repl"}, plans=None)
+    filt, _ = run(task, "reference", modes={"can-hop": "pre", "safe": "filt"}, plans=None)
+    assert plan_set(repl) == plan_set(filt) == {(m.PlanStep("hop", ("c3", "c2")), m.PlanStep("toggle"))}
+    assert repl.learned_constraints is not None and repl.learned_constraints >= 1 and filt.learned_constraints is None
+    assert filt.candidates_all is not None and repl.candidates_all is not None
+    assert repl.candidates_all <= filt.candidates_all  # what repl learned pruned later candidates
+
+
+def test_reference_on_legged_p01_matches_the_generator() -> None:
+    problem = PDDL / "legged" / "p01.pddl"
+    hstar, count = header_counts(problem)
+    task = load_task(PDDL / "legged" / "domain.pddl", problem)
+    h, plans = reference_plans(task, None, hstar)
+    assert h == hstar and len(plans) == count
+
+
+def test_options_a_backend_lacks_are_bad_usage(run_cli: RunCli) -> None:
+    domain, problem = PDDL / "legged" / "domain.pddl", PDDL / "legged" / "p01.pddl"
+    result = run_cli("solve", domain, problem, "--backend", "reference", "--parallel")
+    assert result.code == 2
+    assert "--parallel: the reference backend plans sequentially; parallel plans come from --backend asp" \
+        in result.err
+
+
+def test_cli_choices_come_from_the_registry(run_cli: RunCli) -> None:
+    text = " ".join(run_cli("solve", "--help").out.split()).replace("- ", "-")  # argparse wraps at hyphens
+    assert "{" + ",".join(BACKENDS) + "}" in text
+    for b in BACKENDS.values():
+        assert f"{b.name} = {b.summary}" in text
+
+
+def test_the_registry_is_the_only_place_outside_its_package_that_names_the_reference_backend() -> None:
+    files = sorted(str(p.relative_to(ROOT)) for d in ("attachplan", "experiments") for p in (ROOT / d).rglob("*.py"))
+    naming = [f for f in files if not f.startswith("attachplan/reference/")
+              and any(w in (ROOT / f).read_text() for w in ("attachplan.reference", '"reference"'))]
+    assert naming == ["attachplan/registry.py"]
+
+
+def test_level_pairs_cover_every_allowed_combination() -> None:
+    allowed = {(a, b) for a, b in itertools.product(("pre", "int", "filt", "repl"), ("int", "filt", "repl"))
+               if {a, b} != {"filt", "repl"}}
+    assert {(d["can-hop"], d["safe"]) for d in LEVEL_PAIRS} == allowed
