@@ -148,8 +148,8 @@ def _solve_options(args: argparse.Namespace, task: Any) -> Any:
                          f"{' or '.join(with_capability('optimal_option'))}")
     if args.horizon is not None and args.horizon > args.max_horizon:
         raise UsageError(f"--horizon {args.horizon} exceeds --max-horizon {args.max_horizon}")
-    engine = args.engine or DEFAULT_ENGINE
-    if caps.engines:
+    engine = args.engine
+    if caps.engines and engine is not None:
         installed = _installed_engines()
         if engine not in installed:
             raise UsageError(f"--engine {engine}: no such unified-planning engine is installed "
@@ -173,7 +173,7 @@ def _solve_options(args: argparse.Namespace, task: Any) -> Any:
     )
 
 
-DEFAULT_ENGINE = "fast-downward"
+DEFAULT_ENGINE = next(b.default_engine for b in BACKENDS.values() if b.default_engine)
 
 
 def _installed_engines() -> list[str]:
@@ -610,7 +610,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument(
         "--engine", metavar="NAME", default=None,
         help="the unified-planning engine the search backend hands classical problems to; installed here: "
-        f"{ENGINES_PLACEHOLDER} (default: {DEFAULT_ENGINE})",
+        f"{ENGINES_PLACEHOLDER} (default: {DEFAULT_ENGINE} for a classical problem — no checks, or all at pre; "
+        "attachplan's lazy search in this process when a check is at int, filt or repl, where naming an engine "
+        "runs filt/repl on that engine instead)",
     )
     _mode_option(s)
     s.add_argument(

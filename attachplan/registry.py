@@ -56,6 +56,8 @@ class BackendInfo:
     summary: str
     capabilities: Capabilities
     compiler: Compiler | None = None
+    default_engine: str | None = None
+    """With ``engines``: the engine classical problems go to when ``--engine`` names none."""
 
 
 BACKENDS: dict[str, BackendInfo] = {
@@ -76,6 +78,7 @@ BACKENDS: dict[str, BackendInfo] = {
             Capabilities(shortest=False, optimal_option=True, parallel=False, all_plans=True, engines=True,
                          threads=False, scales=True),
             Compiler("up", "attachplan.search.up_compile:compile_text", "the unified-planning compiler", "problem.up"),
+            default_engine="fast-downward",
         ),
         BackendInfo(
             "reference",

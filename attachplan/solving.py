@@ -107,7 +107,9 @@ class SolveOptions:
     max_horizon: int = 100
     parallel: bool = False
     timeout: float | None = None
-    engine: str = "fast-downward"
+    engine: str | None = None
+    """``--engine``; None: the backend's default (search: Fast Downward for classical problems, attachplan's
+    lazy search when a check is at int, filt or repl)."""
     pre_scope: str = "needed"
     """``needed`` (reachable instances) or ``all`` (the full cartesian product)."""
     restart: bool = False

@@ -319,7 +319,7 @@ def test_solve_out_dir(
         (Status.UNSOLVABLE, [], 10, "no feasible plan of length <= 9: proven"),
         (Status.LIMIT, [], 11, "a limit stopped the run before the first plan: proven"),
         (Status.LIMIT, [PLAN_A], 0, "a limit stopped the run after 1 plan(s)"),
-        (Status.ERROR, [], 3, "the run failed: proven"),
+        (Status.ERROR, [], 4, "the planning engine failed: proven"),
     ],
 )
 def test_solve_exit_codes(

@@ -74,15 +74,15 @@ def test_unknown_engine_is_bad_usage_at_every_level(run_cli: RunCli, mode: str) 
 def test_solve_help_lists_installed_engines(run_cli: RunCli) -> None:
     result = run_cli("solve", "--help")
     assert result.code == 0
-    text = " ".join(result.out.split())
-    assert "installed here: attachplan-lazy, fast-downward, fast-downward-opt, symk, symk-opt" in text
+    text = " ".join(result.out.split()).replace("- ", "-")  # argparse wraps at hyphens
+    assert "installed here: attachplan-lazy, fast-downward, fast-downward-opt, symk, symk-opt (default" in text
 
 
 def test_engine_with_asp_backend_is_a_warning(run_cli: RunCli) -> None:
     result = run_cli("solve", HOP / "domain.pddl", SOLVABLE, "--engine", "symk", "-q")
     assert result.code == 0
     assert result.err.strip() == ("attachplan: warning: --engine symk is ignored: the asp backend plans itself; "
-                                  "--engine picks the search backend's engine")
+                                  "--engine is for --backend search")
 
 
 @pytest.mark.parametrize("backend", ["asp", "search"])

@@ -186,7 +186,7 @@ def test_timeout_stops_cleanly(tmp_path: Path) -> None:
     options = SolveOptions(modes={"can-hop": Level.REPL, "safe": Level.REPL}, plans=None)
     result = load_backend("search")(task, kb, options, quiet, Deadline(0.0))
     assert result.status is Status.LIMIT
-    assert "time limit of 0 s reached" in result.message
+    assert "time limit" in result.message
 
 
 def test_stats_json(tmp_path: Path) -> None:

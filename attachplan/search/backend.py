@@ -45,12 +45,18 @@ from typing import Any
 
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
+from attachplan.registry import BACKENDS
 from attachplan.semantics import Semantics, Simulation
 from attachplan.solving import CandidateLog, Deadline, Level, Progress, SolveOptions, SolveResult, Status
 from attachplan.stopping import RunStopped
 from attachplan.task import Task
+from attachplan.up_plugin import ENGINE_NAME
 
 ENUMERATOR = "symk"
+DEFAULT_ENGINE = BACKENDS["search"].default_engine or "fast-downward"
+"""The engine classical problems go to when ``--engine`` names none (the registry says which)."""
+LAZY = ENGINE_NAME
+"""attachplan's own lazy search, in this process."""
 SYMK_PLANS = 10**7
 """SymK's plan count limit: effectively unbounded (enumeration stops by length)."""
 SYMK_KEEP = {
@@ -184,6 +190,11 @@ class _Run:
         """The feasible plans so far."""
         return self.log.plans
 
+    @property
+    def engine(self) -> str:
+        """The UP engine classical problems go to."""
+        return self.options.engine or DEFAULT_ENGINE
+
     # -- helpers
     def oracle(self, name: str, args: tuple[str, ...], state: frozenset[m.GroundAtom]) -> bool:
         return self.kb.holds(name, args, state)
@@ -249,7 +260,7 @@ class _Run:
         from unified_planning.engines import PlanGenerationResultStatus as S
         from unified_planning.shortcuts import OneshotPlanner
 
-        name = self.options.engine
+        name = self.engine
         if optimal and name == "fast-downward":
             name = "fast-downward-opt"
         t = time.perf_counter()
@@ -309,12 +320,12 @@ class _Run:
     # -- methods
     def classical_first(self) -> None:
         """``--plans 1`` without filt: plan, check, learn, plan (repl), or plan once (pre)."""
-        self.method = f"{self.options.engine}" + (" repl loop" if self.options.post_level else "")
+        self.method = f"{self.engine}" + (" repl loop" if self.options.post_level else "")
         while True:
             compiled = self.compile("costs" if not self.options.optimal else "length")
             plan = self.oneshot(compiled, self.options.optimal)
             if plan is None:
-                raise _Stop(Status.UNSOLVABLE, f"engine '{self.options.engine}': no plan exists"
+                raise _Stop(Status.UNSOLVABLE, f"engine '{self.engine}': no plan exists"
                             + (f" ({self.learned} learned constraint(s))" if self.learned else ""))
             sim = self.accept(plan)
             if sim.ok:
@@ -447,7 +458,10 @@ class _Run:
                                      opts.pre_scope != "all" else None)
                 self.precompute_s = secs
                 self.progress(f"pre: {n} instance(s) of {', '.join(pre)} in {secs:.3f} s")
-            if any(self.level(c) is Level.INT for c in self.task.checks):
+            # int, and filt/repl unless an engine is named, run on the lazy search in this process: learned
+            # constraints and blocked plans reach it through K, with no engine restarted or problem re-translated
+            post_in_process = opts.post_level is not None and opts.engine is None
+            if any(self.level(c) is Level.INT for c in self.task.checks) or post_in_process or opts.engine == LAZY:
                 self.lazy()
             elif opts.plans == 1 and opts.horizon is None and opts.post_level is not Level.FILT:
                 self.classical_first()
@@ -473,7 +487,7 @@ class _Run:
             message=message,
             extra={
                 "method": self.method,
-                "engine": opts.engine,
+                "engine": LAZY if self.method.startswith(LAZY) else self.engine,
                 "solver_calls": self.solver_calls,
                 "solver_time_s": round(self.solver_time, 6),
                 **({"lazy": self.extra_lazy} if self.extra_lazy else {}),
