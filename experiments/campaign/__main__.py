@@ -1,9 +1,18 @@
 """``python -m experiments.campaign``: run a profile, then build its tables and plots.
 
+Runs go to Dask distributed: an embedded LocalCluster (one worker process per
+slot, ``--workers N``, default: the cores), or the scheduler at ``--scheduler
+tcp://HOST:PORT`` (or ``$DASK_SCHEDULER_ADDRESS``); ``--local`` runs on
+threads of this process without Dask.  Exit codes: 0 done, 1 the scheduler went
+away (what finished is saved; run again to resume), 2 refused before any run
+(a missing optional dependency, the results directory held by another
+campaign), 130 interrupted.
+
 Examples::
 
-    python -m experiments.campaign run --profile quick          # minutes
-    python -m experiments.campaign run --profile full --jobs 2  # hours; resumable
+    python -m experiments.campaign run --profile quick             # minutes
+    python -m experiments.campaign run --profile full --workers 2  # hours; resumable
+    python -m experiments.campaign run --profile full --scheduler tcp://head:8786
     python -m experiments.campaign list --profile quick         # the grid, no runs
     python -m experiments.campaign report --profile quick       # tables + plots again
 """
@@ -11,13 +20,20 @@ Examples::
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import sys
 from pathlib import Path
 
-from experiments.campaign.grid import METHOD_BY_SLUG, PROFILES, ROOT, build_grid
+from experiments.campaign.grid import METHOD_BY_SLUG, PROFILES, ROOT, RunSpec, build_grid
 from experiments.campaign.runner import Limits, pending, run_all
-from experiments.campaign.store import Store
+from experiments.campaign.store import Store, StoreLocked
+
+EXIT_LOST, EXIT_REFUSED, EXIT_INTERRUPTED = 1, 2, 130
+
+OPTIONAL = {"matplotlib": "the plots", "distributed": "running on Dask"}
+"""Optional dependencies of the campaign (the ``experiments`` extra) and what needs them (bokeh, for Dask's
+dashboard, is optional: without it the campaign says so and runs)."""
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -38,7 +54,14 @@ def _parser() -> argparse.ArgumentParser:
         p.add_argument("--peers", nargs="*", default=None,
                        help="peers to include (default: the profile's; give none to run without peers)")
         if name == "run":
-            p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel runs (default: cores)")
+            p.add_argument("--workers", "--jobs", dest="workers", type=int, default=os.cpu_count() or 1,
+                           help="worker processes of the embedded cluster, or threads with --local "
+                                "(default: the cores); with --scheduler the cluster's workers count")
+            p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                           help="run on this Dask scheduler (default: $DASK_SCHEDULER_ADDRESS, else an embedded "
+                                "LocalCluster)")
+            p.add_argument("--local", action="store_true",
+                           help="run on threads of this process, without Dask (the pre-Dask pool)")
             p.add_argument("--timeout", type=float, default=None, help="seconds per run (default: profile's)")
             p.add_argument("--memory", type=int, default=None, help="MB of address space per run (RLIMIT_AS)")
             p.add_argument("--max-plans", type=int, default=None)
@@ -52,8 +75,22 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
+def missing_dependencies(*, dask: bool, plots: bool) -> list[str]:
+    """The optional dependencies the command needs that are not installed, with what needs them."""
+    wanted = (["distributed"] if dask else []) + (["matplotlib"] if plots else [])
+    return [f"{name} ({OPTIONAL[name]})" for name in wanted if importlib.util.find_spec(name) is None]
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    if args.command in ("run", "report"):
+        running = args.command == "run"
+        missing = missing_dependencies(dask=running and not args.local,
+                                       plots=not (running and args.no_report))
+        if missing:
+            print("error: missing optional dependencies: " + ", ".join(missing)
+                  + '; install them with: pip install -e ".[experiments]"', file=sys.stderr)
+            return EXIT_REFUSED
     profile = PROFILES[args.profile]
     results = (args.results or ROOT / "experiments" / "results" / profile.name).resolve()
     store = Store(results)
@@ -75,18 +112,14 @@ def main(argv: list[str] | None = None) -> int:
             max_plans=args.max_plans if args.max_plans is not None else profile.max_plans,
         )
         censor_after = args.censor_after if args.censor_after is not None else profile.censor_after
-        todo = pending(grid.runs, store, retry=args.retry)
-        print(f"profile {profile.name}: {len(grid.runs)} runs, {len(grid.runs) - len(todo)} already done, "
-              f"{len(todo)} to run on {args.jobs} slots; limits {limits.timeout_s:g} s, {limits.memory_mb} MB"
-              + (f"; ladders censored after {censor_after} consecutive limits" if censor_after else "")
-              + f"; results in {results}", file=sys.stderr)
         try:
-            run_all(todo, limits, store, args.jobs, censor_after=censor_after, history=store.load())
-        except KeyboardInterrupt:
-            print("\ninterrupted: finished runs are saved; run the same command again to resume", file=sys.stderr)
-            return 130
-        if args.no_report:
-            return 0
+            with store.locked():
+                code = _run(args, grid.runs, store, limits, censor_after, results)
+        except StoreLocked as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return EXIT_REFUSED
+        if code or args.no_report:
+            return code
     from experiments import plots, tables
 
     records = store.load()
@@ -95,6 +128,42 @@ def main(argv: list[str] | None = None) -> int:
     for p in written:
         print(f"wrote {p}", file=sys.stderr)
     return 0
+
+
+def _run(args: argparse.Namespace, runs: tuple[RunSpec, ...], store: Store, limits: Limits, censor_after: int,
+         results: Path) -> int:
+    """Run what is pending, holding the store's lock."""
+    todo = pending(runs, store, retry=args.retry)
+    scheduler = None if args.local else cluster_address(args.scheduler)
+    where = (f"{args.workers} threads of this process" if args.local else f"the workers of {scheduler}" if scheduler
+             else f"{args.workers} worker processes of an embedded Dask cluster")
+    print(f"profile {args.profile}: {len(runs)} runs, {len(runs) - len(todo)} already done, "
+          f"{len(todo)} to run on {where}; limits {limits.timeout_s:g} s, {limits.memory_mb} MB"
+          + (f"; ladders censored after {censor_after} consecutive limits" if censor_after else "")
+          + f"; results in {results}", file=sys.stderr)
+    history = store.load()
+    try:
+        if args.local:
+            run_all(todo, limits, store, args.workers, censor_after=censor_after, history=history)
+        else:
+            from experiments.campaign import cluster  # optional dependency, checked in main
+
+            try:
+                cluster.run_on_dask(todo, limits, store, scheduler=scheduler, workers=args.workers,
+                                    censor_after=censor_after, history=history)
+            except cluster.ClusterFailed as exc:
+                print(f"\nerror: {exc}; the {len(store.load())} records received are saved; run the same command "
+                      "again to resume", file=sys.stderr)
+                return EXIT_LOST
+    except KeyboardInterrupt:
+        print("\ninterrupted: finished runs are saved; run the same command again to resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return 0
+
+
+def cluster_address(given: str | None) -> str | None:
+    """``--scheduler``, else ``$DASK_SCHEDULER_ADDRESS``, else None (the embedded cluster)."""
+    return given or os.environ.get("DASK_SCHEDULER_ADDRESS") or None
 
 
 if __name__ == "__main__":

@@ -201,6 +201,16 @@ PROFILES: dict[str, Profile] = {
         peers=(),
         description="the tiny hop test domain: exercises the machinery in seconds",
     ),
+    "tiny": Profile(
+        "tiny",
+        (_domain("legged", "Legged Locomotion", ("p01",)), _domain("manipulation", "Robotic Manipulation", ("p01",))),
+        timeout_s=30.0,
+        memory_mb=3072,
+        backends=("asp",),
+        methods=("int", "repl"),
+        peers=(),
+        description="p01 of each domain, INT and REPL on asp: 8 real runs of 1-2 s each (the Dask tests' profile)",
+    ),
 }
 
 

@@ -16,7 +16,9 @@ an interruption.
 
 from __future__ import annotations
 
+import ctypes
 import json
+import math
 import os
 import resource
 import signal
@@ -24,16 +26,24 @@ import sys
 import tempfile
 import threading
 import time
-from collections import Counter
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor, as_completed
-from dataclasses import asdict, dataclass, field
+from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor
+from concurrent.futures import wait as wait_futures
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import IO, Any
 
 from experiments.campaign.grid import ROOT, RunSpec
+from experiments.campaign.schedule import (
+    Ladder,
+    ProgressBar,
+    build_ladders,
+    drive,
+    instance_rank,
+    ladder_key,
+    plan_for,
+)
 from experiments.campaign.store import Record, Store
-from experiments.instances import header_counts
 
 CLI_BOOT = "import sys; from attachplan.cli import main; sys.exit(main())"
 """What the ``attachplan`` console script does; run with this interpreter."""
@@ -91,10 +101,38 @@ def wall_factor(spec: RunSpec) -> float:
     return peers.PEERS[spec.peer].wall_factor
 
 
-def _limit_memory(memory_mb: int) -> Callable[[], None]:
+def _libc_prctl() -> Callable[..., int] | None:
+    try:
+        return getattr(ctypes.CDLL(None, use_errno=True), "prctl", None)
+    except OSError:
+        return None
+
+
+_PRCTL = _libc_prctl() if sys.platform.startswith("linux") else None
+"""Linux ``prctl``, looked up once here: the child only calls it between fork and exec."""
+PR_SET_PDEATHSIG = 1
+
+
+def _child_setup(limits: Limits, wall_s: float) -> Callable[[], None]:
+    """What the child does before exec: its limits, and to die with the thread that started it.
+
+    ``RLIMIT_AS`` is the memory limit; ``RLIMIT_CPU`` (the wall budget plus
+    twice the grace) only bounds a descendant that outlived the run, since the
+    campaign kills the run's process group at the wall deadline, earlier.  The
+    parent-death signal kills the run when the process running it (a pool
+    thread here, a Dask worker on a cluster) dies without killing it.
+    """
+    parent = os.getpid()
+    cpu_s = math.ceil(wall_s + 2 * limits.grace_s)
+
     def apply() -> None:
-        nbytes = memory_mb * 1024 * 1024
+        nbytes = limits.memory_mb * 1024 * 1024
         resource.setrlimit(resource.RLIMIT_AS, (nbytes, nbytes))
+        resource.setrlimit(resource.RLIMIT_CPU, (cpu_s, cpu_s + 5))
+        if _PRCTL is not None:
+            _PRCTL(PR_SET_PDEATHSIG, signal.SIGKILL)
+            if os.getppid() != parent:  # the parent died before prctl
+                os._exit(1)
 
     return apply
 
@@ -156,10 +194,13 @@ def checkout_state() -> str:
     return (head or "unknown") + ("-dirty" if dirty else "")
 
 
-def execute(spec: RunSpec, limits: Limits, scratch: Path, commit: str = "") -> Record | None:
+def execute(spec: RunSpec, limits: Limits, scratch: Path, commit: str = "",
+            should_stop: Callable[[], bool] | None = None) -> Record | None:
     """Run one spec in a child process and return its record (never raises for run failures).
 
-    Returns None when the campaign was interrupted meanwhile (the run is not recorded).
+    Returns None when the campaign was interrupted meanwhile (the run is not
+    recorded): ``_STOP`` was set, or ``should_stop`` (polled about once a
+    second) said so.
     """
     with tempfile.TemporaryDirectory(prefix="run-", dir=scratch) as tmp:
         tdir = Path(tmp)
@@ -171,18 +212,24 @@ def execute(spec: RunSpec, limits: Limits, scratch: Path, commit: str = "") -> R
         rusage: resource.struct_rusage | None = None
         status = 0
         with open(out_path, "wb") as out, open(err_path, "wb") as err:
-            pid = _spawn(cmd, out, err, limits, tdir)
-            deadline = start + limits.timeout_s * wall_factor(spec) + limits.grace_s
+            wall_budget = limits.timeout_s * wall_factor(spec)
+            pid = _spawn(cmd, out, err, limits, tdir, wall_budget)
+            deadline = start + wall_budget + limits.grace_s
+            stopped, polls = False, 0
             while True:
                 wpid, status, rusage = os.wait4(pid, os.WNOHANG)
                 if wpid == pid:
                     break
-                if (_STOP.is_set() or time.monotonic() > deadline) and not killed:
+                polls += 1
+                if not stopped and (_STOP.is_set() or (should_stop is not None and polls % 20 == 0
+                                                       and should_stop())):
+                    stopped = True
+                if (stopped or time.monotonic() > deadline) and not killed:
                     killed = True
                     _kill_group(pid)
                 time.sleep(0.05)
         wall = time.monotonic() - start
-        if _STOP.is_set():
+        if stopped or _STOP.is_set():
             return None
         exit_code = os.waitstatus_to_exitcode(status)
         stats = _read_stats(stats_path)
@@ -213,7 +260,7 @@ def make_record(spec: RunSpec, limits: Limits, commit: str, **result: Any) -> Re
     }
 
 
-def _spawn(cmd: Sequence[str], out: IO[bytes], err: IO[bytes], limits: Limits, cwd: Path) -> int:
+def _spawn(cmd: Sequence[str], out: IO[bytes], err: IO[bytes], limits: Limits, cwd: Path, wall_s: float) -> int:
     import subprocess
 
     proc = subprocess.Popen(  # noqa: S603 - our own command line
@@ -223,7 +270,7 @@ def _spawn(cmd: Sequence[str], out: IO[bytes], err: IO[bytes], limits: Limits, c
         stderr=err,
         cwd=str(cwd),
         env=child_env(),
-        preexec_fn=_limit_memory(limits.memory_mb),  # noqa: PLW1509 - single-threaded child setup
+        preexec_fn=_child_setup(limits, wall_s),  # noqa: PLW1509 - setrlimit and prctl only
         start_new_session=True,
     )
     # We reap the child ourselves with wait4 (to get its rusage); keep Popen from doing it.
@@ -259,64 +306,45 @@ def _read_stats(path: Path) -> dict[str, Any] | None:
     return data if isinstance(data, dict) else None
 
 
-# ---------------------------------------------------------------- the pool and its progress bar
+def censored_record(spec: RunSpec, limits: Limits, by: Sequence[str], commit: str) -> Record:
+    """The record of a run not started because its ladder hit ``len(by)`` limits in a row."""
+    return make_record(spec, limits, commit, command=[], exit_code=None, killed=False, outcome="censored",
+                       censored_by=list(by), wall_s=0.0, peak_mb=None, stats=None, stderr_tail="")
 
 
-class ProgressBar:
-    """A one-line progress bar on stderr (a line per event when stderr is not a terminal)."""
-
-    def __init__(self, total: int, stream: IO[str] | None = None):
-        self.total = total
-        self.done = 0
-        self.running = 0
-        self.outcomes: Counter[str] = Counter()
-        self.start = time.monotonic()
-        self.stream = stream or sys.stderr
-        self.tty = self.stream.isatty()
-        self.lock = threading.Lock()
-
-    def started(self, spec: RunSpec) -> None:
-        with self.lock:
-            self.running += 1
-            if self.tty:
-                self._draw(spec.key)
-
-    def finished(self, record: Record, *, started: bool = True) -> None:
-        """A run ended (``started`` False: recorded without being run, e.g. censored)."""
-        with self.lock:
-            self.running -= started
-            self.done += 1
-            self.outcomes[record["outcome"]] += 1
-            self._draw(f"{record['key']}: {record['outcome']} {record['wall_s']:.1f}s")
-
-    def line(self, last: str) -> str:
-        width = 30
-        frac = self.done / self.total if self.total else 1.0
-        bar = "#" * int(width * frac) + "-" * (width - int(width * frac))
-        elapsed = time.monotonic() - self.start
-        eta = elapsed / self.done * (self.total - self.done) if self.done else 0.0
-        counts = " ".join(f"{k} {v}" for k, v in sorted(self.outcomes.items()))
-        return (f"[{bar}] {self.done}/{self.total} running {self.running} | {counts} | "
-                f"{_hms(elapsed)} eta {_hms(eta)} | {last}")
-
-    def _draw(self, last: str) -> None:
-        text = self.line(last)
-        if self.tty:
-            cols = 160
-            self.stream.write("\r" + text[:cols].ljust(cols))
-        else:
-            self.stream.write(text + "\n")
-        self.stream.flush()
-
-    def close(self) -> None:
-        if self.tty:
-            self.stream.write("\n")
-            self.stream.flush()
+# ---------------------------------------------------------------- the local pool (threads, one run each)
 
 
-def _hms(seconds: float) -> str:
-    s = int(seconds)
-    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
+class LocalPool:
+    """``jobs`` threads on this machine, each running one child process at a time."""
+
+    def __init__(self, jobs: int, run: Callable[[RunSpec], Record | None]):
+        self.jobs = max(1, jobs)
+        self.run = run
+        self.executor = ThreadPoolExecutor(max_workers=self.jobs, thread_name_prefix="campaign-run")
+        self.futures: dict[Future[Record | None], RunSpec] = {}
+
+    def slots(self) -> int:
+        return self.jobs
+
+    def submit(self, spec: RunSpec) -> None:
+        self.futures[self.executor.submit(self.run, spec)] = spec
+
+    def wait(self, timeout: float) -> list[tuple[RunSpec, Record]]:
+        done, _ = wait_futures(list(self.futures), timeout=timeout, return_when=FIRST_COMPLETED)
+        out: list[tuple[RunSpec, Record]] = []
+        for fut in done:
+            spec = self.futures.pop(fut)
+            rec = fut.result()
+            if rec is not None:
+                out.append((spec, rec))
+        return out
+
+    def close(self, *, interrupted: bool = False) -> None:
+        """Stop: on interruption the running children are killed and nothing more starts."""
+        if interrupted:
+            _STOP.set()
+        self.executor.shutdown(wait=True, cancel_futures=True)
 
 
 def pending(runs: Sequence[RunSpec], store: Store, retry: Sequence[str] = ()) -> list[RunSpec]:
@@ -328,7 +356,7 @@ def pending(runs: Sequence[RunSpec], store: Store, retry: Sequence[str] = ()) ->
 def run_all(runs: Sequence[RunSpec], limits: Limits, store: Store, jobs: int,
             progress: ProgressBar | None = None, *, censor_after: int = 0,
             history: Sequence[Record] = ()) -> list[Record]:
-    """Run ``runs`` on ``jobs`` worker slots, saving each record as soon as it ends.
+    """Run ``runs`` on ``jobs`` threads of this machine, saving each record as soon as it ends.
 
     ``censor_after`` = 0: every run is run.  ``censor_after`` = N > 0: the runs
     form *ladders* (one per domain, method, backend and plan mode), each climbed
@@ -337,203 +365,29 @@ def run_all(runs: Sequence[RunSpec], limits: Limits, store: Store, jobs: int,
     remaining runs are not started but recorded with outcome ``censored`` and
     the keys that censored them.  ``history`` holds the records of the same
     grid's finished runs, so that a resumed campaign continues each ladder's
-    streak where it stopped.
+    streak where it stopped.  :func:`experiments.campaign.cluster.run_on_dask`
+    runs the same plan on a Dask cluster.
     """
     _STOP.clear()
     scratch = store.directory.resolve() / "tmp"
     scratch.mkdir(parents=True, exist_ok=True)
     bar = progress or ProgressBar(len(runs))
-    records: list[Record] = []
     commit = checkout_state()
-
-    def one(spec: RunSpec) -> Record | None:
-        if _STOP.is_set():
-            return None
-        bar.started(spec)
-        rec = execute(spec, limits, scratch, commit)
-        if rec is not None:
-            store.save(rec)
-        return rec
-
+    plan = plan_for(runs, censor_after, history, lambda spec, by: censored_record(spec, limits, by, commit))
+    pool = LocalPool(jobs, lambda spec: execute(spec, limits, scratch, commit))
+    interrupted = False
     try:
-        if censor_after > 0:
-            records = _run_ladders(runs, history, one, bar, limits, store, jobs, censor_after, commit)
-        else:
-            records = _run_flat(runs, one, bar, jobs)
+        return drive(plan, pool, store.save, bar)
+    except KeyboardInterrupt:
+        interrupted = True
+        raise
     finally:
+        pool.close(interrupted=interrupted)
         bar.close()
         store.write_jsonl()
-    return records
 
 
-def _run_flat(runs: Sequence[RunSpec], one: Callable[[RunSpec], Record | None], bar: ProgressBar,
-              jobs: int) -> list[Record]:
-    records: list[Record] = []
-    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        futures = [pool.submit(one, spec) for spec in runs]
-        try:
-            for fut in as_completed(futures):
-                rec = fut.result()
-                if rec is not None:
-                    records.append(rec)
-                    bar.finished(rec)
-        except KeyboardInterrupt:
-            _STOP.set()
-            for f in futures:
-                f.cancel()
-            raise
-    return records
-
-
-# ---------------------------------------------------------------- ladders: censoring after a streak of limits
-
-def instance_rank(problem_file: str) -> tuple[float, str]:
-    """Difficulty order of an instance: the generator's H* (header comment), then the file name.
-
-    An instance without the header sorts after every instance with one.
-    """
-    counts = header_counts(problem_file)
-    return (float(counts[0]) if counts else float("inf"), Path(problem_file).stem)
-
-
-def ladder_key(run: RunSpec | Record) -> tuple[str, str, str, str]:
-    """The ladder of a run or of its record: (domain, method, backend, plan mode)."""
-    if isinstance(run, RunSpec):
-        return (run.domain, run.method, run.backend, run.plan_mode)
-    return (str(run.get("domain")), str(run.get("method")), str(run.get("backend")), str(run.get("plan_mode")))
-
-
-@dataclass
-class _Ladder:
-    """One ladder: its steps in difficulty order (a spec to run, or the record of a finished run)."""
-
-    steps: list[tuple[tuple[float, str], RunSpec | None, Record | None]]
-    position: int = 0
-    streak: list[str] = field(default_factory=list)
-    """Keys of the latest consecutive runs that ended at a limit."""
-    busy: bool = False
-
-    def __post_init__(self) -> None:
-        self.steps.sort(key=lambda step: step[0])
-
-    def advance(self) -> RunSpec | None:
-        """Pass finished steps (noting their outcomes); the next spec to run, or None at the top."""
-        while self.position < len(self.steps):
-            _, spec, rec = self.steps[self.position]
-            if spec is not None:
-                return spec
-            assert rec is not None
-            self.note(rec)
-            self.position += 1
-        return None
-
-    def note(self, rec: Record) -> None:
-        """A limit (timeout, memout, an all-plans run cut by the limit) extends the streak; a finish ends it."""
-        from experiments.tables import limited  # tables imports the campaign package, which imports us
-
-        if rec.get("outcome") == "censored":
-            return
-        if limited(rec):
-            self.streak.append(str(rec["key"]))
-        else:
-            self.streak = []
-
-    def next_rank(self) -> tuple[float, str]:
-        return self.steps[self.position][0] if self.position < len(self.steps) else (float("inf"), "")
-
-
-def censored_record(spec: RunSpec, limits: Limits, by: Sequence[str], commit: str) -> Record:
-    """The record of a run not started because its ladder hit ``len(by)`` limits in a row."""
-    return make_record(spec, limits, commit, command=[], exit_code=None, killed=False, outcome="censored",
-                       censored_by=list(by), wall_s=0.0, peak_mb=None, stats=None, stderr_tail="")
-
-
-def build_ladders(runs: Sequence[RunSpec], history: Sequence[Record]) -> list[_Ladder]:
-    """Group pending runs and finished records into ladders (in the grid's order of first appearance)."""
-    grouped: dict[tuple[str, str, str, str], list[tuple[tuple[float, str], RunSpec | None, Record | None]]] = {}
-    for spec in runs:
-        grouped.setdefault(ladder_key(spec), []).append((instance_rank(spec.problem_file), spec, None))
-    pending_keys = {spec.key for spec in runs}
-    for rec in history:
-        key = ladder_key(rec)
-        if key in grouped and rec.get("key") not in pending_keys:
-            grouped[key].append((instance_rank(str(rec.get("problem_file", ""))), None, rec))
-    return [_Ladder(steps) for steps in grouped.values()]
-
-
-def _run_ladders(runs: Sequence[RunSpec], history: Sequence[Record], one: Callable[[RunSpec], Record | None],
-                 bar: ProgressBar, limits: Limits, store: Store, jobs: int, censor_after: int,
-                 commit: str) -> list[Record]:
-    ladders = build_ladders(runs, history)
-    records: list[Record] = []
-    cond = threading.Condition()
-
-    def take() -> tuple[_Ladder, RunSpec] | None:
-        """Under ``cond``: the idle ladder whose next run is easiest, censoring ladders on a streak."""
-        while True:
-            best: tuple[_Ladder, RunSpec] | None = None
-            busy = False
-            for lad in ladders:
-                if lad.busy:
-                    busy = True
-                    continue
-                spec = lad.advance()
-                if spec is None:
-                    continue
-                if len(lad.streak) >= censor_after:
-                    _censor_rest(lad)
-                    continue
-                if best is None or lad.next_rank() < best[0].next_rank():
-                    best = (lad, spec)
-            if best is not None or not busy or _STOP.is_set():
-                return best
-            cond.wait()
-
-    def _censor_rest(lad: _Ladder) -> None:
-        by = list(lad.streak)
-        while lad.position < len(lad.steps):
-            _, spec, _rec = lad.steps[lad.position]
-            lad.position += 1
-            if spec is None:
-                continue
-            rec = censored_record(spec, limits, by, commit)
-            store.save(rec)
-            records.append(rec)
-            bar.finished(rec, started=False)
-
-    def worker() -> None:
-        while True:
-            with cond:
-                got = take()
-                if got is None:
-                    cond.notify_all()
-                    return
-                lad, spec = got
-                lad.busy = True
-            rec = one(spec)
-            with cond:
-                lad.busy = False
-                lad.position += 1
-                if rec is not None:
-                    lad.note(rec)
-                    records.append(rec)
-                    bar.finished(rec)
-                cond.notify_all()
-            if rec is None:
-                return
-
-    threads = [threading.Thread(target=worker, daemon=True) for _ in range(max(1, jobs))]
-    for t in threads:
-        t.start()
-    try:
-        for t in threads:
-            while t.is_alive():
-                t.join(timeout=0.5)
-    except KeyboardInterrupt:
-        _STOP.set()
-        with cond:
-            cond.notify_all()
-        for t in threads:
-            t.join()
-        raise
-    return records
+__all__ = [
+    "Ladder", "Limits", "LocalPool", "ProgressBar", "build_ladders", "censored_record", "checkout_state", "classify",
+    "command_for", "execute", "instance_rank", "ladder_key", "make_record", "pending", "run_all", "solve_command",
+]

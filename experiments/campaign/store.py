@@ -4,19 +4,27 @@ Layout under the results directory (``results/<profile>/`` by default)::
 
     runs/<key with '/' as '__'>.json   one record per finished run (source of truth)
     runs.jsonl                         every record, one a line (rebuilt atomically)
+    campaign.lock                      held (flock) by the campaign writing here; names its pid
 
 A run counts as done when its record file exists: an interrupted campaign
 resumes by skipping those keys.  Every file is written to a temporary name in
 the same directory and renamed over the target (``os.replace``), so a reader
-never sees half a file and a crash never leaves a truncated record.
+never sees half a file and a crash never leaves a truncated record.  One
+campaign at a time writes a directory: :meth:`Store.locked` takes an exclusive
+``flock`` (released by the kernel when its holder dies, even by ``kill -9``)
+and refuses a second campaign with the first one's pid.
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
+import socket
 import tempfile
-from collections.abc import Iterable
+import time
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -47,12 +55,56 @@ def record_filename(key: str) -> str:
     return safe + ".json"
 
 
+class StoreLocked(Exception):
+    """Another campaign holds the results directory."""
+
+    def __init__(self, directory: Path, holder: str):
+        self.directory = directory
+        self.holder = holder
+        super().__init__(f"{directory} is in use by another campaign ({holder or 'pid unknown'}); "
+                         "wait for it to end or stop it, then run again")
+
+
 class Store:
     """The records of one campaign directory."""
 
     def __init__(self, directory: Path):
         self.directory = directory
         self.runs_dir = directory / "runs"
+        self.lock_path = directory / "campaign.lock"
+
+    @contextmanager
+    def locked(self) -> Iterator[None]:
+        """Hold the directory for this process (raises :class:`StoreLocked` naming the holder's pid).
+
+        Temporary files left by a writer that was killed are removed once the lock is held.
+        """
+        self.directory.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise StoreLocked(self.directory, os.pread(fd, 400, 0).decode("utf-8", "replace").strip()) from None
+            os.ftruncate(fd, 0)
+            stamp = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+            os.pwrite(fd, f"pid {os.getpid()} on {socket.gethostname()} since {stamp}\n".encode(), 0)
+            self.remove_temporaries()
+            try:
+                yield
+            finally:
+                os.ftruncate(fd, 0)
+        finally:
+            os.close(fd)
+
+    def remove_temporaries(self) -> list[Path]:
+        """Delete the temporary files of interrupted atomic writes (call only while holding the lock)."""
+        gone: list[Path] = []
+        for folder in (self.directory, self.runs_dir):
+            for tmp in folder.glob(".*.tmp") if folder.is_dir() else ():
+                tmp.unlink(missing_ok=True)
+                gone.append(tmp)
+        return gone
 
     def path_of(self, key: str) -> Path:
         return self.runs_dir / record_filename(key)
