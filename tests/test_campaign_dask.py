@@ -281,6 +281,7 @@ class LocalDask:
 
     def __init__(self, where: Path):
         self.where = where
+        where.mkdir(parents=True, exist_ok=True)
         self.procs: list[subprocess.Popen[bytes]] = []
         self.workers: list[subprocess.Popen[bytes]] = []
         self.file = where / "scheduler.json"

@@ -307,7 +307,8 @@ def connect(scheduler: str | None, workers: int, out: IO[str], *,
             print(f"dask: scheduler {scheduler}; dashboard {_dashboard(client)}", file=out)
             yield client
         finally:
-            client.close()
+            with _quiet("distributed", "distributed.client"):  # a closed client logs its lost reconnection
+                client.close()
         return
     cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True, memory_limit=0,
                            host="127.0.0.1", dashboard_address=dashboard, silence_logs=logging.ERROR)
@@ -321,6 +322,20 @@ def connect(scheduler: str | None, workers: int, out: IO[str], *,
             client.close()
     finally:
         cluster.close()
+
+
+@contextmanager
+def _quiet(*loggers: str) -> Iterator[None]:
+    """Silence ``loggers`` for the duration (Dask logs tracebacks of what the campaign reports itself)."""
+    logs = [logging.getLogger(name) for name in loggers]
+    levels = [log.level for log in logs]
+    for log in logs:
+        log.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for log, level in zip(logs, levels):
+            log.setLevel(level)
 
 
 def _dashboard(client: Client) -> str:
