@@ -1,4 +1,4 @@
-"""The experiment campaign: the grid of runs, the process runner, the result store.
+"""The experiment campaign: the grid of runs, the process runner, the result store (Dask: ``cluster``).
 
 See experiments/README.md for the commands.
 """
