@@ -1,4 +1,4 @@
-"""Running the grid: one process per run, own limits, spread over the cores.
+"""Running the grid: one process per run, own limits; the local pool of threads.
 
 Each run is a child process (``attachplan solve ... --stats FILE`` or a peer
 runner) started in its own session with ``RLIMIT_AS`` set in ``preexec_fn``
@@ -9,9 +9,11 @@ itself.  Peak memory is the child's ``ru_maxrss`` from ``wait4`` (which
 includes its waited-for descendants), combined with the ``peak_rss_mb`` that
 the run reports itself.
 
-A record (see :func:`classify` for ``outcome``) is saved atomically as soon as
-its run ends; the campaign skips keys already recorded, so it resumes after
-an interruption.
+:func:`execute` runs one spec wherever it is called: on a thread of
+:func:`run_all` (``--local``), or in a Dask task on a worker
+(:mod:`experiments.campaign.cluster`).  A record (see :func:`classify` for
+``outcome``) is saved atomically as soon as its run ends; the campaign skips
+keys already recorded, so it resumes after an interruption.
 """
 
 from __future__ import annotations
