@@ -11,7 +11,6 @@ with SIGKILL mid-campaign, then resume.
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 import random
@@ -77,9 +76,7 @@ def test_embedded_cluster_of_two_workers_records_what_the_serial_runner_does(
     assert campaign_cli.main(["run", "--profile", "tiny", "--workers", "2", "--results", str(tmp_path),
                               "--no-report"]) == 0
     err = capsys.readouterr().err
-    assert "embedded LocalCluster of 2 worker processes" in err
-    has_bokeh = importlib.util.find_spec("bokeh") is not None
-    assert ("dashboard http://127.0.0.1:" if has_bokeh else "dashboard none (") in err
+    assert "embedded LocalCluster of 2 worker processes" in err and "dashboard http://127.0.0.1:" in err
     records = Store(tmp_path).load()
     assert sorted(r["key"] for r in records) == sorted(r.key for r in runs)
     assert _essence(records) == serial_tiny

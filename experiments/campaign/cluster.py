@@ -26,6 +26,7 @@ Faults:
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import logging
 import pickle
 import socket
@@ -304,7 +305,7 @@ def connect(scheduler: str | None, workers: int, out: IO[str], *,
         except (OSError, TimeoutError) as exc:
             raise SchedulerLost(f"cannot reach the scheduler at {scheduler}: {exc}") from exc
         try:
-            print(f"dask: scheduler {scheduler}; dashboard {_dashboard(client)}", file=out)
+            print(f"dask: scheduler {scheduler}; dashboard {_dashboard(client, local=False)}", file=out)
             yield client
         finally:
             with _quiet("distributed", "distributed.client"):  # a closed client logs its lost reconnection
@@ -316,7 +317,7 @@ def connect(scheduler: str | None, workers: int, out: IO[str], *,
         client = Client(cluster, set_as_default=False)
         try:
             print(f"dask: embedded LocalCluster of {len(cluster.workers)} worker processes at "
-                  f"{cluster.scheduler_address}; dashboard {_dashboard(client)}", file=out)
+                  f"{cluster.scheduler_address}; dashboard {_dashboard(client, local=True)}", file=out)
             yield client
         finally:
             client.close()
@@ -338,13 +339,17 @@ def _quiet(*loggers: str) -> Iterator[None]:
             log.setLevel(level)
 
 
-def _dashboard(client: Client) -> str:
-    """The dashboard's address, or why there is none."""
+def _dashboard(client: Client, *, local: bool) -> str:
+    """The dashboard's address (or why there is none); a local scheduler without bokeh serves only a notice."""
     try:
         link = client.dashboard_link
-    except KeyError:  # the scheduler serves no dashboard
+    except KeyError:  # the scheduler serves no HTTP
         link = ""
-    return link or 'none (the scheduler serves one when bokeh is installed: pip install -e ".[experiments]")'
+    if not link:
+        return "none"
+    if local and importlib.util.find_spec("bokeh") is None:
+        return link + ' (its plots need bokeh: pip install -e ".[experiments]")'
+    return link
 
 
 def check_workers(client: Client, commit: str, out: IO[str]) -> None:
