@@ -214,24 +214,30 @@ def drive(plan: Plan, pool: Pool, save: Callable[[Record], None], bar: ProgressB
     records: list[Record] = []
     saved: set[str] = set()
     inflight: dict[str, RunSpec] = {}
+    ended: list[Record] = []
+    """Saved, shown on the bar once their slots took the next runs (so that it counts what runs)."""
 
-    def keep(rec: Record, started: bool) -> None:
+    def keep(rec: Record) -> bool:
         if rec["key"] in saved:
-            return
+            return False
         saved.add(rec["key"])
         save(rec)
         records.append(rec)
-        bar.finished(rec, started=started)
+        return True
 
     while True:
         room = pool.slots() - len(inflight)
         specs = plan.next_runs(room) if room > 0 else []
         for rec in plan.pop_censored():
-            keep(rec, False)
+            if keep(rec):
+                bar.finished(rec, started=False)
         for spec in specs:
             inflight[spec.key] = spec
             pool.submit(spec)
             bar.started(spec)
+        for rec in ended:
+            bar.finished(rec)
+        ended.clear()
         if not inflight:
             if room > 0:
                 return records  # nothing running and nothing may start: every run is recorded
@@ -240,7 +246,8 @@ def drive(plan: Plan, pool: Pool, save: Callable[[Record], None], bar: ProgressB
             if inflight.pop(spec.key, None) is None:
                 continue
             plan.finished(spec, rec)
-            keep(rec, True)
+            if keep(rec):
+                ended.append(rec)
 
 
 # ---------------------------------------------------------------- the progress bar
