@@ -30,7 +30,7 @@ def tracked_files() -> list[str]:
 def test_no_machine_paths_in_tracked_files() -> None:
     hits = []
     for name in tracked_files():
-        if name.endswith(BINARY) or not (ROOT / name).is_file():
+        if name.endswith(BINARY) or not (ROOT / name).is_file() or name == "tests/test_repository.py":
             continue
         text = (ROOT / name).read_text(encoding="utf-8", errors="replace")
         for lineno, line in enumerate(text.splitlines(), 1):
