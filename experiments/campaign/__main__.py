@@ -25,7 +25,7 @@ import os
 import sys
 from pathlib import Path
 
-from experiments.campaign.grid import METHOD_BY_SLUG, PROFILES, ROOT, RunSpec, build_grid
+from experiments.campaign.grid import BACKENDS, METHOD_BY_SLUG, PROFILES, ROOT, RunSpec, build_grid
 from experiments.campaign.runner import Limits, pending, run_all
 from experiments.campaign.store import Store, StoreLocked
 
@@ -48,7 +48,7 @@ def _parser() -> argparse.ArgumentParser:
         p.add_argument("--results", type=Path, default=None,
                        help="results directory (default: experiments/results/<profile>, git-ignored)")
         p.add_argument("--methods", nargs="+", choices=sorted(METHOD_BY_SLUG), default=None)
-        p.add_argument("--backends", nargs="+", choices=["asp", "search"], default=None)
+        p.add_argument("--backends", nargs="+", choices=list(BACKENDS), default=None)
         p.add_argument("--plan-modes", nargs="+", choices=["first", "all"], default=None)
         p.add_argument("--domains", nargs="+", default=None)
         p.add_argument("--peers", nargs="*", default=None,

@@ -34,11 +34,14 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from attachplan.registry import with_capability
+
 ROOT = Path(__file__).resolve().parents[2]
 """The project checkout (the directory holding ``attachplan/`` and ``pddl/``)."""
 
 PLAN_MODES = ("first", "all")
-BACKENDS = ("asp", "search")
+BACKENDS = tuple(with_capability("scales"))
+"""The backends of the grid: every registered one fit for real problems (attachplan.registry)."""
 
 
 @dataclass(frozen=True)
