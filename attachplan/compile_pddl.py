@@ -25,6 +25,7 @@ from dataclasses import dataclass, replace
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
 from attachplan.errors import UsageError
+from attachplan.precompute import precompute
 from attachplan.printer import domain_text, problem_text
 from attachplan.task import Task, iter_effects
 
@@ -77,32 +78,13 @@ def refuse_unsupported(task: Task) -> None:
         )
 
 
-def needed_instances(task: Task, pre_scope: str = "needed") -> dict[str, list[tuple[str, ...]]]:
-    """check -> the argument tuples to precompute (sorted, for a stable output).
-
-    ``needed``: those the grounded problem can need; ``all``: every tuple over
-    the parameter types.  Only pure checks are listed.
-    """
-    from attachplan import grounding
-
-    pure = sorted(c for c, d in task.checks.items() if not d.state_dependent)
-    if not pure:
-        return {}
-    if pre_scope == "all":
-        return {c: grounding.all_check_instances(task, c) for c in pure}
-    if pre_scope != "needed":
-        raise UsageError(f"unknown --pre-scope '{pre_scope}' (choose needed or all)")
-    found = grounding.ground(task).check_instances
-    return {c: sorted(found.get(c, frozenset())) for c in pure}
-
-
 def compile_pddl(task: Task, kb: KnowledgeBase, pre_scope: str = "needed") -> CompiledPDDL:
     """The classical domain and problem of a task whose checks are all pure (see module docstring)."""
     refuse_unsupported(task)
-    wanted = needed_instances(task, pre_scope)
-    keys = [(c, args) for c in sorted(wanted) for args in wanted[c]]
-    values = kb.evaluate_many(keys) if keys else []
-    facts = tuple(m.Atom(c, tuple(m.Obj(a) for a in args)) for (c, args), v in zip(keys, values) if v)
+    done = precompute(task, kb, task.checks, pre_scope)
+    wanted = done.instances
+    facts = tuple(m.Atom(c, tuple(m.Obj(a) for a in args)) for c in sorted(wanted) for args in wanted[c]
+                  if args in done.true[c])
     domain = task.domain
     costs = _cost_functions(domain)
     classical_domain = replace(

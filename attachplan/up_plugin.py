@@ -71,7 +71,6 @@ def install() -> None:
     _declare(factory)
     environment = sys.modules.get("unified_planning.environment")
     env = getattr(environment, "GLOBAL_ENVIRONMENT", None) if environment is not None else None
-    if env is not None and getattr(env, "_factory", None) is not None:
-        from attachplan.search.engine import register
-
-        register(env)
+    factory = getattr(env, "_factory", None) if env is not None else None
+    if factory is not None and ENGINE_NAME not in factory.engines:
+        factory.add_engine(ENGINE_NAME, ENGINE_MODULE, ENGINE_CLASS)

@@ -45,7 +45,12 @@ from typing import Any
 
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
+from attachplan.grounding import ground
+from attachplan.precompute import precompute
 from attachplan.registry import BACKENDS
+from attachplan.search.engine import register
+from attachplan.search.lazy import LazySearch
+from attachplan.search.up_compile import compile_task, up_environment
 from attachplan.semantics import Semantics, Simulation
 from attachplan.solving import CandidateLog, Deadline, Level, Progress, SolveOptions, SolveResult, Status
 from attachplan.stopping import RunStopped
@@ -126,28 +131,6 @@ def private_sas_file(engine: Any) -> None:
 # ---------------------------------------------------------------- precomputation
 
 
-def precompute(task: Task, kb: KnowledgeBase, checks: list[str], scope: str = "needed",
-               grounding: Any = None) -> tuple[int, float]:
-    """Evaluate the instances of ``checks`` a plan can need (or all, ``scope="all"``).
-
-    Returns (number of instances, seconds).  Grounding supplies the needed
-    instances; its own time is included (it is part of precomputing).
-    """
-    from attachplan import grounding as gr
-
-    start = time.perf_counter()
-    keys: list[tuple[Any, ...]] = []
-    if scope == "all":
-        for c in checks:
-            keys += [(c, args) for args in gr.all_check_instances(task, c)]
-    else:
-        g = grounding if grounding is not None else gr.ground(task)
-        for c in checks:
-            keys += [(c, args) for args in sorted(g.check_instances.get(c, ()))]
-    kb.evaluate_many(keys)
-    return len(keys), time.perf_counter() - start
-
-
 # ---------------------------------------------------------------- the run
 
 
@@ -201,8 +184,6 @@ class _Run:
 
     def ground(self) -> Any:
         if self.grounding is None:
-            from attachplan.grounding import ground
-
             self.grounding = ground(self.task)
         return self.grounding
 
@@ -220,8 +201,6 @@ class _Run:
         return [c for c in self.task.checks if self.level(c) in (Level.PRE, Level.REPL)]
 
     def compile(self, metric: str | None) -> Any:
-        from attachplan.search.up_compile import compile_task
-
         reachable = self.ground().reachable_atoms if self._has_state_knowledge() else None
         return compile_task(self.task, self.kb, self.knowledge(), metric=metric, reachable=reachable)
 
@@ -392,8 +371,6 @@ class _Run:
         and the search runs again; with filt, the horizon grows until some
         candidate of that length is feasible.
         """
-        from attachplan.search.lazy import LazySearch
-
         opts = self.options
         post = opts.post_level
         levels = {c: self.level(c) for c in self.task.checks}
@@ -454,10 +431,10 @@ class _Run:
         try:
             pre = [c for c in self.task.checks if self.level(c) is Level.PRE]
             if pre:
-                n, secs = precompute(self.task, self.kb, pre, opts.pre_scope, self.ground() if
-                                     opts.pre_scope != "all" else None)
-                self.precompute_s = secs
-                self.progress(f"pre: {n} instance(s) of {', '.join(pre)} in {secs:.3f} s")
+                done = precompute(self.task, self.kb, pre, opts.pre_scope,
+                                  self.ground() if opts.pre_scope != "all" else None)
+                self.precompute_s = done.seconds
+                self.progress(f"pre: {done.count} instance(s) of {', '.join(pre)} in {done.seconds:.3f} s")
             # int, and filt/repl unless an engine is named, run on the lazy search in this process: learned
             # constraints and blocked plans reach it through K, with no engine restarted or problem re-translated
             post_in_process = opts.post_level is not None and opts.engine is None
@@ -499,8 +476,5 @@ class _Run:
 
 def solve(task: Task, kb: KnowledgeBase, options: SolveOptions, progress: Progress, deadline: Deadline) -> SolveResult:
     """The search backend (signature of :data:`attachplan.solving.Backend`)."""
-    from attachplan.search.engine import register
-    from attachplan.search.up_compile import up_environment
-
     register(up_environment())
     return _Run(task, kb, options, progress, deadline).run()

@@ -22,7 +22,6 @@ guessing.
 
 from __future__ import annotations
 
-import weakref
 from collections.abc import Callable
 from typing import IO, Any
 
@@ -31,32 +30,15 @@ from unified_planning.engines import PlanGenerationResultStatus as ResultStatus
 from unified_planning.engines.mixins.oneshot_planner import OneshotPlannerMixin, OptimalityGuarantee
 from unified_planning.model import ProblemKind
 
+from attachplan.attachments import KnowledgeBase, bind_checks
+from attachplan.errors import AttachplanError
+from attachplan.grounding import ground
+from attachplan.search import lazy
+from attachplan.search.up_compile import lookup, up_environment
+from attachplan.solving import Deadline, Level, Status, quiet
 from attachplan.up_plugin import ENGINE_CLASS, ENGINE_MODULE, ENGINE_NAME
 
 NAME = ENGINE_NAME
-
-_TABLE: dict[int, tuple[weakref.ref[Any], Any]] = {}
-"""id(problem) -> (weak reference to the problem, its Compiled record)."""
-
-
-def remember(compiled: Any) -> None:
-    """Record which task (and K) a UP problem was compiled from."""
-    problem = compiled.problem
-    key = id(problem)
-
-    def drop(_: Any, key: int = key) -> None:
-        _TABLE.pop(key, None)
-
-    _TABLE[key] = (weakref.ref(problem, drop), compiled)
-
-
-def lookup(problem: Any) -> Any:
-    """The Compiled record of a problem produced by compile_task, or None."""
-    entry = _TABLE.get(id(problem))
-    if entry is None or entry[0]() is not problem:
-        return None
-    return entry[1]
-
 
 def _kind() -> ProblemKind:
     kind = ProblemKind(version=2)
@@ -132,12 +114,6 @@ class AttachplanLazy(Engine, OneshotPlannerMixin):
 
 
 def _run(compiled: Any, optimal: bool, timeout: float | None, engine_name: str) -> PlanGenerationResult:
-    from attachplan.attachments import KnowledgeBase, bind_checks
-    from attachplan.errors import AttachplanError
-    from attachplan.grounding import ground
-    from attachplan.search import lazy
-    from attachplan.solving import Deadline, Level, Status, quiet
-
     task = compiled.task
     try:
         kb = compiled.kb if compiled.kb is not None else KnowledgeBase(task, bind_checks(task))
@@ -162,8 +138,6 @@ def _run(compiled: Any, optimal: bool, timeout: float | None, engine_name: str) 
 def register(env: Any = None) -> None:
     """Add ``attachplan-lazy`` to a UP environment's factory (idempotent; default: the global one)."""
     if env is None:
-        from attachplan.search.up_compile import up_environment
-
         env = up_environment()
     factory = env.factory
     if NAME in factory.engines:
@@ -174,8 +148,6 @@ def register(env: Any = None) -> None:
 def oneshot_engines(env: Any = None) -> list[str]:
     """Names of the one-shot planners installed in a UP environment (default: the global one), ours included."""
     if env is None:
-        from attachplan.search.up_compile import up_environment
-
         env = up_environment()
     register(env)
     factory = env.factory

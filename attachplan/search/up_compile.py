@@ -60,6 +60,7 @@ unified-planning is imported lazily (it costs about a second).
 from __future__ import annotations
 
 import re
+import weakref
 from collections import OrderedDict
 from collections.abc import Collection, Iterable, Mapping
 from dataclasses import dataclass, field
@@ -67,6 +68,7 @@ from typing import TYPE_CHECKING, Any
 
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase, State
+from attachplan.precompute import precompute
 from attachplan.task import Task
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -759,6 +761,30 @@ def _frac(value: float) -> Any:
     return Fraction(value).limit_denominator(10**6)
 
 
+_TABLE: dict[int, tuple[weakref.ref[Any], Compiled]] = {}
+"""id(problem) -> (weak reference to the problem, its Compiled record): how ``attachplan-lazy`` finds the
+task and K behind a UP problem."""
+
+
+def remember(compiled: Compiled) -> None:
+    """Record which task (and K) a UP problem was compiled from."""
+    problem = compiled.problem
+    key = id(problem)
+
+    def drop(_: Any, key: int = key) -> None:
+        _TABLE.pop(key, None)
+
+    _TABLE[key] = (weakref.ref(problem, drop), compiled)
+
+
+def lookup(problem: Any) -> Compiled | None:
+    """The Compiled record of a problem produced by :func:`compile_task`, or None."""
+    entry = _TABLE.get(id(problem))
+    if entry is None or entry[0]() is not problem:
+        return None
+    return entry[1]
+
+
 def compile_task(
     task: Task,
     kb: KnowledgeBase | None = None,
@@ -771,8 +797,6 @@ def compile_task(
     options = CompileOptions(frozenset(knowledge), metric, reachable, frozenset(interpreted))
     if options.knowledge and kb is None:
         raise ValueError("compiling check knowledge needs a knowledge base")
-    from attachplan.search.engine import remember
-
     compiled = _Compiler(task, kb, options).build()
     remember(compiled)
     return compiled
@@ -785,8 +809,6 @@ def compile_text(task: Task, kb: KnowledgeBase, options: Any) -> str:
     ``--pre-scope all``) so their values appear as facts; every other check is
     optimistic, as the search backend hands it to a classical engine.
     """
-    from attachplan.search.backend import precompute
-
     modes = getattr(options, "modes", {}) or {}
     pre = [c for c, lv in modes.items() if str(lv) == "pre"]
     if pre:

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from attachplan.registry import with_capability
+from experiments import peers as peer_registry
 
 ROOT = Path(__file__).resolve().parents[2]
 """The project checkout (the directory holding ``attachplan/`` and ``pddl/``)."""
@@ -271,8 +272,6 @@ def build_grid(
     peers: Iterable[str] | None = None,
 ) -> Grid:
     """Expand a profile (optionally narrowed) into runs, attachplan runs first."""
-    from experiments import peers as peer_registry
-
     runs: list[RunSpec] = []
     notes: list[str] = []
     use_backends = tuple(backends or profile.backends)

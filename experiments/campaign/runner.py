@@ -35,6 +35,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import IO, Any
 
+from experiments import peers
 from experiments.campaign.grid import ROOT, RunSpec
 from experiments.campaign.schedule import (
     Ladder,
@@ -89,8 +90,6 @@ def solve_command(spec: RunSpec, limits: Limits, stats_path: Path) -> list[str]:
 def command_for(spec: RunSpec, limits: Limits, stats_path: Path) -> list[str]:
     if spec.peer is None:
         return solve_command(spec, limits, stats_path)
-    from experiments import peers
-
     return peers.PEERS[spec.peer].command(spec, limits, stats_path)
 
 
@@ -98,8 +97,6 @@ def wall_factor(spec: RunSpec) -> float:
     """How many time limits a run may take on the wall clock (peers may have phases with a limit each)."""
     if spec.peer is None:
         return 1.0
-    from experiments import peers
-
     return peers.PEERS[spec.peer].wall_factor
 
 

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import IO, Protocol
 
 from experiments.campaign.grid import RunSpec
+from experiments.campaign.outcomes import limited
 from experiments.campaign.store import Record
 from experiments.instances import header_counts
 
@@ -113,7 +114,6 @@ class Ladder:
 
     def note(self, rec: Record) -> None:
         """A limit (timeout, memout, an all-plans run cut by the limit) extends the streak; a finish ends it."""
-        from experiments.tables import limited  # tables imports the campaign package, which imports us
 
         if rec.get("outcome") == "censored":
             return
