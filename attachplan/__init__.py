@@ -1,6 +1,6 @@
 """attachplan: task planning with semantic attachments.
 
-The public Python API for check modules (SPEC §3) is :func:`check`,
+The public Python API for check modules (docs/api.md) is :func:`check`,
 :class:`World` and :class:`State`; :func:`load_task` parses and checks a
 domain and problem.  Importing attachplan also makes its lazy search
 available to unified-planning as the engine ``attachplan-lazy``

@@ -2,8 +2,8 @@
 
 A check module registers functions with :func:`check`; a domain names them in
 ``:python "MODULE:FUNCTION"``.  :func:`bind_checks` imports each module by the
-search order of SPEC §2 and refuses functions that were not registered.
-:class:`KnowledgeBase` is K of DESIGN §2: every level evaluates check
+search order of docs/language.md#the-attachments-extension and refuses functions that were not registered.
+:class:`KnowledgeBase` is K of docs/levels.md: every level evaluates check
 instances through it, so each instance is computed once per run, and it keeps
 the per-check counters of the statistics (distinct, calls, false, time).
 """
@@ -161,7 +161,7 @@ class State:
 
 
 def search_path(domain_file: str, extra: Iterable[str] = ()) -> list[Path]:
-    """Directories searched for check modules, in SPEC §2 order (before sys.path)."""
+    """Directories searched for check modules, in docs/language.md#the-attachments-extension order (before sys.path)."""
     dirs = [Path(d) for d in extra]
     env = os.environ.get("ATTACHPLAN_PATH", "")
     dirs += [Path(d) for d in env.split(os.pathsep) if d]

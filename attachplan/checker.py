@@ -7,7 +7,7 @@ variables; wrong arities; an argument (variable, constant, object) that
 cannot be of its parameter's type, in every atom of preconditions, effects,
 goals and constraints; name clashes; ``:reads`` naming a non-fluent; check
 atoms in effects or in ``:init``.  Warnings (the run goes on): unknown
-requirement flags, checks without the ``:attachments`` flag (SPEC §1), a
+requirement flags, checks without the ``:attachments`` flag (docs/language.md), a
 check no atom uses, a variable of a supertype where a subtype is required.
 """
 

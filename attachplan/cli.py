@@ -1,4 +1,4 @@
-"""The ``attachplan`` command line (SPEC §5).
+"""The ``attachplan`` command line (docs/cli.md).
 
 Subcommands: ``solve``, ``validate``, ``compile``, ``check`` and ``render``.
 stdout carries only plans (or the compiled program / report); progress,
@@ -647,7 +647,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     s.add_argument(
         "--stats", metavar="FILE.json", default=None,
-        help="write the run's statistics (SPEC §6) as JSON, also when a limit or a failing check stops the "
+        help="write the run's statistics (docs/statistics.md) as JSON, also when a limit or a failing check stops the "
         "run (default: none)",
     )
     _attachments_option(s)
@@ -777,7 +777,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run one command; return its exit code (SPEC §5)."""
+    """Run one command; return its exit code (docs/cli.md)."""
     from attachplan.solving import Deadline
     from attachplan.stopping import RunStopped, guard
 

@@ -1,4 +1,4 @@
-"""Plan files: reading and writing the IPC plan format (SPEC §5).
+"""Plan files: reading and writing the IPC plan format (docs/cli.md).
 
 Sequential plans are one ``(action arg ...)`` per line, as Fast Downward and
 VAL write and read them; ``;`` starts a comment (Fast Downward's trailing

@@ -7,7 +7,7 @@ up to spans: parsing the printed text gives a model equal to the printed one
 The output is indented for reading: a form that fits on one line stays on one
 line, longer ones put their arguments on indented lines below the head.
 The ``:attachments`` section and ``(:constraints (always ...))`` are printed
-as SPEC §2 writes them.
+as docs/language.md#the-attachments-extension writes them.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The one semantics of plans and checks (DESIGN §2), on ground states.
+"""The one semantics of plans and checks (docs/levels.md), on ground states.
 
 A state is the frozenset of its true fluent atoms; static facts live in the
 task.  :class:`Semantics` evaluates formulas under a variable binding, with

@@ -4,7 +4,7 @@ A backend is a function ``solve(task, kb, options, progress, deadline) ->
 SolveResult`` declared in :mod:`attachplan.registry` (imported on demand, so
 that the asp backend never pays for unified-planning's import and vice versa).
 
-Statistics follow SPEC §6; :meth:`SolveResult.stats_json` fills the fields
+Statistics follow docs/statistics.md; :meth:`SolveResult.stats_json` fills the fields
 every backend shares (checks, versions, memory) so backends only set the
 figures they measure.
 """
@@ -34,7 +34,7 @@ from attachplan.task import Task
 
 
 class Level(str, Enum):
-    """The integration levels of SPEC §4."""
+    """The integration levels of docs/levels.md."""
 
     PRE = "pre"
     INT = "int"
@@ -97,7 +97,7 @@ def parse_modes(specs: list[str], task: Task) -> dict[str, Level]:
 
 @dataclass(frozen=True)
 class SolveOptions:
-    """The options of ``attachplan solve`` (SPEC §5) that backends see."""
+    """The options of ``attachplan solve`` (docs/cli.md) that backends see."""
 
     modes: Mapping[str, Level] = field(default_factory=dict)
     plans: int | None = 1
@@ -144,7 +144,7 @@ class Status(str, Enum):
 
 @dataclass
 class SolveResult:
-    """Plans found and the figures of SPEC §6 that the backend measured."""
+    """Plans found and the figures of docs/statistics.md that the backend measured."""
 
     status: Status
     plans: list[m.Plan] = field(default_factory=list)
@@ -259,7 +259,7 @@ class CandidateLog:
         return cap is not None and self.candidates >= cap
 
     def fill(self, result: SolveResult, options: SolveOptions) -> None:
-        """Put the plans and the candidate figures of SPEC §6 into ``result``."""
+        """Put the plans and the candidate figures of docs/statistics.md into ``result``."""
         result.plans, result.costs = list(self.plans), list(self.costs)
         result.time_first_s = self.first[0] if self.first else None
         result.candidates_first = self.first[1] if self.first else self.candidates

@@ -1,4 +1,4 @@
-"""Checks of the legged-locomotion domain (paper §5, DESIGN §4).
+"""Checks of the legged-locomotion domain (paper §5, docs/domains.md).
 
 A four-legged robot stands on a grid; cell centres are at the static numeric
 values ``(x ?c)``, ``(y ?c)``.  Every leg has a nominal direction ``(sx ?l)``,

@@ -1,4 +1,4 @@
-"""Checks of the cooperative-manipulation domain (paper §5, DESIGN §4).
+"""Checks of the cooperative-manipulation domain (paper §5, docs/domains.md).
 
 Two fixed-base arms stand at opposite sides of an 11x11 grid (cell centres at
 integer coordinates 0..10, one unit a cell) and carry rods together: arm 1

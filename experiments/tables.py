@@ -1,7 +1,7 @@
 """The paper's Tables 1 and 2 (and more) from campaign records, as markdown and CSV.
 
 Everything here is a pure function of the records (``experiments.campaign``
-JSON records; the planner's SPEC §6 statistics are under ``record["stats"]``).
+JSON records; the planner's docs/statistics.md statistics are under ``record["stats"]``).
 
 Conventions, as in the paper (section 6):
 
@@ -97,7 +97,7 @@ def plans_found(rec: Record) -> int | None:
 
 
 def feasible_pct(rec: Record) -> float | None:
-    """100 x plans / candidates of a run (SPEC §6 ``feasible_pct``, or recomputed)."""
+    """100 x plans / candidates of a run (docs/statistics.md ``feasible_pct``, or recomputed)."""
     s = stats_of(rec)
     v = s.get("feasible_pct")
     if isinstance(v, (int, float)):
@@ -366,7 +366,7 @@ def generator_count(problem_file: str) -> int | None:
 
 
 def consistency_markdown(records: Sequence[Record]) -> str:
-    """Plans found per instance by every finished ``all`` run (the SPEC's same-set oracle, by count).
+    """Plans found per instance by every finished ``all`` run (the same-set oracle, docs/levels.md, by count).
 
     The ``generator`` column is the count stated in the instance's header
     comment (the generators' own exhaustive search), when there is one.

@@ -57,7 +57,7 @@ def ipc_name(domain: str) -> str:
 UP_UNREADABLE = frozenset(
     {"floortile-opt11-strips", "logistics00", "tidybot-opt11-strips", "tyreworld", "storage"}
 )
-"""IPC domains unified-planning's PDDLReader cannot read (LIBRARIES.md)."""
+"""IPC domains unified-planning's PDDLReader cannot read (docs/architecture.md#library-notes)."""
 
 
 def ipc_problems(first_only: bool = False) -> list[tuple[str, str]]:

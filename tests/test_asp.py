@@ -62,7 +62,7 @@ FEAT_PLANS = {
     seq("move r0 r1", "move r1 r2", f"pick {b} r2", "move r2 r3", "paint r3") for b in ("b3", "b4")
 }
 
-# every combination of levels that SPEC §4 allows on the feat domain (pure: door-open, heavy)
+# every combination of levels that docs/levels.md allows on the feat domain (pure: door-open, heavy)
 FEAT_MODES = [
     ["int"],
     ["filt"],

@@ -1,10 +1,10 @@
 """Binding ``:python "MODULE:FUNCTION"`` to registered checks, and run-time check failures.
 
-SPEC §2: the module is looked up in --attachments directories, then
+docs/language.md#the-attachments-extension: the module is looked up in --attachments directories, then
 $ATTACHPLAN_PATH, the domain's directory, the bundled domains/ directory, then
 sys.path; only functions registered with ``@attachplan.check`` may be bound;
 a failed binding names the check, module, function and every directory
-searched (exit 2).  SPEC §3: a check that raises or returns a non-bool stops
+searched (exit 2).  docs/api.md: a check that raises or returns a non-bool stops
 the run naming the check and its arguments (exit 3).
 """
 

@@ -1,7 +1,7 @@
 """The command line: help texts, check, compile --to pddl, solve wiring, exit codes, atomic output.
 
 ``solve`` is tested twice: with stand-in backends (so every status and exit
-code of SPEC §5, --out, --stats, Ctrl-C and attachment failures are covered
+code of docs/cli.md, --out, --stats, Ctrl-C and attachment failures are covered
 whatever the real backends do), and, where the real backend modules exist,
 end to end on the hop tasks.
 """

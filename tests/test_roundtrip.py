@@ -71,7 +71,7 @@ def test_printer_keeps_attachments_and_constraints() -> None:
 
 
 def test_printer_constructs(tmp_path: Path) -> None:
-    """Every construct of SPEC §1, including corner cases of typed lists."""
+    """Every construct of docs/language.md, including corner cases of typed lists."""
     domain = parse_domain(
         """
         (define (domain all)

@@ -19,7 +19,7 @@ from attachplan.task import Task
 
 HOP = Path(__file__).parent / "data" / "hop"
 HAVE_ASP = importlib.util.find_spec("attachplan.asp.backend") is not None
-"""Domains UP's own PDDLReader cannot read (LIBRARIES.md); attachplan must still solve them."""
+"""Domains UP's own PDDLReader cannot read (docs/architecture.md#library-notes); attachplan must still solve them."""
 
 HOP_PROBLEMS = {
     # c3 -> c0: H* = 3, no check stops the direct route; longer horizons add detours and toggles.

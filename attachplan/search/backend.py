@@ -1,6 +1,6 @@
 """The forward-search backend (``--backend search``) on unified-planning engines.
 
-Every level of SPEC §4 with the semantics of DESIGN §2; every check value is
+Every level of docs/levels.md, with its one semantics; every check value is
 read from or written to the knowledge base K, and every plan returned has been
 simulated by :class:`attachplan.semantics.Semantics` with the real check values.
 
@@ -447,7 +447,7 @@ class _Run:
         except _Stop as stop:
             # A limit stays a limit even with plans in hand (as on the asp
             # backend): the statistics must not claim a complete enumeration.
-            # The CLI still exits 0 when plans were found (SPEC §5).
+            # The CLI still exits 0 when plans were found (docs/cli.md).
             status, message = stop.status, stop.message
         except RunStopped as stopped:  # a signal or the time limit, raised wherever the run was
             status, message = Status.LIMIT, stopped.reason

@@ -77,7 +77,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 
 def up_environment() -> Any:
-    """UP's global environment with engine credits silenced (LIBRARIES.md)."""
+    """UP's global environment with engine credits silenced (docs/architecture.md#library-notes)."""
     from unified_planning.environment import get_environment
 
     env = get_environment()
@@ -420,7 +420,7 @@ class _Compiler:
     def match_state(self, reads: tuple[str, ...], state: State) -> Any:
         """The conjunction that holds exactly in reachable states whose restriction is ``state``.
 
-        Short nogoods (DESIGN §2): where a read predicate forms an at-most-one
+        Short nogoods (docs/levels.md): where a read predicate forms an at-most-one
         group (``attachplan.asp.groups``: proved invariants such as "a leg
         stands on one cell"), a true atom of a partition implies the others
         false, so only partitions without a true atom list their atoms negated.

@@ -25,7 +25,7 @@ def stats_of(rec: Record) -> dict[str, Any]:
 def partial_all(rec: Record) -> bool:
     """An all-plans run that exited 0 but only because the time limit ended its enumeration.
 
-    SPEC §5 gives exit 11 only for a limit *before the first plan*; a backend
+    docs/cli.md gives exit 11 only for a limit *before the first plan*; a backend
     that is stopped later returns the plans it has.  Such a run has not found
     every plan: it counts as stopped by the limit.
     """

@@ -2,7 +2,7 @@
 
 Each peer is a runner script ``python -m experiments.peers.<module> DOMAIN
 PROBLEM --plans 1|all --max-plans N --timeout S --stats FILE`` that writes a
-SPEC §6-shaped statistics file (the fields it can measure) and exits like
+docs/statistics.md-shaped statistics file (the fields it can measure) and exits like
 ``attachplan solve`` (0 solved, 10 unsolvable, 11 limit, 12 skipped: the peer
 is not installed or cannot run this instance, with the reason on stderr).
 

@@ -4,7 +4,7 @@ A peer runner is invoked as ``python -m experiments.peers.NAME DOMAIN PROBLEM
 --plans 1|all --max-plans N --timeout S --stats FILE`` and exits with 0
 (solved), 10 (no plan), 11 (a limit stopped it), 12 (skipped: the peer is not
 installed or cannot run this instance; reason on stderr) or 2 (bad input).
-The statistics file has the SPEC §6 keys the peer can measure; others are null.
+The statistics file has the docs/statistics.md keys the peer can measure; others are null.
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ def parse_args(argv: list[str] | None, prog: str) -> PeerArgs:
 
 
 def base_stats(args: PeerArgs, peer: str) -> dict[str, Any]:
-    """A SPEC §6-shaped dict with every figure null."""
+    """A docs/statistics.md-shaped dict with every figure null."""
     return {
         "instance": args.problem.stem, "domain": None, "backend": peer, "modes": {}, "status": None,
         "time_first_s": None, "time_all_s": None, "time_precompute_s": None, "time_total_s": None,

@@ -10,7 +10,7 @@ cache and counters as attachplan's own levels -- and registers
   as ``S(legat,L,C)``, ``S(onground,L,none)``, ``S(cmat,C,none)``): true iff
   ``balanced`` holds in that state.
 
-``teardown`` writes K's statistics (SPEC §6 ``checks``) to STATS.json.
+``teardown`` writes K's statistics (docs/statistics.md ``checks``) to STATS.json.
 """
 
 from __future__ import annotations

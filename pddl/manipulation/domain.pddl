@@ -1,4 +1,4 @@
-; Cooperative robotic manipulation (paper section 5; DESIGN.md section 4).
+; Cooperative robotic manipulation (paper section 5; docs/domains.md).
 ; Two fixed-base arms at opposite sides of an 11x11 grid carry rods together.
 ; A resting rod lies on two adjacent cells (rod-end, both ends; its cells are
 ; occ).  Carrying, arm 1 holds the end over (end1 ?c), arm 2 the one over

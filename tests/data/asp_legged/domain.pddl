@@ -1,5 +1,5 @@
 ; Frozen copy (commit 3710455) of pddl/legged/domain.pddl for the asp regression test in tests/test_asp_robotics.py; its checks bind to the bundled domains/legged.py.
-; Legged locomotion (paper section 5; DESIGN.md section 4).
+; Legged locomotion (paper section 5; docs/domains.md).
 ; A four-legged robot on a grid with occupied cells.  A leg is on the ground
 ; at a cell (leg-at + on-ground) or lifted (neither).  The centre of mass (CM)
 ; is over one cell.  Cell coordinates are the static functions (x ?c) (y ?c);
