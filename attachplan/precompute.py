@@ -1,8 +1,9 @@
 """The ``pre`` level's one service: which check instances a problem can need, and their values.
 
 Every backend and ``compile --to pddl`` precompute through here
-(docs/levels.md#pre).  ``scope="needed"``: the instances that occur in some relevant ground action, goal or constraint of the delete-relaxed
-problem with every check optimistic (:func:`attachplan.grounding.ground`);
+(docs/levels.md#pre).  ``scope="needed"``: the instances that occur in some
+relevant ground action, goal or constraint of the delete-relaxed problem
+with every check optimistic (:func:`attachplan.grounding.ground`);
 ``scope="all"``: the full cartesian product over the parameter types, as in
 the paper.  Values go into K through :meth:`KnowledgeBase.evaluate_many`, so
 a check's ``.batch`` form (and ``--isolate``'s workers) serve them.
