@@ -1,0 +1,74 @@
+"""``attachplan check``: parse, type-check and bind a domain (and problem); report what it declares."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from attachplan import errors
+from attachplan.cli.common import _attachments_option, _bind, _Formatter, _load_task, _print_warnings
+
+
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}" + ("" if n == 1 else "s")
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from attachplan.checker import load_domain
+    from attachplan.printer import _params  # the printer's parameter layout
+
+    if args.problem is not None:
+        task = _load_task(args.domain, args.problem)
+        info = task.info
+        occurrences = task.check_occurrences
+    else:
+        info = load_domain(args.domain)
+        _print_warnings(info.warnings)
+        task = None
+        occurrences = info.check_occurrences
+    functions = _bind(info, args.attachments)
+    d = info.domain
+    static, fluent = len(info.static_predicates), len(info.fluent_predicates)
+    print(
+        f"domain {d.name}: {_plural(len(d.types), 'type')}, {_plural(len(d.constants), 'constant')}, "
+        f"{_plural(len(info.predicates), 'predicate')} ({static} static, {fluent} fluent), "
+        f"{_plural(len(info.functions), 'function')}, {_plural(len(info.actions), 'action')}, "
+        f"{_plural(len(d.constraints), 'state constraint')}"
+    )
+    pure = sum(1 for c in info.checks.values() if not c.state_dependent)
+    print(f"checks: {len(info.checks)} ({pure} pure, {len(info.checks) - pure} state-dependent)")
+    for name, decl in info.checks.items():
+        fn = functions[name]
+        source = getattr(sys.modules.get(fn.__module__), "__file__", None) or fn.__module__
+        kind = "pure" if decl.reads is None else "state-dependent, reads " + " ".join(decl.reads)
+        used = ", ".join(occurrences.get(name, ())) or "nowhere"
+        batch = " (+batch)" if fn.batch_func is not None else ""
+        params = _params(decl.params)
+        head = f"({name} {params})" if params else f"({name})"
+        print(f"  {head}: {kind}; used in {used}; bound to {decl.python}{batch} [{source}]")
+    if task is not None:
+        p = task.problem
+        print(
+            f"problem {p.name}: {_plural(len(task.object_types), 'object')} (constants included), "
+            f"{_plural(len(task.init), 'initial fact')} ({len(task.static_facts)} static), "
+            f"{_plural(len(task.values), 'numeric value')}, "
+            f"{'costs (general cost)' if task.uses_costs else 'unit cost'}"
+        )
+    return errors.EXIT_OK
+
+
+def add_parser(sub: Any) -> None:
+    """The ``check`` command's arguments."""
+    k = sub.add_parser(
+        "check",
+        help="parse, type-check and bind attachments; report",
+        description="Parse and type-check DOMAIN (and PROBLEM), bind every check to its Python function, and "
+        "report what the domain declares. Warnings go to stderr.",
+        epilog="exit codes: 0 fine, 2 bad input (syntax, types, binding)",
+        formatter_class=_Formatter,
+    )
+    k.add_argument("domain", metavar="DOMAIN", help="the domain file")
+    k.add_argument("problem", metavar="PROBLEM", nargs="?", default=None, help="a problem file (optional)")
+    _attachments_option(k)
+    k.set_defaults(func=cmd_check)

@@ -1,0 +1,180 @@
+"""What the commands share: messages on stderr, loading and binding, argument types, the help formatter.
+
+Imports of the planner's heavier modules stay inside the functions, so that
+``attachplan --help`` and argument errors cost no parsing machinery and no
+unified-planning.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import threading
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from attachplan.registry import BACKENDS
+
+EXIT_INTERNAL = 70
+"""An unexpected exception: a bug in attachplan (EX_SOFTWARE); the traceback is printed."""
+
+
+EXIT_CODES = """exit codes:
+  0   a plan was found (validate: the plan is feasible)
+  1   validate: the plan is infeasible
+  2   bad input (syntax, types, binding, usage), as FILE:LINE:COL: error: ...
+  3   an attachment (check function) failed at run time
+  4   a planning engine failed (its own error, e.g. an error status from Fast Downward)
+  10  proven: no feasible plan within the horizon bound
+  11  a limit (timeout, memory, candidate cap) stopped the run before the first plan, or a signal
+      (SIGINT, SIGTERM) stopped it (the plans found so far are written)
+  70  an internal error: a bug in attachplan (the traceback is printed)"""
+
+
+def _err(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
+class _StderrProgress:
+    """Progress messages as ``attachplan: ...`` lines on stderr (none when quiet)."""
+
+    def __init__(self, quiet: bool):
+        self.quiet = quiet
+
+    def __call__(self, message: str) -> None:
+        if not self.quiet:
+            _err(f"attachplan: {message}")
+
+
+def _print_warnings(warnings: Sequence[Any]) -> None:
+    for w in warnings:
+        _err(w.render())
+
+
+def _load_task(domain: str, problem: str) -> Any:
+    from attachplan.checker import load_task
+
+    task = load_task(domain, problem)
+    _print_warnings(task.warnings)
+    return task
+
+
+def _bind(task_or_info: Any, dirs: list[str]) -> dict[str, Any]:
+    from attachplan.attachments import bind_checks
+
+    return bind_checks(task_or_info, dirs)
+
+
+def _import_target(target: str, what: str) -> Callable[..., Any]:
+    from attachplan.solving import import_target
+
+    return import_target(target, what)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1: {value}")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must not be negative: {value}")
+    return value
+
+
+def _plans_arg(text: str) -> int | None:
+    if text.lower() == "all":
+        return None
+    try:
+        return _positive_int(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"expected a positive number or 'all', got {text!r}") from None
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
+    if not math.isfinite(value) or value <= 0 or value > threading.TIMEOUT_MAX:
+        raise argparse.ArgumentTypeError(
+            f"must be a finite positive number of seconds, at most {threading.TIMEOUT_MAX:.0f}: {text}")
+    return value
+
+
+DEFAULT_ENGINE = next(b.default_engine for b in BACKENDS.values() if b.default_engine)
+
+
+def _installed_engines() -> list[str]:
+    """The one-shot planners unified-planning has here (imports it: about a second)."""
+    from attachplan.search.engine import oneshot_engines
+
+    return oneshot_engines()
+
+
+def _plain(engines: list[str]) -> list[str]:
+    """Engine names without UP's meta-engine variants (``oversubscription[fast-downward]``)."""
+    return [e for e in engines if "[" not in e]
+
+
+ENGINES_PLACEHOLDER = "{engines}"
+"""Stands in the --engine help for the installed engines, listed only when help is printed
+(listing them imports unified-planning, which every other use of the parser avoids)."""
+
+
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    def __init__(self, prog: str) -> None:
+        super().__init__(prog, max_help_position=32, width=100)
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if ENGINES_PLACEHOLDER in text:
+            try:
+                names = ", ".join(_plain(_installed_engines()))
+            except Exception as exc:  # noqa: BLE001 - help must print even if UP is broken
+                names = f"(cannot list: {type(exc).__name__}: {exc})"
+            text = text.replace(ENGINES_PLACEHOLDER, names)
+        return text
+
+
+def _attachments_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--attachments",
+        metavar="DIR",
+        action="append",
+        default=[],
+        help="directory searched first for check modules (repeatable); then $ATTACHPLAN_PATH, the domain's "
+        "directory, the bundled domains/ directory and sys.path (default: none)",
+    )
+
+
+def _mode_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--mode",
+        metavar="[CHECK=]LEVEL",
+        action="append",
+        default=[],
+        help="integration level pre|int|filt|repl|auto for every check, or CHECK=LEVEL for one (repeatable, "
+        "later wins; default: int for every check). auto = pre for a pure check, int for a state-dependent "
+        "one (docs/levels.md)",
+    )
+
+
+def _pre_scope_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--pre-scope",
+        choices=("needed", "all"),
+        default="needed",
+        help="instances precomputed for pre: 'needed' = those the grounded problem can need, 'all' = the full "
+        "cartesian product over the parameter types (default: needed)",
+    )

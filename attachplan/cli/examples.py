@@ -1,0 +1,59 @@
+"""``attachplan examples``: list, locate or copy the bundled example domains."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from attachplan import errors
+from attachplan.cli.common import _err, _Formatter
+from attachplan.errors import UsageError
+
+
+def cmd_examples(args: argparse.Namespace) -> int:
+    import shutil
+
+    from attachplan.bundled import PDDL_DIR, example_domains
+
+    names = example_domains()
+    if args.name is None:
+        if args.copy is not None:
+            raise UsageError("examples --copy needs the NAME of an example (attachplan examples lists them)")
+        for name in names:
+            instances = sorted((PDDL_DIR / name).glob("p*.pddl"))
+            print(f"{name:16} {len(instances):3} instances  {PDDL_DIR / name}")
+        return errors.EXIT_OK
+    if args.name not in names:
+        raise UsageError(f"no bundled example '{args.name}' (examples: {', '.join(names) or 'none'})")
+    source = PDDL_DIR / args.name
+    if args.copy is None:
+        print(source)
+        return errors.EXIT_OK
+    target = Path(args.copy) / args.name
+    if target.exists():
+        raise UsageError(f"{target} already exists; choose another directory or remove it")
+    try:
+        shutil.copytree(source, target)
+    except OSError as exc:
+        raise UsageError(f"cannot copy to {target}: {exc.strerror or exc}") from None
+    _err(f"attachplan: copied {args.name} to {target}; try: attachplan solve {target / 'domain.pddl'} "
+         f"{target / 'p01.pddl'}")
+    return errors.EXIT_OK
+
+
+def add_parser(sub: Any) -> None:
+    """The ``examples`` command's arguments."""
+    e = sub.add_parser(
+        "examples",
+        help="list, locate or copy the bundled example domains",
+        description="The robotics domains that ship with attachplan (PDDL files, instances with their "
+        "generator-proven shortest plans; their check modules are found automatically). Without NAME: list "
+        "them; with NAME: print its folder; with --copy DIR: copy the folder to DIR/NAME to run or edit.",
+        epilog="example: attachplan examples legged --copy . && attachplan solve legged/domain.pddl "
+        "legged/p01.pddl\nexit codes: 0 done, 2 unknown example or the target exists",
+        formatter_class=_Formatter,
+    )
+    e.add_argument("name", metavar="NAME", nargs="?", default=None, help="an example's name (default: list all)")
+    e.add_argument("--copy", metavar="DIR", default=None, help="copy the example's folder into DIR (default: no copy)")
+    e.set_defaults(func=cmd_examples)

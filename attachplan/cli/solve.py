@@ -1,0 +1,327 @@
+"""``attachplan solve``: find feasible plans; write them, the statistics, the exit code."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import sys
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+from attachplan import errors
+from attachplan import model as m
+from attachplan.cli.common import (
+    DEFAULT_ENGINE,
+    ENGINES_PLACEHOLDER,
+    EXIT_CODES,
+    _attachments_option,
+    _bind,
+    _err,
+    _Formatter,
+    _installed_engines,
+    _load_task,
+    _mode_option,
+    _non_negative_int,
+    _plain,
+    _plans_arg,
+    _positive_int,
+    _pre_scope_option,
+    _seconds,
+    _StderrProgress,
+)
+from attachplan.errors import UsageError
+from attachplan.outputs import check_dir, check_file, write_file, write_plan_set
+from attachplan.registry import BACKENDS, DEFAULT_BACKEND, backend_info, with_capability
+
+
+def _solve_options(args: argparse.Namespace, task: Any) -> Any:
+    from attachplan.solving import SolveOptions, parse_modes
+
+    modes = parse_modes(args.mode, task)
+    info = backend_info(args.backend)
+    caps = info.capabilities
+    if args.parallel and not caps.parallel:
+        raise UsageError(f"--parallel: the {info.name} backend plans sequentially; parallel plans come from "
+                         f"--backend {' or '.join(with_capability('parallel'))}")
+    if args.optimal and not caps.optimal_option and (task.uses_costs or not caps.shortest):
+        raise UsageError(f"--optimal: the {info.name} backend's plans are shortest in length, but it does not "
+                         "minimise their cost; on a task with action costs use --backend "
+                         f"{' or '.join(with_capability('optimal_option'))}")
+    if args.horizon is not None and args.horizon > args.max_horizon:
+        raise UsageError(f"--horizon {args.horizon} exceeds --max-horizon {args.max_horizon}")
+    engine = args.engine
+    if caps.engines and engine is not None:
+        installed = _installed_engines()
+        if engine not in installed:
+            raise UsageError(f"--engine {engine}: no such unified-planning engine is installed "
+                             f"(installed one-shot planners: {', '.join(_plain(installed))})")
+    elif args.engine is not None:
+        _err(f"attachplan: warning: --engine {args.engine} is ignored: the {args.backend} backend plans itself; "
+             f"--engine is for --backend {' or '.join(with_capability('engines'))}")
+    return SolveOptions(
+        modes=modes,
+        plans=args.plans,
+        max_plans=args.max_plans,
+        horizon=args.horizon,
+        max_horizon=args.max_horizon,
+        parallel=args.parallel,
+        timeout=args.timeout,
+        engine=engine,
+        pre_scope=args.pre_scope,
+        restart=args.restart,
+        optimal=args.optimal,
+        max_candidates=args.max_candidates,
+    )
+
+
+def _known_first(kb: Any) -> Callable[[str, tuple[str, ...], frozenset[m.GroundAtom]], bool]:
+    """An oracle that reads K without counting a lookup; evaluates only unknown instances."""
+
+    def oracle(name: str, args: tuple[str, ...], state: frozenset[m.GroundAtom]) -> bool:
+        known = kb.known(kb.key(name, args, state))
+        return bool(known) if known is not None else bool(kb.holds(name, args, state))
+
+    return oracle
+
+
+@contextlib.contextmanager
+def _checks_print_to_stderr() -> Iterator[None]:
+    """While planning, stdout is stderr — for Python prints and for native code writing to fd 1 alike —
+    so a check that prints cannot put text among the plans (which are written afterwards)."""
+    sys.stdout.flush()
+    saved_fd = os.dup(1)
+    saved = sys.stdout
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
+    try:
+        yield
+    finally:
+        sys.stdout.flush()
+        sys.stdout = saved
+        os.dup2(saved_fd, 1)
+        os.close(saved_fd)
+
+
+def _plan_outputs(task: Any, kb: Any, plans: list[m.Plan]) -> list[str]:
+    """Each plan in IPC text with its cost (simulated); warns if a plan is not feasible."""
+    from attachplan.plans import format_plan
+    from attachplan.semantics import Semantics
+
+    sem = Semantics(task)
+    oracle = _known_first(kb)
+    texts = []
+    for i, plan in enumerate(plans, 1):
+        sim = sem.simulate(plan, oracle)
+        if sim.failure is not None:
+            _err(f"attachplan: warning: plan {i} is not feasible ({sim.failure.message}); this is a bug")
+        cost = sim.cost if task.uses_costs else float(len(plan.actions))
+        texts.append(format_plan(plan, cost, task.uses_costs))
+    return texts
+
+
+def _write_stats(path: str | None, result: Any, task: Any, kb: Any, options: Any, backend: str, total: float) -> None:
+    if path is None:
+        return
+    stats = result.stats_json(task, kb, options, backend, total)
+    write_file(path, json.dumps(stats, indent=2) + "\n")
+
+
+def cmd_solve(args: argparse.Namespace) -> int:
+    from attachplan.attachments import KnowledgeBase
+    from attachplan.errors import AttachmentFailure
+    from attachplan.solving import BackendMissing, SolveResult, Status, empty_stats, load_backend
+    from attachplan.stopping import RunStopped
+
+    deadline = args.deadline  # armed by main() before anything is read: --timeout covers parsing too
+    progress = _StderrProgress(args.quiet)
+    task = kb = options = None
+
+    def stats_of(result: SolveResult) -> None:
+        if args.stats is None:
+            return
+        if task is None or kb is None or options is None:
+            data = empty_stats(result.status, result.message, deadline.elapsed())
+            write_file(args.stats, json.dumps(data, indent=2) + "\n")
+        else:
+            _write_stats(args.stats, result, task, kb, options, args.backend, deadline.elapsed())
+
+    # Output paths are fixed now: a check that changes the working directory cannot move them.
+    if args.stats is not None and args.stats != "-":
+        args.stats = os.path.abspath(args.stats)
+    if args.out is not None:
+        args.out = os.path.abspath(args.out)
+    if args.stats is not None:
+        check_file(args.stats)  # before any work: a bad output path is bad usage, found at once
+    if args.out is not None:
+        check_dir(args.out)
+    isolated = None
+    try:
+        task = _load_task(args.domain, args.problem)
+        options = _solve_options(args, task)
+        functions = _bind(task, args.attachments)
+        if args.isolate:
+            from attachplan.isolation import IsolatedEvaluator
+
+            isolated = IsolatedEvaluator(str(args.domain), str(args.problem), args.attachments,
+                                         remaining=deadline.remaining)
+        kb = KnowledgeBase(task, functions, isolated=isolated)
+        try:
+            backend = load_backend(args.backend)
+        except BackendMissing as exc:
+            others = [b for b in BACKENDS if b != args.backend]
+            raise UsageError(f"{exc.message}; try --backend {' or '.join(others)}") from None
+        if options.modes:
+            progress("modes " + " ".join(f"{c}={lv}" for c, lv in sorted(options.modes.items())))
+        with _checks_print_to_stderr():
+            result = backend(task, kb, options, progress, deadline)
+            # The statistics are those of planning, fixed before the plans are re-simulated for their costs.
+            stats = result.stats_json(task, kb, options, args.backend, deadline.elapsed())
+            texts = _plan_outputs(task, kb, result.plans)
+    except RunStopped as exc:
+        stats_of(SolveResult(Status.LIMIT, message=exc.reason))
+        _err(f"attachplan: {exc.reason} before the first plan")
+        return errors.EXIT_LIMIT
+    except AttachmentFailure as exc:
+        stats_of(SolveResult(Status.ERROR, message=exc.message))
+        raise
+    except KeyboardInterrupt:
+        stats_of(SolveResult(Status.LIMIT, message="interrupted"))
+        raise
+    except MemoryError:
+        stats_of(SolveResult(Status.LIMIT, message="out of memory"))
+        raise
+    finally:
+        if isolated is not None:
+            isolated.close()
+    if args.stats is not None:
+        write_file(args.stats, json.dumps(stats, indent=2) + "\n")
+    if args.out is not None:
+        write_plan_set(Path(args.out), texts)
+    else:
+        sys.stdout.write("".join(texts))
+        sys.stdout.flush()
+    return _solve_exit(result, args, texts)
+
+
+def _solve_exit(result: Any, args: argparse.Namespace, texts: list[str]) -> int:
+    from attachplan.solving import Status
+
+    note = f": {result.message}" if result.message else ""
+    if args.deadline.signal is not None:  # stopped by a signal: what was found is written, and it is a limit
+        where = f" in {args.out}" if args.out is not None and texts else ""
+        _err(f"attachplan: {args.deadline.stopped}; {len(texts)} plan(s) found so far{where}")
+        return errors.EXIT_LIMIT
+    if texts:
+        if args.quiet:  # -q: nothing on stderr for a successful run
+            return errors.EXIT_OK
+        where = f" in {args.out}" if args.out is not None else ""
+        if result.status is Status.LIMIT:
+            _err(f"attachplan: a limit stopped the run after {len(texts)} plan(s){note}")
+        _err(f"attachplan: {len(texts)} plan(s) found{where} (status {result.status})")
+        return errors.EXIT_OK
+    if result.status is Status.LIMIT:
+        _err(f"attachplan: a limit stopped the run before the first plan{note}")
+        return errors.EXIT_LIMIT
+    if result.status is Status.ERROR:  # a check's failure is an exception (exit 3); this is the engine's own
+        _err(f"attachplan: error: the planning engine failed{note}")
+        return errors.EXIT_ENGINE
+    bound = f" of length <= {result.horizon}" if result.horizon is not None else ""
+    _err(f"attachplan: no feasible plan{bound}{note}")
+    return errors.EXIT_UNSOLVABLE
+
+
+def add_parser(sub: Any) -> None:
+    """The ``solve`` command's arguments."""
+    s = sub.add_parser(
+        "solve",
+        help="plan: print feasible plans",
+        description="Find feasible plans: valid for the classical part, with every check atom evaluating as "
+        "required. Plans go to stdout (or --out DIR), progress and diagnostics to stderr. The asp backend's "
+        "plans are shortest (fewest steps; with --parallel, fewest parallel steps); the search backend's first "
+        "plan is satisficing (any length) unless --optimal. --plans all gives every feasible plan of the "
+        "shortest feasible length on both backends.",
+        epilog=EXIT_CODES,
+        formatter_class=_Formatter,
+    )
+    s.add_argument("domain", metavar="DOMAIN", help="the domain file (PDDL with :attachments)")
+    s.add_argument("problem", metavar="PROBLEM", help="the problem file")
+    s.add_argument(
+        "--backend", choices=tuple(BACKENDS), default=DEFAULT_BACKEND,
+        help="; ".join(f"{b.name} = {b.summary}" for b in BACKENDS.values()) + f" (default: {DEFAULT_BACKEND})",
+    )
+    s.add_argument(
+        "--engine", metavar="NAME", default=None,
+        help="the unified-planning engine the search backend hands classical problems to; installed here: "
+        f"{ENGINES_PLACEHOLDER} (default: {DEFAULT_ENGINE} for a classical problem — no checks, or all at pre; "
+        "attachplan's lazy search in this process when a check is at int, filt or repl, where naming an engine "
+        "runs filt/repl on that engine instead)",
+    )
+    _mode_option(s)
+    s.add_argument(
+        "--plans", metavar="N|all", type=_plans_arg, default=1,
+        help="how many feasible plans: N, or 'all' = every feasible plan of the shortest feasible length "
+        "(or of --horizon) (default: 1)",
+    )
+    s.add_argument(
+        "--max-plans", metavar="N", type=_positive_int, default=10000,
+        help="cap on the number of plans returned (default: 10000)",
+    )
+    s.add_argument(
+        "--horizon", metavar="H", type=_non_negative_int, default=None,
+        help="plan length: look only for plans of exactly H steps (default: the shortest feasible length)",
+    )
+    s.add_argument(
+        "--max-horizon", metavar="H", type=_positive_int, default=100,
+        help="give up (exit 10) when no feasible plan has at most H steps (default: 100)",
+    )
+    s.add_argument(
+        "--parallel", action="store_true",
+        help="forall-step parallel plans, printed as STEP: (action ...) lines (asp only; default: sequential)",
+    )
+    s.add_argument(
+        "--timeout", metavar="S", type=_seconds, default=None,
+        help="wall-clock limit in seconds; at the limit the run stops with exit 11 and its statistics "
+        "(default: none)",
+    )
+    s.add_argument(
+        "--out", metavar="DIR", default=None,
+        help="write plans to DIR/plan.1, DIR/plan.2, ... instead of stdout (default: stdout)",
+    )
+    s.add_argument(
+        "--stats", metavar="FILE.json", default=None,
+        help="write the run's statistics (docs/statistics.md) as JSON, also when a limit or a failing check stops the "
+        "run (default: none)",
+    )
+    _attachments_option(s)
+    _pre_scope_option(s)
+    s.add_argument(
+        "--restart", action="store_true",
+        help="repl: restart the solver from scratch after each learned constraint instead of adding it to "
+        "the running solver (the paper's variant; default: incremental)",
+    )
+    s.add_argument(
+        "--max-candidates", metavar="N", type=_positive_int, default=None,
+        help="filt/repl: stop (status limit) after checking N candidate plans; the statistics' "
+        "extra.infeasible_by_cause counts the infeasible ones by failing check (default: no limit)",
+    )
+    s.add_argument(
+        "--optimal", action="store_true",
+        help="search backend: use an optimal engine, so the first plan is a shortest/cheapest one "
+        "(default: satisficing). The asp backend's plans are always shortest; it refuses --optimal on a "
+        "task with action costs, whose cost it does not minimise",
+    )
+    s.add_argument(
+        "--isolate", action="store_true",
+        help="run the check functions in worker processes: a check that crashes, exits, hangs past --timeout "
+        "or changes the working directory is reported (exit 3) instead of breaking the run; pre "
+        "evaluates in parallel on every core (default: in-process)",
+    )
+    s.add_argument(
+        "-q", "--quiet", action="store_true",
+        help="nothing on stderr for a successful run: no progress, no summary; warnings and errors are still "
+        "printed (default: progress shown)",
+    )
+    s.set_defaults(func=cmd_solve)
