@@ -34,6 +34,9 @@ class Failure:
     message: str
     check: tuple[str, tuple[str, ...], State] | None = None
     """For kind ``check``: the failing check instance (name, args, state)."""
+    site: str = ""
+    """Where the failure happened: ``precondition`` | ``constraint`` | ``goal`` (for a check, where the check
+    was needed), or the kind itself."""
 
 
 @dataclass
@@ -213,8 +216,8 @@ class Semantics:
         if false_checks:
             name, args, state, _ = false_checks[-1]
             text = "(" + " ".join((name, *args)) + ")"
-            return Failure("check", index, f"{message}: check {text} is false", (name, args, state))
-        return Failure(kind, index, message)
+            return Failure("check", index, f"{message}: check {text} is false", (name, args, state), site=kind)
+        return Failure(kind, index, message, site=kind)
 
 
 class _Recorder:

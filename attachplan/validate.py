@@ -125,12 +125,12 @@ def _detail(sem: Semantics, task: Task, plan: m.Plan, sim: Simulation, failure: 
 
 
 def _where(plan: m.Plan, sim: Simulation, failure: Failure) -> str:
-    if failure.message.startswith("state constraint"):
+    if failure.site == "constraint":
         if failure.step == 0:
             return "in the initial state S0"
         done = ", ".join(str(a) for a in plan.steps[failure.step - 1])
         return f"in state S{failure.step} (after step {failure.step}: {done})"
-    if failure.message.startswith("the goal"):
+    if failure.site == "goal":
         return f"in the final state S{failure.step}"
     if failure.step < len(plan.steps):
         actions = ", ".join(str(a) for a in plan.steps[failure.step])
