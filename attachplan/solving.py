@@ -28,25 +28,10 @@ from typing import Any, Protocol
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
 from attachplan.errors import UsageError
+from attachplan.levels import POST_LEVELS, Level
 from attachplan.registry import BACKENDS
 from attachplan.semantics import Simulation, failure_cause
 from attachplan.task import Task
-
-
-class Level(str, Enum):
-    """The integration levels of docs/levels.md."""
-
-    PRE = "pre"
-    INT = "int"
-    FILT = "filt"
-    REPL = "repl"
-    AUTO = "auto"
-
-    def __str__(self) -> str:
-        return self.value
-
-
-POST_LEVELS = (Level.FILT, Level.REPL)
 
 
 def resolve_auto(task: Task, check: str) -> Level:

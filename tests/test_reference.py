@@ -74,6 +74,43 @@ def test_reference_equals_brute_force_with_negated_checks(tmp_path: Path) -> Non
         assert reference_plans(task, h)[1] == semantics_brute_force(task, h), h
 
 
+@pytest.mark.parametrize("level", ["pre-int", "int", "filt", "repl"])
+def test_every_level_on_negated_checks(tmp_path: Path, level: str) -> None:
+    """Optimism is about the literal: a negated check literal holds under filt (the atom reads false)."""
+    from test_up_compile import write_neg
+
+    task = write_neg(tmp_path)
+    modes = {"heavy": "pre", "crowded": "int"} if level == "pre-int" else {"heavy": level, "crowded": level}
+    hstar = next(h for h in range(6) if semantics_brute_force(task, h))
+    result, _ = run(task, "reference", modes=modes, plans=None, max_horizon=6)
+    assert result.status is Status.SOLVED and result.horizon == hstar
+    assert plan_set(result) == semantics_brute_force(task, hstar)
+
+
+def test_the_level_table() -> None:
+    from attachplan.levels import POLICY, POST_LEVELS, Level, Reading, literal_value
+
+    assert POST_LEVELS == (Level.FILT, Level.REPL)
+    assert [lv for lv, p in POLICY.items() if p.learns] == [Level.REPL]
+
+    class K:
+        def __init__(self, known: bool | None, real: bool):
+            self._known, self._real = known, real
+
+        def evaluate(self, key: object) -> bool:
+            return self._real
+
+        def known(self, key: object) -> bool | None:
+            return self._known
+
+    for positive in (True, False):
+        assert literal_value(Level.FILT, K(False, False), "k", positive) is positive  # optimistic literal
+        assert literal_value(Level.REPL, K(None, False), "k", positive) is positive
+        assert literal_value(Level.REPL, K(False, True), "k", positive) is False  # what K learned
+        assert literal_value(Level.INT, K(None, False), "k", positive) is False  # the real value
+    assert POLICY[Level.PRE].reading is Reading.EVALUATE and POLICY[Level.PRE].precomputes
+
+
 ALL_PLANS = with_capability("all_plans")
 
 

@@ -10,10 +10,11 @@ constraints and goal hold, reading each check atom as its level says:
 - ``pre``: every instance the grounded problem can need is evaluated first
   (through ``.batch``), then read from K;
 - ``int``: evaluated through K when the enumeration reaches it;
-- ``filt``: optimistically true;
-- ``repl``: K's value if known, else optimistically true — so an instance
-  found false on one candidate prunes every later one (the learned
-  constraint).
+- ``filt``: optimistic (the literal holds, in either polarity);
+- ``repl``: K's value if known, else optimistic — so an instance found
+  false on one candidate prunes every later one (the learned constraint).
+
+(:func:`attachplan.levels.literal_value` reads them all.)
 
 Every complete sequence is a candidate: it is simulated with the real checks
 by :class:`~attachplan.semantics.Semantics` and kept if feasible. The first
@@ -28,6 +29,7 @@ import time
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
 from attachplan.grounding import GCheck, Grounding, GroundOperator, GroundState, applicable, apply, ground, holds
+from attachplan.levels import literal_value
 from attachplan.semantics import Semantics
 from attachplan.solving import CandidateLog, Deadline, Level, Progress, SolveOptions, SolveResult, Status
 from attachplan.stopping import RunStopped
@@ -55,13 +57,7 @@ class _Reference:
     def value(self, c: GCheck, state: GroundState) -> bool:
         decl = self.task.checks[c.name]
         key = self.kb.key(c.name, c.args, state if decl.reads is not None else None)
-        level = self.levels[c.name]
-        if level in (Level.PRE, Level.INT):
-            return self.kb.evaluate(key)
-        if level is Level.REPL:
-            known = self.kb.known(key)
-            return True if known is None else known
-        return True  # filt: optimistic
+        return literal_value(self.levels[c.name], self.kb, key, c.positive)
 
     def oracle(self, name: str, args: tuple[str, ...], state: frozenset[m.GroundAtom]) -> bool:
         return self.kb.holds(name, args, state)

@@ -60,7 +60,8 @@ import numpy as np
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
 from attachplan.grounding import GTRUE, GAnd, GCheck, GEffect, GFormula, GLit, GOr, Grounding, GroundOperator, paused_gc
-from attachplan.solving import Deadline, Level, Progress, Status, quiet
+from attachplan.levels import POLICY, Level, Reading, literal_value
+from attachplan.solving import Deadline, Progress, Status, quiet
 from attachplan.task import Task
 
 INF = float("inf")
@@ -569,13 +570,9 @@ class LazySearch:
     def check_value(self, c: GCheck, state: IState) -> bool:
         """The truth of check atom ``c`` in ``state`` by its level (the literal's polarity aside)."""
         level = self.levels.get(c.name, Level.INT)
-        if level is Level.FILT:
-            return c.positive
-        key = self._key(c, state)
-        if level is Level.REPL:
-            known = self.kb.known(key)
-            return c.positive if known is None else known
-        return self.kb.evaluate(key)
+        if POLICY[level].reading is Reading.OPTIMISTIC:
+            return c.positive  # no key needed
+        return literal_value(level, self.kb, self._key(c, state), c.positive)
 
     def _key(self, c: GCheck, state: IState) -> tuple[object, ...]:
         ids = self._read_ids.get(c.name)
