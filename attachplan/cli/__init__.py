@@ -22,11 +22,11 @@ import traceback
 from collections.abc import Sequence
 
 from attachplan import errors
-from attachplan.cli import check, compile, examples, render, solve, validate
+from attachplan.cli import check, compile, examples, explain, render, solve, validate
 from attachplan.cli.common import EXIT_CODES, EXIT_INTERNAL, _err, _Formatter
 from attachplan.errors import AttachplanError
 
-COMMANDS = (solve, validate, compile, check, render, examples)
+COMMANDS = (solve, validate, compile, check, explain, render, examples)
 """The command modules, in the order ``--help`` lists them."""
 
 

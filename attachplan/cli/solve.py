@@ -180,6 +180,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
             # The statistics are those of planning, fixed before the plans are re-simulated for their costs.
             stats = result.stats_json(task, kb, options, args.backend, deadline.elapsed())
             texts = _plan_outputs(task, kb, result.plans)
+            if args.explain and not texts and result.status in (Status.UNSOLVABLE, Status.LIMIT):
+                stats["explanation"] = _explain(task, kb, options, result, deadline)
     except RunStopped as exc:
         stats_of(SolveResult(Status.LIMIT, message=exc.reason))
         _err(f"attachplan: {exc.reason} before the first plan")
@@ -204,6 +206,20 @@ def cmd_solve(args: argparse.Namespace) -> int:
         sys.stdout.write("".join(texts))
         sys.stdout.flush()
     return _solve_exit(result, args, texts)
+
+
+def _explain(task: Any, kb: Any, options: Any, result: Any, deadline: Any) -> dict[str, Any]:
+    """``--explain``: why no plan was found, on stderr; the same as JSON for the statistics."""
+    from attachplan.explain import explain
+
+    post = {k: v for k, v in (("learned_constraints", result.learned_constraints),
+                              ("infeasible_by_cause", result.extra.get("infeasible_by_cause"))) if v is not None}
+    remaining = deadline.remaining()
+    found = explain(task, kb, options.max_horizon if options.horizon is None else options.horizon,
+                    seconds=60.0 if remaining is None else max(remaining, 5.0), post=post)
+    for line in found.text().splitlines():
+        _err(f"attachplan: explain: {line}")
+    return found.as_json()
 
 
 def _solve_exit(result: Any, args: argparse.Namespace, texts: list[str]) -> int:
@@ -312,6 +328,12 @@ def add_parser(sub: Any) -> None:
         help="search backend: use an optimal engine, so the first plan is a shortest/cheapest one "
         "(default: satisficing). The asp backend's plans are always shortest; it refuses --optimal on a "
         "task with action costs, whose cost it does not minimise",
+    )
+    s.add_argument(
+        "--explain", action="store_true",
+        help="when no plan is found: say why on stderr (and under 'explanation' in --stats) — whether the "
+        "classical part is solvable, which false check instances cut every relaxed plan, what repl/filt "
+        "learned (default: off; 'attachplan explain' asks without planning)",
     )
     s.add_argument(
         "--isolate", action="store_true",
