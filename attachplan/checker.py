@@ -10,12 +10,14 @@ are warnings (SPEC §1).
 
 from __future__ import annotations
 
+import gc
 from collections.abc import Mapping
 from pathlib import Path
+from typing import TypeVar
 
 from attachplan import model as m
 from attachplan.errors import PDDLSemanticError, Span
-from attachplan.syntax import read_domain, read_problem
+from attachplan.syntax import locate_args, read_domain, read_problem
 from attachplan.task import DomainInfo, Task, Warning_, effect_conditions, iter_effects, iter_subformulas
 
 KNOWN_REQUIREMENTS = frozenset(
@@ -27,6 +29,9 @@ KNOWN_REQUIREMENTS = frozenset(
     ":open-world :true-negation :ucpop :action-expansions :foreach-expansions :dag-expansions "
     ":subgoal-through-axioms :duration-inequalities :continuous-effects :time".split()
 )
+
+
+_A = TypeVar("_A", m.Atom, m.FuncTerm)
 
 
 def load_task(domain_path: str | Path, problem_path: str | Path) -> Task:
@@ -339,16 +344,14 @@ def check_problem(info: DomainInfo, problem: m.Problem) -> Task:
             )
     warnings = [w for w in warnings if not w.message.endswith("declare it as an object")]
     scope = _Scope(info.predicates, info.functions, info.checks, objects, info.ancestors)
-    init: set[m.GroundAtom] = set()
-    for a in problem.init:
-        if a.pred in info.checks:
-            raise _error(f"check atom '{a.pred}' in :init: check values come from their Python function", a.span)
-        scope.atom(a, {}, allow_checks=False)
-        _check_arg_types(a, info, objects)
-        init.add((a.pred, *(t.name for t in a.args)))
+    init = _check_init(problem.init, scope, info, objects)
     values: dict[tuple[str, ...], float] = {}
     for fv in problem.init_values:
-        scope.num(fv.term, {})
+        try:
+            scope.num(fv.term, {})
+        except PDDLSemanticError:
+            scope.num(_located(fv.term), {})  # again, to point at the argument
+            raise
         values[(fv.term.name, *(t.name for t in fv.term.args))] = fv.value
     scope.formula(problem.goal, {})
     occurrences = {c: list(v) for c, v in info.check_occurrences.items()}
@@ -371,6 +374,60 @@ def check_problem(info: DomainInfo, problem: m.Problem) -> Task:
         warnings=tuple(warnings),
         problem_path=problem.span.file,
     )
+
+
+def _check_init_atom(a: m.Atom, scope: _Scope, info: DomainInfo, objects: Mapping[str, tuple[str, ...]]) -> None:
+    if a.pred in info.checks:
+        raise _error(f"check atom '{a.pred}' in :init: check values come from their Python function", a.span)
+    scope.atom(a, {}, allow_checks=False)
+    _check_arg_types(a, info, objects)
+
+
+def _check_init(
+    atoms: tuple[m.Atom, ...], scope: _Scope, info: DomainInfo, objects: Mapping[str, tuple[str, ...]]
+) -> set[m.GroundAtom]:
+    """The initial facts, each checked as :func:`_check_init_atom` does, in bulk.
+
+    A large problem has hundreds of thousands of facts over a few predicates:
+    each predicate's parameters are resolved once to the set of objects that
+    fit them, so that a fact costs a few set lookups.  A fact that fails them
+    goes through :func:`_check_init_atom`, which raises the precise error.
+    """
+    fits: dict[tuple[str, ...], frozenset[str]] = {}
+
+    def fitting(types: tuple[str, ...]) -> frozenset[str]:
+        if types not in fits:
+            fits[types] = frozenset(o for o, ts in objects.items() if any(info.is_subtype(t, types) for t in ts))
+        return fits[types]
+
+    signatures: dict[str, tuple[frozenset[str], ...] | None] = {}
+    for pred, decl in info.predicates.items():
+        if pred not in info.checks:
+            signatures[pred] = tuple(fitting(p.types) for p in decl.params)
+    init: set[m.GroundAtom] = set()
+    enabled = gc.isenabled()
+    gc.disable()  # many tuples, no garbage: see syntax._parse
+    try:
+        for a in atoms:
+            names = tuple([t.name for t in a.args])
+            sig = signatures.get(a.pred)
+            if sig is None or len(names) != len(sig) or not all(map(frozenset.__contains__, sig, names)):
+                _check_init_atom(_located(a), scope, info, objects)
+            init.add((a.pred, *names))
+    finally:
+        if enabled:
+            gc.enable()
+    return init
+
+
+def _located(a: _A) -> _A:
+    """``a`` with the spans of its arguments (the parser's :init fast path leaves them out)."""
+    if not a.args or a.args[0].span.line > 0:
+        return a
+    text = _text(a.span)
+    located = locate_args(a, text) if text is not None else a
+    assert isinstance(located, type(a))
+    return located
 
 
 def _check_arg_types(a: m.Atom, info: DomainInfo, objects: Mapping[str, tuple[str, ...]]) -> None:

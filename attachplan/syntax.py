@@ -12,18 +12,36 @@ names, types and arities are the checker's business.
 from __future__ import annotations
 
 import functools
+import gc
+import re
+import sys
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 import lark
-from lark import Lark, Token, Transformer, v_args
+from lark import Lark, Token, Transformer, Tree, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
 
 from attachplan import model as m
 from attachplan.errors import AttachplanError, PDDLSemanticError, PDDLSyntaxError, Span
 
 GRAMMAR = Path(__file__).with_name("pddl.lark")
+
+MAX_DEPTH = 100
+"""How deeply formulas and effects may nest (``(and (and ...))`` counts one
+level per parenthesised formula).  Deeper input is refused with an error
+naming the depth, so that no later stage (checker, normalisation, printer,
+grounding, semantics, the backends), all of which recurse over formulas,
+can run out of Python stack.  IPC domains nest fewer than 20 levels."""
+
+_FORMULA_RULES = frozenset(
+    "neg conj disj imply exists forall preference comparison atomic equality empty "
+    "eff_conj eff_del eff_when eff_forall eff_increase eff_numeric f_arith "
+    "con_conj always sexp_list".split()
+)
+"""Tree nodes that are one parenthesised level of a formula, an effect or an
+s-expression: what :data:`MAX_DEPTH` counts."""
 
 
 @functools.cache
@@ -70,11 +88,67 @@ def _read(path: str | Path) -> str:
         raise AttachplanError(f"cannot read file: {exc.strerror}", Span(str(path), 0, 0)) from None
 
 
+def locate_args(atom: m.Atom | m.FuncTerm, text: str) -> m.Atom | m.FuncTerm:
+    """``atom`` with a span on every argument, found again in ``text``.
+
+    The ``:init`` fast path gives each atom (and each ``(= (f ...) v)`` head)
+    one span, on its predicate (function) name, and shares one span-less
+    :class:`~attachplan.model.Obj` per object name among all its arguments:
+    a large problem has millions of them.  An error about an argument calls
+    this to point at the argument itself.
+    """
+    if atom.span.line <= 0 or not atom.args or all(t.span.line > 0 for t in atom.args):
+        return atom
+    offset = _offset(text, atom.span.line, atom.span.column)
+    names = _NAME_RE.finditer(text, offset)
+    next(names, None)  # the predicate (function) name itself
+    args: list[m.Term] = []
+    for t, found in zip(atom.args, names):
+        line, column = _position(text, found.start())
+        args.append(type(t)(t.name, Span(atom.span.file, line, column, line, column + len(found.group()))))
+    if len(args) != len(atom.args):
+        return atom
+    if isinstance(atom, m.Atom):
+        return m.Atom(atom.pred, tuple(args), atom.span)
+    return m.FuncTerm(atom.name, tuple(args), atom.span)
+
+
+_NAME_RE = re.compile(r"[a-zA-Z][a-zA-Z0-9_\-]*")
+
+
+def _offset(text: str, line: int, column: int) -> int:
+    """The offset of 1-based ``line``:``column`` (lines end at '\\n', as lark counts)."""
+    pos = 0
+    for _ in range(line - 1):
+        pos = text.find("\n", pos) + 1
+        if pos == 0:
+            return len(text)
+    return pos + column - 1
+
+
+def _position(text: str, offset: int) -> tuple[int, int]:
+    """The 1-based line and column of ``offset``."""
+    return text.count("\n", 0, offset) + 1, offset - text.rfind("\n", 0, offset)
+
+
 def _parse(text: str, file: str, start: str) -> m.Domain | m.Problem:
+    # A large problem makes millions of objects and no garbage: the cyclic
+    # collector would walk them again and again (a third of the time).
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        return _parse_text(text, file, start)
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def _parse_text(text: str, file: str, start: str) -> m.Domain | m.Problem:
     try:
         tree = _parser(start).parse(text)
     except UnexpectedInput as exc:
         raise _syntax_error(exc, text, file, start) from None
+    _check_depth(tree, text, file)
     try:
         result = _Builder(file, text).transform(tree)
     except VisitError as exc:
@@ -83,6 +157,62 @@ def _parse(text: str, file: str, start: str) -> m.Domain | m.Problem:
         raise
     assert isinstance(result, (m.Domain, m.Problem))
     return result
+
+
+def _check_depth(tree: Tree[Token], text: str, file: str) -> None:
+    """Refuse formulas nested deeper than :data:`MAX_DEPTH` (an iterative walk:
+    LALR parsing has no depth limit, but everything after it recurses)."""
+    stack: list[tuple[Tree[Token], int]] = [(tree, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if node.data in _FORMULA_RULES:
+            depth += 1
+            if depth > MAX_DEPTH:
+                deepest = depth - 1 + _depth(node)
+                raise PDDLSyntaxError(
+                    f"formula nested {deepest} levels deep (the limit is {MAX_DEPTH})",
+                    Span(file, node.meta.line, node.meta.column),
+                    text,
+                )
+        for c in node.children:
+            if isinstance(c, Token) and c.type == "CONJ_BLOCK" and depth + _block_depth(c) > MAX_DEPTH:
+                # the (and ...) itself, or its first atom, passes the limit
+                line, column = _Lines(c).at(0 if depth >= MAX_DEPTH else _first_atom(c))
+                raise PDDLSyntaxError(
+                    f"formula nested {depth + _block_depth(c)} levels deep (the limit is {MAX_DEPTH})",
+                    Span(file, line, column),
+                    text,
+                )
+        # reversed: the first subtree in the text is walked (and reported) first
+        stack.extend((c, depth) for c in reversed(node.children) if isinstance(c, Tree))
+
+
+def _block_depth(tok: Token) -> int:
+    """The nesting depth of a CONJ_BLOCK token: 1 for ``(and)``, else 2 (its atoms are flat)."""
+    return 1 if _EMPTY_AND.fullmatch(tok) else 2
+
+
+def _first_atom(tok: Token) -> int:
+    """The offset of the first atom of a CONJ_BLOCK token."""
+    start = _AND.match(tok)
+    assert start is not None
+    return next(i.start() for i in _CONJ_ITEM.finditer(tok, start.end()) if i.lastindex is not None)
+
+
+def _depth(tree: Tree[Token]) -> int:
+    """The formula nesting depth of ``tree`` itself (1 for an atom)."""
+    deepest = 0
+    stack = [(tree, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if node.data in _FORMULA_RULES:
+            depth += 1
+            deepest = max(deepest, depth)
+        for c in node.children:
+            if isinstance(c, Token) and c.type == "CONJ_BLOCK":
+                deepest = max(deepest, depth + _block_depth(c))
+        stack.extend((c, depth) for c in node.children if isinstance(c, Tree))
+    return deepest
 
 
 # ---------------------------------------------------------------- syntax errors
@@ -94,6 +224,10 @@ _TOKEN_NAMES = {
     "STRING": "a string",
     "REQUIREMENT": "a requirement flag",
     "$END": "end of file",
+    # the fast paths of pddl.lark: each starts with '(' where LPAR may stand
+    "CONJ_BLOCK": "'('",
+    "INIT_BLOCK": "'('",
+    "OBJECTS_BLOCK": "'('",
 }
 
 
@@ -122,7 +256,9 @@ def _syntax_error(exc: UnexpectedInput, text: str, file: str, start: str) -> PDD
     span = Span(file, exc.line if exc.line > 0 else 1, exc.column if exc.column > 0 else 1)
     if isinstance(exc, UnexpectedToken):
         expected = _describe_expected(exc.expected, start)
-        msg = f"unexpected '{exc.token}'"
+        shown = str(exc.token)
+        shown = shown if len(shown) <= 40 else shown[:37] + "..."  # a fast-path token can be megabytes
+        msg = f"unexpected '{shown}'"
         if expected:
             msg += f", expected {expected}"
         return PDDLSyntaxError(msg, span, text)
@@ -138,6 +274,47 @@ def _syntax_error(exc: UnexpectedInput, text: str, file: str, start: str) -> PDD
 
 
 # ---------------------------------------------------------------- the builder
+
+
+_N = r"[a-zA-Z][a-zA-Z0-9_\-]*"
+_BLOCK_ITEM = re.compile(
+    rf";[^\n]*|\((?:\s*=\s*\(\s*({_N}(?:\s+{_N})*)\s*\)\s+(-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?)"
+    rf"|\s*({_N}(?:\s+{_N})*))\s*\)"
+)
+"""One item of an ``INIT_BLOCK`` token (see pddl.lark): a comment, a value
+``(= (f a b) 3)`` (groups 1, 2) or a flat atom ``(p a b)`` (group 3)."""
+
+
+_CONJ_ITEM = re.compile(rf";[^\n]*|\(\s*({_N})((?:\s+\??{_N})*)\s*\)")
+"""One item of a ``CONJ_BLOCK`` token after its ``(and``: a comment or a flat atom (name, arguments)."""
+
+_AND = re.compile(r"\(\s*and", re.IGNORECASE)
+_EMPTY_AND = re.compile(r"\(\s*and(?:\s|;[^\n]*)*\)", re.IGNORECASE)
+
+_OBJECTS_ITEM = re.compile(rf";[^\n]*|-|{_N}")
+"""One item of an ``OBJECTS_BLOCK`` token after its ``(:objects``: a comment, a '-' or a name."""
+
+_TERM = re.compile(rf"\??{_N}")
+
+
+class _Lines:
+    """Line and column of increasing offsets into one token, counted as lark counts."""
+
+    __slots__ = ("text", "line", "nl", "counted")
+
+    def __init__(self, tok: Token):
+        self.text = str(tok)
+        self.line = tok.line or 1
+        self.nl = -(tok.column or 1)  # the offset of the last '\n' (as if before the token's first column)
+        self.counted = 0
+
+    def at(self, offset: int) -> tuple[int, int]:
+        newlines = self.text.count("\n", self.counted, offset)
+        if newlines:
+            self.line += newlines
+            self.nl = self.text.rfind("\n", self.counted, offset)
+        self.counted = offset
+        return self.line, offset - self.nl
 
 
 class _Marker:
@@ -158,6 +335,10 @@ class _Builder(Transformer[Token, Any]):
         super().__init__(visit_tokens=True)
         self.file = file
         self.text = text
+        self._lower: dict[str, str] = {}
+        """raw name -> its lower-cased, interned form (the :init fast path)"""
+        self._objs: dict[str, m.Obj] = {}
+        """name -> the one span-less Obj the :init fast path shares (see locate_args)"""
 
     # -- helpers
     def _span(self, meta: Any) -> Span:
@@ -178,6 +359,100 @@ class _Builder(Transformer[Token, Any]):
     def name(self, meta: Any, children: list[Token]) -> m.Obj:
         tok = children[0]
         return m.Obj(str(tok).lower(), self._tspan(tok))
+
+    def INIT_BLOCK(self, tok: Token) -> _Marker:  # noqa: N802 - lark naming
+        """A run of flat :init atoms and values, split without a parser step each.
+
+        Each atom gets one span (its predicate name's, as the regular rules
+        give it); arguments are shared span-less objects (see locate_args).
+        """
+        file, lower, objs, text = self.file, self._lower, self._objs, str(tok)
+        line, nl, counted = tok.line or 1, -(tok.column or 1), 0
+        atoms: list[m.Atom] = []
+        values: list[m.FunctionValue] = []
+        for item in _BLOCK_ITEM.finditer(text):
+            group = item.lastindex
+            if group is None:
+                continue  # a comment
+            names_group = 3 if group == 3 else 1
+            start = item.start(names_group)
+            newlines = text.count("\n", counted, start)  # _Lines.at, inlined: this loop is the hot one
+            if newlines:
+                line += newlines
+                nl = text.rfind("\n", counted, start)
+            counted = start
+            column = start - nl
+            raw = item.group(names_group).split()
+            head = raw[0]
+            name = lower.get(head)
+            if name is None:
+                name = lower[head] = sys.intern(head.lower())
+            args = []
+            for r in raw[1:]:
+                obj = objs.get(r)
+                if obj is None:
+                    low = lower.get(r)
+                    if low is None:
+                        low = lower[r] = sys.intern(r.lower())
+                    obj = objs[r] = m.Obj(low)
+                args.append(obj)
+            span = Span(file, line, column, line, column + len(head))
+            if group == 3:
+                atoms.append(m.Atom(name, tuple(args), span))
+            else:
+                term = m.FuncTerm(name, tuple(args), span)
+                values.append(m.FunctionValue(term, float(item.group(2)), span))
+        return _Marker("block", (tuple(atoms), tuple(values)), self._tspan(tok))
+
+    def CONJ_BLOCK(self, tok: Token) -> m.And:  # noqa: N802 - lark naming
+        """A whole ``(and ...)`` of flat atoms, every name with its span (as `conj` and `atomic` give them)."""
+        lines, file = _Lines(tok), self.file
+        atoms: list[m.Formula] = []
+        start = _AND.match(lines.text)
+        assert start is not None
+        for item in _CONJ_ITEM.finditer(lines.text, start.end()):
+            if item.lastindex is None:
+                continue  # a comment
+            pred = item.group(1)
+            line, column = lines.at(item.start(1))
+            span = Span(file, line, column, line, column + len(pred))
+            args: list[m.Term] = []
+            for term in _TERM.finditer(lines.text, item.start(2), item.end(2)):
+                t = term.group()
+                line, column = lines.at(term.start())
+                tspan = Span(file, line, column, line, column + len(t))
+                args.append(m.Var(t.lower(), tspan) if t[0] == "?" else m.Obj(t.lower(), tspan))
+            atoms.append(m.Atom(pred.lower(), tuple(args), span))
+        return m.And(tuple(atoms), self._tspan(tok))
+
+    def OBJECTS_BLOCK(self, tok: Token) -> tuple[str, Any]:  # noqa: N802 - lark naming
+        """A whole ``(:objects ...)`` of names and ``- type`` markers, as `objects` gives it."""
+        lines, file = _Lines(tok), self.file
+        children: list[m.Obj | _Marker] = []
+        marker: Span | None = None
+        for item in _OBJECTS_ITEM.finditer(lines.text, lines.text.index(":") + len(":objects")):
+            name = item.group()
+            if name[0] == ";":
+                continue
+            line, column = lines.at(item.start())
+            span = Span(file, line, column, line, column + len(name))
+            if name == "-":
+                marker = span
+            elif marker is not None:
+                types_span = Span(file, marker.line, marker.column, line, span.end_column)
+                children.append(_Marker("types", (name.lower(),), types_span))
+                marker = None
+            else:
+                children.append(m.Obj(name.lower(), span))
+        return ("objects", self._typed(children))
+
+    @staticmethod
+    def _eff(x: Any) -> tuple[m.Effect, ...]:
+        """``x`` as the tuple of effects it is (a CONJ_BLOCK read in an effect is a conjunction of adds)."""
+        if isinstance(x, m.And):
+            return tuple(m.Literal(a, True, a.span) for a in x.args if isinstance(a, m.Atom))
+        assert isinstance(x, tuple), x
+        return x
 
     # -- typed lists
     def either(self, meta: Any, children: list[m.Obj]) -> _Marker:
@@ -288,7 +563,7 @@ class _Builder(Transformer[Token, Any]):
 
     def effect(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
         eff = children[0]
-        return ("effect", () if eff == _EMPTY else eff)
+        return ("effect", () if eff == _EMPTY else self._eff(eff))
 
     def action(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
         name, parts = children[0], children[1:]
@@ -359,8 +634,11 @@ class _Builder(Transformer[Token, Any]):
         return _EMPTY
 
     # -- effects: each returns a tuple of effects
-    def eff_conj(self, meta: Any, children: list[tuple[m.Effect, ...]]) -> tuple[m.Effect, ...]:
-        return tuple(e for group in children for e in group)
+    def eff_conj(self, meta: Any, children: list[Any]) -> tuple[m.Effect, ...]:
+        out: list[m.Effect] = []
+        for group in children:
+            out.extend(self._eff(group))
+        return tuple(out)
 
     def eff_add(self, meta: Any, children: list[m.Atom]) -> tuple[m.Effect, ...]:
         return (m.Literal(children[0], True, children[0].span),)
@@ -369,10 +647,10 @@ class _Builder(Transformer[Token, Any]):
         return (m.Literal(children[0], False, self._span(meta)),)
 
     def eff_when(self, meta: Any, children: list[Any]) -> tuple[m.Effect, ...]:
-        return (m.When(children[0], children[1], self._span(meta)),)
+        return (m.When(children[0], self._eff(children[1]), self._span(meta)),)
 
     def eff_forall(self, meta: Any, children: list[Any]) -> tuple[m.Effect, ...]:
-        return (m.ForallEffect(children[0], children[1], self._span(meta)),)
+        return (m.ForallEffect(children[0], self._eff(children[1]), self._span(meta)),)
 
     def eff_increase(self, meta: Any, children: list[Any]) -> tuple[m.Effect, ...]:
         head, amount = children
@@ -418,9 +696,17 @@ class _Builder(Transformer[Token, Any]):
         return None  # closed-world assumption: (not p) in :init says nothing
 
     def init(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
-        atoms = tuple(c for c in children if isinstance(c, m.Atom))
-        values = tuple(c for c in children if isinstance(c, m.FunctionValue))
-        return ("init", (atoms, values))
+        atoms: list[m.Atom] = []
+        values: list[m.FunctionValue] = []
+        for c in children:
+            if isinstance(c, m.Atom):
+                atoms.append(c)
+            elif isinstance(c, m.FunctionValue):
+                values.append(c)
+            elif isinstance(c, _Marker):
+                atoms.extend(c.value[0])
+                values.extend(c.value[1])
+        return ("init", (tuple(atoms), tuple(values)))
 
     def goal(self, meta: Any, children: list[Any]) -> tuple[str, Any]:
         gd = children[0]
