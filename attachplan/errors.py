@@ -40,8 +40,18 @@ class Span:
 NO_SPAN = Span("<generated>", 0, 0)
 
 
+EXCERPT_WIDTH = 120
+"""The widest source excerpt shown under an error, ``...`` marks included:
+a longer line is cut to a window around the column."""
+
+
 def excerpt(span: Span, text: str | None = None) -> str:
-    """The source line of ``span`` with a caret under its column ('' if unknown)."""
+    """The source line of ``span`` with a caret under its column ('' if unknown).
+
+    Lines end at '\\n' (as the parser counts them); a line wider than
+    :data:`EXCERPT_WIDTH` is cut to a window around the column, with ``...``
+    where it was cut, so that a one-line file of megabytes stays readable.
+    """
     if span.line <= 0:
         return ""
     if text is None:
@@ -49,12 +59,39 @@ def excerpt(span: Span, text: str | None = None) -> str:
             text = Path(span.file).read_text(encoding="utf-8", errors="replace")
         except OSError:
             return ""
-    lines = text.splitlines()
-    if span.line > len(lines):
+    line = _source_line(text, span.line)
+    if line is None:
         return ""
-    line = lines[span.line - 1].expandtabs(1)
-    caret = " " * max(span.column - 1, 0) + "^"
-    return f"    {line}\n    {caret}"
+    line, column = _window(line.expandtabs(1), max(span.column - 1, 0))
+    return f"    {line}\n    {' ' * column}^"
+
+
+def _source_line(text: str, number: int) -> str | None:
+    """Line ``number`` (1-based) of ``text`` without its line break, None past the end."""
+    start = 0
+    for _ in range(number - 1):
+        start = text.find("\n", start) + 1
+        if start == 0:
+            return None
+    if start == len(text) and number > 1:
+        return None  # past the final line break
+    end = text.find("\n", start)
+    return text[start : end if end >= 0 else len(text)].rstrip("\r")
+
+
+def _window(line: str, column: int, width: int = EXCERPT_WIDTH) -> tuple[str, int]:
+    """``line`` cut to at most ``width`` characters around 0-based ``column``, and the column in the cut."""
+    if len(line) <= width:
+        return line, column
+    column = min(column, len(line))  # a caret just past the end (end of file) stays in view
+    keep = width - 6  # room for both marks
+    start = max(0, min(column - keep // 2, len(line) - keep))
+    if start == 0:
+        return line[: width - 3] + "...", column
+    if start + keep >= len(line):
+        start = len(line) - (width - 3)
+        return "..." + line[start:], column - start + 3
+    return "..." + line[start : start + keep] + "...", column - start + 3
 
 
 class AttachplanError(Exception):
