@@ -1,8 +1,9 @@
 """Parse + check at scale: ``attachplan check`` on generated multi-megabyte problems,
 side by side with Fast Downward's translator and unified-planning's PDDLReader.
 
-The generator is part of the benchmark; the files go to a temporary folder.
-Two shapes, each scaled to about ``--mb`` megabytes of problem text:
+The generator is part of the benchmark (it runs in a child process); the files
+go to a temporary folder.  Two shapes, each scaled to about ``--mb`` megabytes
+of problem text (default: 5 and 0.1):
 
 * ``legged``: a legged-locomotion-like grid (the shape of issue 11's 4.8 MB,
   370k-fact problem): per cell ``(free c)``, ``(foothold c)`` and ``(near c d)``
@@ -20,18 +21,21 @@ Each tool runs in a fresh process (so that its peak RSS is its own, read with
   equivalent of parse + check, without its grounding), from the translator
   shipped in the ``up-fast-downward`` package; ``--fd-full`` also times the
   whole ``translate`` (with grounding and invariant synthesis);
-* unified-planning's ``PDDLReader().parse_problem`` (parse + build a UP problem).
+* unified-planning's ``PDDLReader().parse_problem`` (parse + build a UP problem),
+  only up to ``--up-max-mb`` (default 0.2): it takes about 15 s for 0.1 MB and
+  grows faster than the file.
 
 ``--attachplan DIR`` times the attachplan of another checkout (e.g. an older
 commit unpacked with ``git archive``) beside this one, for before/after figures.
 Run it under the shared lock, so that no two timed runs overlap:
 
-    flock /tmp/attachplan-bench.lock python experiments/bench_parse_scale.py [--mb 5] [--runs 3]
+    flock /tmp/attachplan-bench.lock python experiments/bench_parse_scale.py [--mb 5 0.1] [--runs 3]
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import statistics
 import subprocess
@@ -128,6 +132,8 @@ def generate(shape: str, megabytes: float, directory: Path) -> tuple[Path, Path,
         n += 1
         text, facts = make(n)
     domain, problem = directory / f"{shape}-domain.pddl", directory / f"{shape}-{n}.pddl"
+    if problem.exists():
+        problem = directory / f"{shape}-{n}-{megabytes:g}mb.pddl"
     domain.write_text(domain_text)
     problem.write_text(text)
     return domain, problem, facts
@@ -138,16 +144,19 @@ def generate(shape: str, megabytes: float, directory: Path) -> tuple[Path, Path,
 
 def fd_translate_dir() -> Path | None:
     """The folder holding Fast Downward's ``fast_downward/translate`` (from ``up-fast-downward``)."""
-    try:
-        import up_fast_downward
-    except ImportError:
+    # found, not imported: importing it pulls in unified-planning, and the timed
+    # children would inherit this process's size as their peak RSS floor
+    spec = importlib.util.find_spec("up_fast_downward")
+    if spec is None or spec.origin is None:
         return None
-    path = Path(up_fast_downward.__file__).parent / "downward" / "builds" / "release" / "bin"
+    path = Path(spec.origin).parent / "downward" / "builds" / "release" / "bin"
     return path if (path / "fast_downward" / "translate").is_dir() else None
 
 
 FD_PARSE = """\
 import sys
+from fast_downward.translate import options
+options.set_options(sys.argv[1:3])
 from fast_downward.translate import normalize, pddl_parser
 task = pddl_parser.open(domain_filename=sys.argv[1], problem_filename=sys.argv[2])
 normalize.normalize(task)
@@ -213,30 +222,53 @@ def run_once(tool: Tool, timeout: float) -> tuple[float, float, str]:
     return wall, usage.ru_maxrss / 1024, ok
 
 
+def _generate_in_child(shape: str, megabytes: float, directory: Path) -> tuple[Path, Path, int]:
+    """:func:`generate` in a child process: on Linux a child's peak RSS starts at its parent's
+    size at fork, so the parent that spawns the timed tools must stay small."""
+    out = subprocess.run(
+        [sys.executable, __file__, "--generate", shape, str(megabytes), str(directory)],
+        check=True, capture_output=True, text=True,
+    ).stdout.split()
+    return Path(out[0]), Path(out[1]), int(out[2])
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--mb", type=float, default=5.0, help="problem size in megabytes (default: 5)")
+    parser.add_argument("--mb", type=float, nargs="+", default=[5.0, 0.1],
+                        help="problem sizes in megabytes (default: 5 0.1)")
     parser.add_argument("--runs", type=int, default=3, help="runs per tool; the median is shown (default: 3)")
     parser.add_argument("--shapes", nargs="+", choices=sorted(SHAPES), default=sorted(SHAPES))
     parser.add_argument("--attachplan", type=Path, action="append", default=[], metavar="DIR",
                         help="also time the attachplan package of checkout DIR (repeatable)")
     parser.add_argument("--fd-full", action="store_true", help="also time Fast Downward's whole translate")
+    parser.add_argument("--up-max-mb", type=float, default=0.2,
+                        help="run UP's PDDLReader only on problems up to this size (default: 0.2; it takes "
+                        "minutes per megabyte)")
     parser.add_argument("--timeout", type=float, default=300, help="seconds per run (default: 300)")
+    parser.add_argument("--generate", nargs=3, metavar=("SHAPE", "MB", "DIR"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.generate:
+        domain, problem, facts = generate(args.generate[0], float(args.generate[1]), Path(args.generate[2]))
+        print(domain, problem, facts)
+        return 0
 
     print(f"median of {args.runs} runs, each in a fresh process; wall time s, peak RSS MB\n")
     print("| shape | problem MB | facts | tool | time s | peak RSS MB | status |")
     print("|---|---:|---:|---|---:|---:|---|")
     with tempfile.TemporaryDirectory(prefix="bench-parse-scale-") as tmp:
-        for shape in args.shapes:
-            domain, problem, facts = generate(shape, args.mb, Path(tmp))
-            mb = problem.stat().st_size / 1e6
-            for tool in tools(domain, problem, args.attachplan, args.fd_full):
-                runs = [run_once(tool, args.timeout) for _ in range(args.runs)]
-                wall = statistics.median(r[0] for r in runs)
-                rss = statistics.median(r[1] for r in runs)
-                status = next((r[2] for r in runs if r[2] != "ok"), "ok")
-                print(f"| {shape} | {mb:.1f} | {facts} | {tool.name} | {wall:.2f} | {rss:.0f} | {status} |", flush=True)
+        for megabytes in args.mb:
+            for shape in args.shapes:
+                domain, problem, facts = _generate_in_child(shape, megabytes, Path(tmp))
+                mb = problem.stat().st_size / 1e6
+                for tool in tools(domain, problem, args.attachplan, args.fd_full):
+                    if tool.name.startswith("UP") and mb > args.up_max_mb:
+                        continue
+                    runs = [run_once(tool, args.timeout) for _ in range(args.runs)]
+                    wall = statistics.median(r[0] for r in runs)
+                    rss = statistics.median(r[1] for r in runs)
+                    status = next((r[2] for r in runs if r[2] != "ok"), "ok")
+                    row = f"| {shape} | {mb:.2f} | {facts} | {tool.name} | {wall:.2f} | {rss:.0f} | {status} |"
+                    print(row, flush=True)
     return 0
 
 
