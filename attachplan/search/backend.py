@@ -377,8 +377,9 @@ class _Run:
         want_all = opts.plans != 1 or opts.horizon is not None
         self.method = "attachplan-lazy" + (f" + {post}" if post else "")
         horizon = opts.horizon
+        search = LazySearch(self.task, self.kb, self.ground(), levels, self.deadline, self.progress)
         while True:
-            search = LazySearch(self.task, self.kb, self.ground(), levels, self.deadline, self.progress)
+            search.forget()  # one compiled search for the whole loop; only K's new values are news to it
             self.solver_calls += 1
             if not want_all and post is not Level.FILT:
                 out = search.first_plan(opts.optimal, max_length=opts.max_horizon)

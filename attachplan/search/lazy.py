@@ -566,6 +566,11 @@ class LazySearch:
         self._pruned_now = False
         self.uses_costs = self.task.uses_costs
 
+    def forget(self) -> None:
+        """Drop what depends on K's current knowledge (the successor cache), keeping the compiled task and the
+        relaxation: the next search of a repl loop sees what the last candidate taught, without rebuilding."""
+        self._succ.clear()
+
     # -- checks
     def check_value(self, c: GCheck, state: IState) -> bool:
         """The truth of check atom ``c`` in ``state`` by its level (the literal's polarity aside)."""
