@@ -92,7 +92,7 @@ def _subparsers() -> dict[str, argparse.ArgumentParser]:
 
 def test_every_option_documents_its_default() -> None:
     subs = _subparsers()
-    assert set(subs) == {"solve", "validate", "compile", "check", "render", "examples"}
+    assert set(subs) == {"solve", "validate", "compile", "check", "explain", "render", "examples"}
     for name, sub in subs.items():
         for action in sub._actions:
             if isinstance(action, argparse._HelpAction) or not action.option_strings:
@@ -108,7 +108,7 @@ def test_solve_has_every_spec_option() -> None:
     assert set(spec.split()) | set(extra.split()) <= options
 
 
-@pytest.mark.parametrize("command", ["solve", "validate", "compile", "check", "render", "examples"])
+@pytest.mark.parametrize("command", ["solve", "validate", "compile", "check", "explain", "render", "examples"])
 def test_help(command: str, run_cli: RunCli) -> None:
     result = run_cli(command, "--help")
     assert result.code == 0 and "usage: attachplan " + command in result.out

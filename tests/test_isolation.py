@@ -87,7 +87,8 @@ def test_chdir_in_a_check_does_not_move_relative_outputs(tmp_path: Path) -> None
     ("time.sleep(600)", "did not return within the time limit"),
 ])
 def test_isolate_reports_a_check_that_breaks_its_process(tmp_path: Path, action: str, cause: str) -> None:
-    proc = _solve(tmp_path, _domain(tmp_path, action), "--isolate", "--timeout", "20")
+    timeout = "8" if "sleep" in action else "60"  # the hang is found when the run's time is up
+    proc = _solve(tmp_path, _domain(tmp_path, action), "--isolate", "--timeout", timeout)
     assert proc.returncode == 3, proc.stderr
     assert "check (can-hop c2 c1)" in proc.stderr and cause in proc.stderr and "Traceback" not in proc.stderr
     data = json.loads((tmp_path / "stats.json").read_text())
