@@ -35,16 +35,12 @@ from attachplan.task import Task
 
 
 def resolve_auto(task: Task, check: str) -> Level:
-    """The documented ``auto`` rule: ``pre`` for pure checks, ``int`` otherwise.
-
-    Pure checks have a bounded instance set that grounding enumerates, and
-    precomputation through ``.batch`` is the cheapest way to evaluate it;
-    state-dependent checks cannot be precomputed, and ``int`` prunes earliest.
-    """
+    """``auto`` without measuring (where no knowledge base is at hand, as in ``compile``): ``pre`` for pure
+    checks, ``int`` otherwise.  ``solve`` and ``check --auto`` measure instead (:mod:`attachplan.auto`)."""
     return Level.INT if task.checks[check].state_dependent else Level.PRE
 
 
-def parse_modes(specs: list[str], task: Task) -> dict[str, Level]:
+def parse_modes(specs: list[str], task: Task, decide: Callable[[str], Level] | None = None) -> dict[str, Level]:
     """``--mode LEVEL`` / ``--mode CHECK=LEVEL`` (later wins) -> level per check.
 
     Raises UsageError for unknown checks or levels, ``pre`` on a
@@ -67,7 +63,8 @@ def parse_modes(specs: list[str], task: Task) -> dict[str, Level]:
             known = ", ".join(sorted(task.checks)) or "none"
             raise UsageError(f"--mode {spec}: the domain has no check '{name}' (checks: {known})")
         levels[name] = level
-    out = {c: (resolve_auto(task, c) if lv is Level.AUTO else lv) for c, lv in levels.items()}
+    choose = decide or (lambda c: resolve_auto(task, c))
+    out = {c: (choose(c) if lv is Level.AUTO else lv) for c, lv in levels.items()}
     for c, lv in out.items():
         if lv is Level.PRE and task.checks[c].state_dependent:
             raise UsageError(

@@ -346,7 +346,8 @@ def test_fast_path_gives_the_model_and_positions_of_the_regular_rules(tmp_path: 
     ("mistake", "replace", "message"),
     [
         ("undeclared object", "(near c5_5 c5_6)", "undeclared object or constant 'c5_66'"),
-        ("wrong type", "(near c5_5 c5_6)", "object 'c5_6x' of type thing does not fit parameter ?b - cell of predicate 'near'"),
+        ("wrong type", "(near c5_5 c5_6)",
+         "object 'c5_6x' of type thing does not fit parameter ?b - cell of predicate 'near'"),
         ("arity", "(near c5_5 c5_6)", "predicate 'near' takes 2 argument(s), got 1"),
         ("undeclared predicate", "(near c5_5 c5_6)", "undeclared predicate or check 'nearby'"),
         ("undeclared value object", "(= (cost c5_5) 0)", "undeclared object or constant 'c5_55'"),

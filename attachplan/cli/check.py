@@ -7,7 +7,8 @@ import sys
 from typing import Any
 
 from attachplan import errors
-from attachplan.cli.common import _attachments_option, _bind, _Formatter, _load_task, _print_warnings
+from attachplan.cli.common import _attachments_option, _bind, _Formatter, _load_task, _print_warnings, _seconds
+from attachplan.errors import UsageError
 
 
 def _plural(n: int, word: str) -> str:
@@ -55,6 +56,16 @@ def cmd_check(args: argparse.Namespace) -> int:
             f"{_plural(len(task.values), 'numeric value')}, "
             f"{'costs (general cost)' if task.uses_costs else 'unit cost'}"
         )
+    if args.auto:
+        if task is None:
+            raise UsageError("check --auto needs a PROBLEM: the choice depends on the problem's instances")
+        from attachplan.attachments import KnowledgeBase
+        from attachplan.auto import AutoChooser, budget_for
+
+        chooser = AutoChooser(task, KnowledgeBase(task, functions), budget_for(args.auto_budget, None))
+        for name in info.checks:
+            level = chooser.decide(name)
+            print(f"auto: {name} -> {level} ({chooser.choices[name].reason})")
     return errors.EXIT_OK
 
 
@@ -70,5 +81,10 @@ def add_parser(sub: Any) -> None:
     )
     k.add_argument("domain", metavar="DOMAIN", help="the domain file")
     k.add_argument("problem", metavar="PROBLEM", nargs="?", default=None, help="a problem file (optional)")
+    k.add_argument("--auto", action="store_true",
+                   help="also print the level --mode auto would choose for each check, and why (measures the "
+                   "checks on PROBLEM; default: off)")
+    k.add_argument("--auto-budget", metavar="S", type=_seconds, default=None,
+                   help="the precomputation budget of --auto (default: 10)")
     _attachments_option(k)
     k.set_defaults(func=cmd_check)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import os
 import sys
@@ -168,6 +169,16 @@ def cmd_solve(args: argparse.Namespace) -> int:
             isolated = IsolatedEvaluator(str(args.domain), str(args.problem), args.attachments,
                                          remaining=deadline.remaining)
         kb = KnowledgeBase(task, functions, isolated=isolated)
+        chooser = None
+        if any(spec.rpartition("=")[2].strip().lower() == "auto" for spec in args.mode):
+            from attachplan.auto import AutoChooser, budget_for
+            from attachplan.solving import parse_modes
+
+            chooser = AutoChooser(task, kb, budget_for(args.auto_budget, args.timeout))
+            with _checks_print_to_stderr():
+                options = dataclasses.replace(options, modes=parse_modes(args.mode, task, chooser.decide))
+            for c, choice in sorted(chooser.choices.items()):
+                progress(f"auto: {c} -> {choice.level} ({choice.reason})")
         try:
             backend = load_backend(args.backend)
         except BackendMissing as exc:
@@ -179,6 +190,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
             result = backend(task, kb, options, progress, deadline)
             # The statistics are those of planning, fixed before the plans are re-simulated for their costs.
             stats = result.stats_json(task, kb, options, args.backend, deadline.elapsed())
+            if chooser is not None:
+                stats["auto"] = {c: choice.as_json() for c, choice in sorted(chooser.choices.items())}
             texts = _plan_outputs(task, kb, result.plans)
             if args.explain and not texts and result.status in (Status.UNSOLVABLE, Status.LIMIT):
                 stats["explanation"] = _explain(task, kb, options, result, deadline)
@@ -328,6 +341,11 @@ def add_parser(sub: Any) -> None:
         help="search backend: use an optimal engine, so the first plan is a shortest/cheapest one "
         "(default: satisficing). The asp backend's plans are always shortest; it refuses --optimal on a "
         "task with action costs, whose cost it does not minimise",
+    )
+    s.add_argument(
+        "--auto-budget", metavar="S", type=_seconds, default=None,
+        help="--mode auto: precompute a pure check (pre) when its measured cost times its instances fits S "
+        "seconds, else evaluate it lazily (int) (default: 10, at most a quarter of --timeout)",
     )
     s.add_argument(
         "--explain", action="store_true",
