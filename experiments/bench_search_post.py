@@ -52,16 +52,19 @@ def main() -> None:
     parser.add_argument("--domain", default="legged")
     parser.add_argument("--levels", nargs="+", default=["repl", "filt"])
     parser.add_argument("--instances", nargs="+", default=[f"p{i:02d}" for i in range(1, 21)])
+    parser.add_argument("--ways", nargs="+", choices=["lazy", "fd"], default=["lazy", "fd"],
+                        help="which ways to run (default: both)")
     args = parser.parse_args()
-    solved = {(lv, w): 0 for lv in args.levels for w in WAYS}
+    ways = {w: extra for w, extra in WAYS.items() if ("lazy" if w.startswith("lazy") else "fd") in args.ways}
+    solved = {(lv, w): 0 for lv in args.levels for w in ways}
     print(f"{args.domain}, first plan, --timeout {args.timeout:g}, median of {args.repeats}")
-    print(f"{'instance':9} {'level':5} " + "  ".join(f"{w:>34}" for w in WAYS))
+    print(f"{'instance':9} {'level':5} " + "  ".join(f"{w:>34}" for w in ways))
     for inst in args.instances:
         if not (ROOT / "pddl" / args.domain / f"{inst}.pddl").exists():
             continue
         for level in args.levels:
             cells = []
-            for way, extra in WAYS.items():
+            for way, extra in ways.items():
                 runs = [run(args.domain, inst, level, extra, args.timeout) for _ in range(args.repeats)]
                 t = statistics.median(r[0] for r in runs)
                 data = runs[-1][1]
@@ -73,7 +76,7 @@ def main() -> None:
                              f"{data.get('learned_constraints')!s:>5}")
             print(f"{inst:9} {level:5} " + "  ".join(f"{c:>34}" for c in cells), flush=True)
     for level in args.levels:
-        print(f"{level}: solved " + ", ".join(f"{w} {solved[(level, w)]}" for w in WAYS))
+        print(f"{level}: solved " + ", ".join(f"{w} {solved[(level, w)]}" for w in ways))
 
 
 if __name__ == "__main__":
