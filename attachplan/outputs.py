@@ -56,37 +56,35 @@ def _own_stream(path: str | Path) -> str | None:
     return OWN_STREAMS.get(text) or OWN_STREAMS.get(str(Path(text).absolute()))
 
 
+def _existing_mode(target: Path) -> int | None:
+    """The mode of what is at ``target`` itself (a link is not followed), None if nothing; a link is refused."""
+    try:
+        st = os.lstat(target)
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        raise _refuse(target, exc.strerror or str(exc)) from None
+    if stat.S_ISLNK(st.st_mode):
+        raise _refuse(target, "is a symbolic link; refusing to write through it (remove it or choose another path)")
+    return st.st_mode
+
+
 def check_file(path: str | Path) -> None:
     """Refuse an output file path that is a symbolic link or not a regular file (own streams pass)."""
     if _own_stream(path) is not None:
         return
     target = Path(path)
-    try:
-        st = os.lstat(target)
-    except FileNotFoundError:
-        return
-    except OSError as exc:
-        raise _refuse(target, exc.strerror or str(exc)) from None
-    if stat.S_ISLNK(st.st_mode):
-        raise _refuse(target, "is a symbolic link; refusing to write through it (remove it or choose another path)")
-    if not stat.S_ISREG(st.st_mode):
-        kind = "a directory" if stat.S_ISDIR(st.st_mode) else "a FIFO" if stat.S_ISFIFO(st.st_mode) else \
-            "not a regular file"
+    mode = _existing_mode(target)
+    if mode is not None and not stat.S_ISREG(mode):
+        kind = "a directory" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode) else "not a regular file"
         raise _refuse(target, f"is {kind}; outputs go to regular files (or -, /dev/stdout, /dev/stderr)")
 
 
 def check_dir(path: str | Path) -> None:
     """Refuse an output directory that is a symbolic link or exists as something else than a directory."""
     target = Path(path)
-    try:
-        st = os.lstat(target)
-    except FileNotFoundError:
-        return
-    except OSError as exc:
-        raise _refuse(target, exc.strerror or str(exc)) from None
-    if stat.S_ISLNK(st.st_mode):
-        raise _refuse(target, "is a symbolic link; refusing to write through it (remove it or choose another path)")
-    if not stat.S_ISDIR(st.st_mode):
+    mode = _existing_mode(target)
+    if mode is not None and not stat.S_ISDIR(mode):
         raise _refuse(target, "exists and is not a directory")
 
 
