@@ -12,9 +12,16 @@ search counts the shortest plans (the size of ``--plans all``'s set), and the
 plan it finds is re-validated with :class:`attachplan.semantics.Semantics`
 and the real checks through a :class:`attachplan.KnowledgeBase`.
 
+``--checks legged_go1`` generates the real-quadruped variant instead
+(pddl/legged-go1/, the checks of ``domains/legged_go1.py``: the Go1's leg IK
+and its real centre of mass; needs the ``robots`` extra); the search, the
+scenario draws and the file format are the same, only the check geometry,
+the ``near`` box and the domain differ.
+
 Usage::
 
     python experiments/generate_legged.py [--seed 2026] [--out pddl/legged] [--count 20]
+    python experiments/generate_legged.py --checks legged_go1 --count 4 --max-length 7 --max-distance 2
 
 It prints one line per instance: name, obstacles, distance, H*, number of
 shortest plans, states explored.
@@ -23,9 +30,10 @@ shortest plans, states explored.
 from __future__ import annotations
 
 import argparse
+import importlib
 import random
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -34,20 +42,73 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "domains"))
 sys.path.insert(0, str(ROOT))
 
-import legged as geometry  # noqa: E402  (the check module's pure geometry)
+import legged as light  # noqa: E402  (the light check module's pure geometry)
 
 from experiments.instances import validate, write_plan  # noqa: E402
 
 SIZE = 10
 LEGS = ("lf", "rf", "lh", "rh")
 DIRECTIONS: dict[str, tuple[int, int]] = {"lf": (-1, 1), "rf": (1, 1), "lh": (-1, -1), "rh": (1, -1)}
-BOX = int(geometry.R_MAX)
-"""Half side of the static ``near`` box: the bounding box of the leg range."""
 
 Cell = tuple[int, int]
 Feet = tuple[Cell | None, ...]
 SearchState = tuple[Cell, Feet]
 Step = tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Variant:
+    """Which checks the instances are proven with, and where they go."""
+
+    checks: str
+    """The check module (in domains/)."""
+    domain: str
+    """The domain's folder under pddl/ and its name."""
+    box: int
+    """Half side of the static ``near`` box: bounds every reachable foot offset."""
+    reachable: Callable[[str, Cell, Cell], bool]
+    """(leg, foot, cm) -> the reachable check."""
+    balanced: Callable[[Cell, dict[str, Cell]], bool]
+    """(cm, grounded leg -> cell) -> the balanced check."""
+
+
+def light_variant() -> Variant:
+    def reach(leg: str, foot: Cell, cm: Cell) -> bool:
+        sx, sy = DIRECTIONS[leg]
+        return light.foot_reachable(foot[0] - cm[0], foot[1] - cm[1], sx, sy)
+
+    def balance(cm: Cell, feet: dict[str, Cell]) -> bool:
+        return light.support_balanced(sorted(feet.values()), cm)
+
+    return Variant("legged", "legged", int(light.R_MAX), reach, balance)
+
+
+def robot_variant(module_name: str) -> Variant:
+    """A real-robot check module: ``foot_reachable_at(leg, cm, foot)``,
+    ``stance_balanced(cm, feet)`` and ``NEAR_BOX``; its domain is
+    ``pddl/legged-<robot>/``."""
+    module = importlib.import_module(module_name)
+
+    def reach(leg: str, foot: Cell, cm: Cell) -> bool:
+        return bool(module.foot_reachable_at(leg, cm, foot))
+
+    def balance(cm: Cell, feet: dict[str, Cell]) -> bool:
+        return bool(module.stance_balanced(cm, feet))
+
+    return Variant(module_name, module_name.replace("_", "-"), int(module.NEAR_BOX), reach, balance)
+
+
+VARIANT = light_variant()
+BOX = VARIANT.box
+"""Half side of the static ``near`` box: the bounding box of the leg range."""
+
+
+def use_variant(variant: Variant) -> None:
+    """Switch the search's checks (and the ``near`` box) to ``variant``."""
+    global VARIANT, BOX
+    VARIANT, BOX = variant, variant.box
+    balanced.cache_clear()
+    reachable.cache_clear()
 
 
 @dataclass(frozen=True)
@@ -80,14 +141,14 @@ def in_grid(c: Cell) -> bool:
 
 
 @cache
-def balanced(cm: Cell, grounded: frozenset[Cell]) -> bool:
-    return geometry.support_balanced(sorted(grounded), cm)
+def balanced(cm: Cell, feet: Feet) -> bool:
+    """The balanced check on a stance (None: the leg is lifted)."""
+    return VARIANT.balanced(cm, {LEGS[i]: f for i, f in enumerate(feet) if f is not None})
 
 
 @cache
 def reachable(leg: int, foot: Cell, cm: Cell) -> bool:
-    sx, sy = DIRECTIONS[LEGS[leg]]
-    return geometry.foot_reachable(foot[0] - cm[0], foot[1] - cm[1], sx, sy)
+    return VARIANT.reachable(LEGS[leg], foot, cm)
 
 
 def successors(s: SearchState, occupied: frozenset[Cell]) -> Iterator[tuple[Step, SearchState]]:
@@ -96,23 +157,22 @@ def successors(s: SearchState, occupied: frozenset[Cell]) -> Iterator[tuple[Step
     for i, f in enumerate(feet):
         if f is not None:
             nf = feet[:i] + (None,) + feet[i + 1 :]
-            if balanced(cm, frozenset(x for x in nf if x is not None)):
+            if balanced(cm, nf):
                 yield ("lift", LEGS[i], cell_name(f)), (cm, nf)
             continue
         for dx in range(-BOX, BOX + 1):
             for dy in range(-BOX, BOX + 1):
                 c = (cm[0] + dx, cm[1] + dy)
-                if not in_grid(c) or c in occupied or c in feet or not reachable(i, c, cm):
+                if (dx, dy) == (0, 0) or not in_grid(c) or c in occupied or c in feet or not reachable(i, c, cm):
                     continue
                 nf = feet[:i] + (c,) + feet[i + 1 :]
-                if balanced(cm, frozenset(x for x in nf if x is not None)):
+                if balanced(cm, nf):
                     yield ("place", LEGS[i], cell_name(c), cell_name(cm)), (cm, nf)
-    grounded = frozenset(x for x in feet if x is not None)
     for d in ((1, 0), (-1, 0), (0, 1), (0, -1)):
         t = (cm[0] + d[0], cm[1] + d[1])
         if not in_grid(t) or t in occupied:
             continue
-        if all(f is None or reachable(i, f, t) for i, f in enumerate(feet)) and balanced(t, grounded):
+        if all(f is None or reachable(i, f, t) for i, f in enumerate(feet)) and balanced(t, feet):
             yield ("move-cm", cell_name(cm), cell_name(t)), (t, feet)
 
 
@@ -121,7 +181,7 @@ def solve(sc: Scenario, max_depth: int = 40) -> Solution | None:
     shortest plans (distinct actions always lead to distinct states here, so
     plans are paths)."""
     start: SearchState = (sc.cm, tuple(sc.feet))
-    if not balanced(sc.cm, frozenset(sc.feet)):
+    if not balanced(sc.cm, tuple(sc.feet)):
         return None
     parent: dict[SearchState, tuple[SearchState, Step] | None] = {start: None}
     count: dict[SearchState, int] = {start: 1}
@@ -162,7 +222,8 @@ def stances(cm: Cell, occupied: frozenset[Cell]) -> list[tuple[Cell, ...]]:
             (cm[0] + dx, cm[1] + dy)
             for dx in range(-BOX, BOX + 1)
             for dy in range(-BOX, BOX + 1)
-            if in_grid((cm[0] + dx, cm[1] + dy))
+            if (dx, dy) != (0, 0)
+            and in_grid((cm[0] + dx, cm[1] + dy))
             and (cm[0] + dx, cm[1] + dy) not in occupied
             and reachable(i, (cm[0] + dx, cm[1] + dy), cm)
         ]
@@ -174,7 +235,7 @@ def stances(cm: Cell, occupied: frozenset[Cell]) -> list[tuple[Cell, ...]]:
             for c in options[2]:
                 for d in options[3]:
                     feet = (a, b, c, d)
-                    if len(set(feet)) == 4 and balanced(cm, frozenset(feet)):
+                    if len(set(feet)) == 4 and balanced(cm, feet):
                         result.append(feet)
     return result
 
@@ -197,10 +258,10 @@ def make_scenario(
             return sc, sol
 
 
-def problem_text(sc: Scenario, note: str) -> str:
+def problem_text(sc: Scenario, note: str, domain: str = "legged") -> str:
     """The PDDL problem of a scenario."""
     cells = [(x, y) for y in range(SIZE) for x in range(SIZE)]
-    lines = [f"; {note}", f"(define (problem {sc.name}) (:domain legged)", "  (:objects lf rf lh rh - leg"]
+    lines = [f"; {note}", f"(define (problem {sc.name}) (:domain {domain})", "  (:objects lf rf lh rh - leg"]
     for y in range(SIZE):
         lines.append("    " + " ".join(cell_name((x, y)) for x in range(SIZE)) + (" - cell)" if y == SIZE - 1 else ""))
     init = ["  (:init", f"    (cm-at {cell_name(sc.cm)}) (goal-cell {cell_name(sc.goal)})"]
@@ -231,28 +292,41 @@ def problem_text(sc: Scenario, note: str) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seed", type=int, default=2026)
-    ap.add_argument("--out", type=Path, default=ROOT / "pddl" / "legged")
+    ap.add_argument(
+        "--checks", default="legged", help="check module in domains/ (legged, or a real robot's: legged_go1)"
+    )
+    ap.add_argument("--out", type=Path, default=None, help="default: pddl/<the checks' domain>")
     ap.add_argument("--count", type=int, default=20)
     ap.add_argument("--min-length", type=int, default=3, help="target H* of the first instance")
     ap.add_argument("--max-length", type=int, default=13, help="target H* of the last instance")
+    ap.add_argument("--max-distance", type=int, default=4, help="start-to-goal distance grows from 1 towards this")
     args = ap.parse_args(argv)
+    variant = light_variant() if args.checks == "legged" else robot_variant(args.checks)
+    use_variant(variant)
+    out = args.out if args.out is not None else ROOT / "pddl" / variant.domain
     rng = random.Random(args.seed)
-    args.out.mkdir(parents=True, exist_ok=True)
-    domain = ROOT / "pddl" / "legged" / "domain.pddl"
+    out.mkdir(parents=True, exist_ok=True)
+    domain = ROOT / "pddl" / variant.domain / "domain.pddl"
+    flag = (
+        ""
+        if args.checks == "legged"
+        else f" --checks {args.checks} --count {args.count} --min-length {args.min_length}"
+        f" --max-length {args.max_length} --max-distance {args.max_distance}"
+    )
     print("instance obstacles distance H* shortest-plans explored")
     for k in range(args.count):
         n_obstacles = round(25 * k / max(1, args.count - 1))
-        distance = 1 + (4 * k) // args.count
-        name = f"legged-p{k + 1:02d}"
+        distance = 1 + (args.max_distance * k) // args.count
+        name = f"{variant.domain}-p{k + 1:02d}"
         target = round(args.min_length + (args.max_length - args.min_length) * k / max(1, args.count - 1))
         sc, sol = make_scenario(rng, name, n_obstacles, distance, (target - 1 if k else target, target + 1))
         note = (
-            f"generated by experiments/generate_legged.py --seed {args.seed}: {n_obstacles} occupied cells, "
+            f"generated by experiments/generate_legged.py{flag} --seed {args.seed}: {n_obstacles} occupied cells, "
             f"distance {distance}, shortest plan {sol.length} steps, {sol.count} shortest plans"
         )
-        path = args.out / f"p{k + 1:02d}.pddl"
-        path.write_text(problem_text(sc, note))
-        write_plan(args.out / f"p{k + 1:02d}.plan", sol.plan)
+        path = out / f"p{k + 1:02d}.pddl"
+        path.write_text(problem_text(sc, note, variant.domain))
+        write_plan(out / f"p{k + 1:02d}.plan", sol.plan)
         failure = validate(domain, path, sol.plan)
         if failure is not None:
             print(f"{name}: the search's plan is not feasible under Semantics: {failure}", file=sys.stderr)

@@ -11,17 +11,25 @@ domain's state space that evaluates the checks with the geometry of
 length H*, and its plan is re-validated with
 :class:`attachplan.semantics.Semantics` and the real checks.
 
+``--checks manipulation_panda`` generates the two-Panda variant
+(pddl/manipulation-panda/, the checks of ``domains/manipulation_panda.py``:
+Pinocchio IK and coal collision of the real arms, which also test the arms
+against the obstacles; needs the ``robots`` extra) with its own
+:data:`PANDA_SCHEDULE`; the search, the draws and the file format are the same.
+
 Usage::
 
     python experiments/generate_manipulation.py [--seed 2026] [--out pddl/manipulation] [--count 10]
+    python experiments/generate_manipulation.py --checks manipulation_panda --count 4
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import random
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -30,7 +38,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "domains"))
 sys.path.insert(0, str(ROOT))
 
-import manipulation as geometry  # noqa: E402  (the check module's pure geometry)
+import manipulation as geometry  # noqa: E402  (the light check module's pure geometry)
 
 from experiments.instances import validate, write_plan  # noqa: E402
 
@@ -80,19 +88,66 @@ def arms_clear(p1: Cell, p2: Cell) -> bool:
 
 
 class Checks:
-    """The scenario's check values, computed on demand and cached."""
+    """The scenario's check values, computed on demand and cached (the light
+    arms: arms-clear does not depend on the obstacles)."""
 
     def __init__(self, boxes: tuple[Box, ...]):
         self.boxes = boxes
         self.payload: dict[tuple[Cell, Cell], bool] = {}
 
+    def arms(self, p1: Cell, p2: Cell) -> bool:
+        return arms_clear(p1, p2)
+
     def ok(self, p1: Cell, p2: Cell) -> bool:
-        if not arms_clear(p1, p2):
+        if not self.arms(p1, p2):
             return False
         key = (p1, p2)
         if key not in self.payload:
             self.payload[key] = geometry.payload_free_at(p1, p2, self.boxes)
         return self.payload[key]
+
+
+class RobotChecks(Checks):
+    """The same with a real-robot module's ``Clearance`` (its arms-clear reads
+    the obstacles): IK and placed arms shared by every scenario of the run,
+    obstacles and pair results per scenario."""
+
+    def __init__(self, boxes: tuple[Box, ...], module: object, table: object):
+        super().__init__(boxes)
+        self.scene = module.Clearance(boxes, table)  # type: ignore[attr-defined]
+        self.pairs: dict[tuple[Cell, Cell], bool] = {}
+
+    def arms(self, p1: Cell, p2: Cell) -> bool:
+        if (p1, p2) not in self.pairs:
+            self.pairs[(p1, p2)] = bool(self.scene.clear(p1, p2))
+        return self.pairs[(p1, p2)]
+
+
+@dataclass(frozen=True)
+class Variant:
+    """Which checks the instances are proven with, and where they go."""
+
+    checks: str
+    domain: str
+    """The domain's folder under pddl/ and its name."""
+    make_checks: Callable[[tuple[Box, ...]], Checks]
+    schedule: tuple[tuple[int, int, int], ...]
+
+
+def light_variant() -> Variant:
+    return Variant("manipulation", "manipulation", Checks, SCHEDULE)
+
+
+def robot_variant(module_name: str) -> Variant:
+    """A real-robot check module with a ``Clearance(boxes, table)`` class and an ``ArmTable``."""
+    module = importlib.import_module(module_name)
+    table = module.ArmTable()
+    return Variant(
+        module_name,
+        module_name.replace("_", "-"),
+        lambda boxes: RobotChecks(boxes, module, table),
+        PANDA_SCHEDULE,
+    )
 
 
 def successors(s: SearchState, sc: Scenario, checks: Checks) -> Iterator[tuple[Step, SearchState]]:
@@ -138,7 +193,7 @@ def is_goal(s: SearchState, sc: Scenario) -> bool:
 
 def solve(sc: Scenario, max_depth: int, max_states: int = 600_000) -> Solution | None:
     """Breadth-first search; counts the plans of the shortest length."""
-    checks = Checks(sc.boxes)
+    checks = VARIANT.make_checks(sc.boxes)
     start: SearchState = tuple(("rest", min(a, b), max(a, b)) for a, b in sc.rods)
     parent: dict[SearchState, tuple[SearchState, Step] | None] = {start: None}
     count: dict[SearchState, int] = {start: 1}
@@ -218,11 +273,11 @@ def make_scenario(
             return sc, sol
 
 
-def problem_text(sc: Scenario, note: str) -> str:
+def problem_text(sc: Scenario, note: str, domain: str = "manipulation") -> str:
     cells = [(x, y) for y in range(SIZE) for x in range(SIZE)]
     rods = [f"r{i + 1}" for i in range(len(sc.rods))]
     obs = [f"o{i + 1}" for i in range(len(sc.boxes))]
-    lines = [f"; {note}", f"(define (problem {sc.name}) (:domain manipulation)", "  (:objects"]
+    lines = [f"; {note}", f"(define (problem {sc.name}) (:domain {domain})", "  (:objects"]
     lines.append("    " + " ".join(rods) + " - rod")
     for y in range(SIZE):
         lines.append("    " + " ".join(cell_name((x, y)) for x in range(SIZE)))
@@ -282,28 +337,48 @@ H* = 11 did not finish in 190 s of CPU even with both checks precomputed;
 H* = 7 takes 8 s at int; H* = 9 did not finish in 94 s of CPU at int;
 one rod at H* = 16 did not finish in 97 s at int, H* = 9 takes 4-8 s)."""
 
+PANDA_SCHEDULE: tuple[tuple[int, int, int], ...] = (
+    (1, 6, 3),
+    (1, 8, 4),
+    (1, 10, 5),
+    (2, 6, 5),
+)
+"""The two-Panda instances: the arms share a band of columns 3-7 only
+(docs/robots.md), so rods and goals drawn over the whole grid are mostly
+rejected; short plans keep the instances quick at int."""
+
+VARIANT = light_variant()
+"""The checks the search uses (main switches it with --checks)."""
+
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seed", type=int, default=2026)
-    ap.add_argument("--out", type=Path, default=ROOT / "pddl" / "manipulation")
+    ap.add_argument(
+        "--checks", default="manipulation", help="check module in domains/ (manipulation, or manipulation_panda)"
+    )
+    ap.add_argument("--out", type=Path, default=None, help="default: pddl/<the checks' domain>")
     ap.add_argument("--count", type=int, default=10)
     args = ap.parse_args(argv)
+    global VARIANT
+    VARIANT = light_variant() if args.checks == "manipulation" else robot_variant(args.checks)
+    out = args.out if args.out is not None else ROOT / "pddl" / VARIANT.domain
     rng = random.Random(args.seed)
-    args.out.mkdir(parents=True, exist_ok=True)
-    domain = ROOT / "pddl" / "manipulation" / "domain.pddl"
+    out.mkdir(parents=True, exist_ok=True)
+    domain = ROOT / "pddl" / VARIANT.domain / "domain.pddl"
+    flag = "" if args.checks == "manipulation" else f" --checks {args.checks} --count {args.count}"
     print("instance rods obstacles H* shortest-plans explored")
     for k in range(args.count):
-        n_rods, n_boxes, target = SCHEDULE[k % len(SCHEDULE)]
-        name = f"manipulation-p{k + 1:02d}"
+        n_rods, n_boxes, target = VARIANT.schedule[k % len(VARIANT.schedule)]
+        name = f"{VARIANT.domain}-p{k + 1:02d}"
         sc, sol = make_scenario(rng, name, n_rods, n_boxes, (target - 1 if k else target, target + 1))
         note = (
-            f"generated by experiments/generate_manipulation.py --seed {args.seed}: {n_rods} rods, "
+            f"generated by experiments/generate_manipulation.py{flag} --seed {args.seed}: {n_rods} rods, "
             f"{n_boxes} obstacles, shortest plan {sol.length} steps, {sol.count} shortest plans"
         )
-        path = args.out / f"p{k + 1:02d}.pddl"
-        path.write_text(problem_text(sc, note))
-        write_plan(args.out / f"p{k + 1:02d}.plan", sol.plan)
+        path = out / f"p{k + 1:02d}.pddl"
+        path.write_text(problem_text(sc, note, VARIANT.domain))
+        write_plan(out / f"p{k + 1:02d}.plan", sol.plan)
         failure = validate(domain, path, sol.plan)
         if failure is not None:
             print(f"{name}: the search's plan is not feasible under Semantics: {failure}", file=sys.stderr)

@@ -1,0 +1,357 @@
+"""Checks of the legged domain with a real quadruped, the Unitree Go1 of
+example-robot-data (pddl/legged-go1/, docs/robots.md).
+
+Why the Go1: its URDF (``go1_description/urdf/go1.urdf``) carries the
+manufacturer's joint limits (hip abduction +-0.863 rad, thigh -0.686..4.501,
+knee -2.818..-0.888), spherical feet of a stated radius and real link masses,
+so "IK with joint limits", "the foot geometry" and "the centre of mass" all
+come from the model.  Solo-12's URDF in example-robot-data gives every joint
++-10 rad (no limits at all); ANYmal's models are larger and heavier to load
+for the same three-joint legs.
+
+The domain is ``pddl/legged/domain.pddl``'s (a 10x10 grid; legs lf rf lh rh;
+``(sx ?l) (sy ?l)`` say which side each leg is on): world +y is the robot's
+forward direction, world +x its right.  One grid unit is :data:`CELL` = 0.2 m.
+The body stands level at :data:`BODY_HEIGHT` (0.30 m, the base frame's
+height) with its base frame over the centre of the CM cell; a grounded foot's
+sphere (radius :data:`foot_radius`, read from the URDF: 0.02 m) touches the
+ground at the centre of its cell.
+
+- ``reachable ?l ?foot ?cm`` (pure): the leg's own IK with joint limits
+  (:func:`leg_ik`): damped least squares on the foot position (3 joints, 3
+  equations), joints clamped to their limits after every step, three seeds
+  (the standing posture, a stretched and a crouched one); converged when the
+  foot centre is within :data:`IK_TOLERANCE` (0.1 mm) of its target.  With
+  these dimensions each leg reaches six cells: two columns (its side and the
+  middle) by three rows; :data:`NEAR_BOX` (2) bounds them for the domain's
+  ``near`` facts.
+- ``balanced`` (state-dependent, reads ``leg-at on-ground cm-at``): at least
+  three feet down, every grounded leg's IK converges, and the robot's real
+  centre of mass (Pinocchio's ``centerOfMass`` over all links, grounded legs
+  at their IK configurations, lifted legs at :data:`LIFTED`) projected on the
+  ground lies inside the support polygon of the feet's contact points (their
+  forward kinematics) at least :data:`MARGIN` from its edge.  The margin is
+  one foot radius: a sphere foot rolls, so its contact point is only known to
+  within its radius.
+
+No results are cached between calls (only the model is loaded once per
+process): the one-by-one costs are the real ones.  ``reachable.batch`` uses
+that reachability depends only on the leg and the foot's offset from the CM
+cell (flat ground): one IK per distinct (leg, offset).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import legged as light
+import numpy as np
+from robot_models import pin, share_dir, urdf_path
+from shapely.geometry import MultiPoint, Point
+
+from attachplan import State, World, check
+
+CELL = 0.2
+"""Metres per grid unit."""
+BODY_HEIGHT = 0.30
+"""Height of the base frame above the ground (metres)."""
+LEGS: dict[str, str] = {"lf": "FL", "rf": "FR", "lh": "RL", "rh": "RR"}
+"""The domain's leg names and the Go1's."""
+IK_TOLERANCE = 1e-4
+IK_MAX_ITERATIONS = 50
+IK_STALL = 6
+IK_DAMPING = 1e-8
+SEEDS = ((0.0, 0.8, -1.5), (0.0, 0.3, -1.0), (0.0, 1.3, -2.2))
+"""(hip, thigh, knee) seeds, tried in this order."""
+LIFTED = (0.0, 1.2, -2.4)
+"""A lifted leg's configuration (foot tucked up under its hip)."""
+NEAR_BOX = 2
+"""Every reachable foot is within this many cells of the CM cell in x and y."""
+BODY_ROTATION = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+"""The base frame in the world: the robot's x (forward) along world +y."""
+
+XY = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Go1:
+    model: Any
+    foot: dict[str, int]
+    """Domain leg name -> frame id of its foot (sphere centre)."""
+    joints: dict[str, slice]
+    """Domain leg name -> its slice of the configuration vector."""
+    foot_radius: float
+    lower: np.ndarray
+    upper: np.ndarray
+
+
+@cache
+def go1() -> Go1:
+    urdf = urdf_path("go1_description/urdf/go1.urdf")
+    model = pin.buildModelFromUrdf(str(urdf))
+    collision = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.COLLISION, package_dirs=[str(share_dir())])
+    foot: dict[str, int] = {}
+    joints: dict[str, slice] = {}
+    radii = []
+    for leg, name in LEGS.items():
+        foot[leg] = model.getFrameId(f"{name}_foot")
+        first = model.joints[model.getJointId(f"{name}_hip_joint")].idx_q
+        joints[leg] = slice(first, first + 3)
+        for obj in collision.geometryObjects:
+            if model.frames[obj.parentFrame].name == f"{name}_foot" and hasattr(obj.geometry, "radius"):
+                radii.append(float(obj.geometry.radius))
+    if len(radii) != len(LEGS):
+        raise ImportError(f"go1.urdf: expected one collision sphere per foot, found {len(radii)}")
+    return Go1(model, foot, joints, max(radii), model.lowerPositionLimit.copy(), model.upperPositionLimit.copy())
+
+
+@cache
+def _data() -> Any:
+    return go1().model.createData()
+
+
+def foot_radius() -> float:
+    """The feet's collision-sphere radius from the URDF (metres)."""
+    return go1().foot_radius
+
+
+def margin() -> float:
+    """The stability margin (metres): one foot radius."""
+    return foot_radius()
+
+
+def body_placement(cm: XY) -> Any:
+    """The base frame over grid point ``cm``."""
+    return pin.SE3(BODY_ROTATION, np.array([cm[0] * CELL, cm[1] * CELL, BODY_HEIGHT]))
+
+
+def foot_target(cm: XY, foot: XY) -> np.ndarray:
+    """The foot sphere's centre on grid point ``foot``, in the base frame over ``cm``."""
+    world = np.array([foot[0] * CELL, foot[1] * CELL, foot_radius()])
+    return np.asarray(body_placement(cm).actInv(pin.SE3(np.eye(3), world)).translation)
+
+
+@dataclass(frozen=True)
+class LegIK:
+    q: np.ndarray | None
+    """The leg's three joint angles, or None if no seed converged."""
+    error: float
+    iterations: int
+
+
+def leg_ik(leg: str, cm: XY, foot: XY) -> LegIK:
+    """The leg's joint angles putting its foot on grid point ``foot`` with the body over ``cm``."""
+    robot = go1()
+    if leg not in LEGS:
+        raise ValueError(f"unknown leg '{leg}' (the Go1's legs are {', '.join(LEGS)})")
+    data = _data()
+    frame, idx = robot.foot[leg], robot.joints[leg]
+    lo, hi = robot.lower[idx], robot.upper[idx]
+    target = foot_target(cm, foot)
+    iterations, best_error = 0, math.inf
+    for seed in SEEDS:
+        q = pin.neutral(robot.model)
+        q[idx] = seed
+        best, stall = math.inf, 0
+        for _ in range(IK_MAX_ITERATIONS):
+            iterations += 1
+            pin.forwardKinematics(robot.model, data, q)
+            pin.updateFramePlacement(robot.model, data, frame)
+            err = data.oMf[frame].translation - target
+            norm = float(np.linalg.norm(err))
+            best_error = min(best_error, norm)
+            if norm < IK_TOLERANCE:
+                return LegIK(q[idx].copy(), norm, iterations)
+            if norm > best * 0.995:
+                stall += 1
+                if stall >= IK_STALL:
+                    break
+            else:
+                best, stall = norm, 0
+            jac = pin.computeFrameJacobian(robot.model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)[:3, idx]
+            step = -jac.T @ np.linalg.solve(jac @ jac.T + IK_DAMPING * np.eye(3), err)
+            q[idx] = np.clip(q[idx] + step, lo, hi)
+    return LegIK(None, best_error, iterations)
+
+
+def configuration(legs: Mapping[str, np.ndarray]) -> np.ndarray:
+    """The whole robot's configuration: given legs as given, the others lifted."""
+    robot = go1()
+    q = pin.neutral(robot.model)
+    for leg, idx in robot.joints.items():
+        q[idx] = legs[leg] if leg in legs else LIFTED
+    return q
+
+
+def stance(cm: XY, feet: Mapping[str, XY]) -> tuple[np.ndarray, dict[str, XY]] | None:
+    """The robot's centre of mass and the feet's contact points (world, grid
+    units, xy) with the body over ``cm`` and ``feet`` (leg -> grid point)
+    grounded; None if a grounded leg's IK fails."""
+    solved = {}
+    for leg, xy in feet.items():
+        r = leg_ik(leg, cm, xy)
+        if r.q is None:
+            return None
+        solved[leg] = r.q
+    robot = go1()
+    data = _data()
+    q = configuration(solved)
+    com = pin.centerOfMass(robot.model, data, q)
+    pin.updateFramePlacements(robot.model, data)
+    body = body_placement(cm)
+    contacts = {leg: tuple(float(v) for v in (body * data.oMf[robot.foot[leg]]).translation[:2] / CELL) for leg in feet}
+    com_world = (body.rotation @ com + body.translation)[:2] / CELL
+    return com_world, contacts  # type: ignore[return-value]
+
+
+def stance_balanced(cm: XY, feet: Mapping[str, XY]) -> bool:
+    """The ``balanced`` geometry: see the module docstring."""
+    if len(set(feet.values())) < 3:
+        return False
+    found = stance(cm, feet)
+    if found is None:
+        return False
+    com, contacts = found
+    hull = MultiPoint(list(contacts.values())).convex_hull
+    if hull.geom_type != "Polygon" or hull.area <= 1e-12:
+        return False
+    p = Point(float(com[0]), float(com[1]))
+    return bool(hull.covers(p) and hull.exterior.distance(p) >= margin() / CELL - 1e-9)
+
+
+def foot_reachable_at(leg: str, cm: XY, foot: XY) -> bool:
+    return leg_ik(leg, cm, foot).q is not None
+
+
+# ---------------------------------------------------------------- checks
+
+cell_xy = light.cell_xy
+
+
+def grounded_feet(state: State) -> dict[str, str]:
+    """leg -> cell for every leg on the ground."""
+    down = {a[0] for a in state.atoms("on-ground")}
+    return {leg: c for leg, c in state.atoms("leg-at") if leg in down}
+
+
+def cm_cell(state: State) -> str | None:
+    cells = [a[0] for a in state.atoms("cm-at")]
+    return cells[0] if len(cells) == 1 else None
+
+
+@check
+def reachable(world: World, leg: str, foot: str, cm: str) -> bool:
+    """The Go1's leg reaches cell ``foot`` with the body over cell ``cm`` (IK with joint limits)."""
+    return foot_reachable_at(leg, cell_xy(world, cm), cell_xy(world, foot))
+
+
+@reachable.batch
+def reachable_many(world: World, args: list[tuple[str, ...]]) -> list[bool]:
+    """One IK per distinct (leg, foot offset from the CM cell): flat ground, so
+    reachability is invariant under translation."""
+    memo: dict[tuple[str, float, float], bool] = {}
+    out = []
+    for leg, foot, cm in args:
+        (fx, fy), (mx, my) = cell_xy(world, foot), cell_xy(world, cm)
+        key = (leg, fx - mx, fy - my)
+        if key not in memo:
+            memo[key] = foot_reachable_at(leg, (0.0, 0.0), (key[1], key[2]))
+        out.append(memo[key])
+    return out
+
+
+@check
+def balanced(world: World, *, state: State) -> bool:
+    """The Go1's centre of mass lies over its support polygon, with margin."""
+    cm = cm_cell(state)
+    if cm is None:
+        return False
+    feet = {leg: cell_xy(world, c) for leg, c in grounded_feet(state).items()}
+    return stance_balanced(cell_xy(world, cm), feet)
+
+
+# ---------------------------------------------------------------- pictures
+
+
+def render(world: World, states: list[State], plan: Any, out: Path) -> None:
+    """Top view per state: occupied cells, the body (its base outline between
+    the hips), the feet's contact points and foot circles, the support polygon
+    (green if balanced) shrunk by the margin, and the real centre of mass."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from attachplan.render import draw_frames, step_label
+
+    cells = world.objects("cell")
+    xs = [world.value("x", c) for c in cells]
+    ys = [world.value("y", c) for c in cells]
+    occupied = [c for c in cells if world.holds("occupied", c)]
+    goal_cells = [c for c in cells if world.holds("goal-cell", c)]
+    labels = ["initial state"] + [step_label(plan, i) for i in range(len(states) - 1)]
+    colours = dict(zip(LEGS, ["tab:blue", "tab:orange", "tab:green", "tab:purple"]))
+    robot = go1()
+    data = _data()
+
+    def hips(cm: XY) -> dict[str, XY]:
+        pin.framesForwardKinematics(robot.model, data, configuration({}))
+        body = body_placement(cm)
+        out_: dict[str, XY] = {}
+        for leg, name in LEGS.items():
+            fid = robot.model.getFrameId(f"{name}_hip")
+            p = (body * data.oMf[fid]).translation[:2] / CELL
+            out_[leg] = (float(p[0]), float(p[1]))
+        return out_
+
+    def draw(ax: Any, state: State, title: str) -> None:
+        ax.set_xlim(min(xs) - 0.5, max(xs) + 0.5)
+        ax.set_ylim(min(ys) - 0.5, max(ys) + 0.5)
+        ax.set_aspect("equal")
+        ax.set_xticks(sorted(set(xs)))
+        ax.set_yticks(sorted(set(ys)))
+        ax.tick_params(labelsize=5)
+        ax.grid(True, linewidth=0.3, color="0.85")
+        for c in occupied:
+            x, y = cell_xy(world, c)
+            ax.add_patch(plt.Rectangle((x - 0.5, y - 0.5), 1, 1, color="0.35"))
+        for c in goal_cells:
+            x, y = cell_xy(world, c)
+            ax.add_patch(plt.Rectangle((x - 0.5, y - 0.5), 1, 1, fill=False, edgecolor="red", linewidth=1.5))
+        cm = cm_cell(state)
+        if cm is None:
+            ax.set_title(title, fontsize=6)
+            return
+        cxy = cell_xy(world, cm)
+        feet = {leg: cell_xy(world, c) for leg, c in grounded_feet(state).items()}
+        hip = hips(cxy)
+        corners = [hip["lf"], hip["rf"], hip["rh"], hip["lh"]]
+        ax.fill([p[0] for p in corners], [p[1] for p in corners], color="0.6", alpha=0.6)
+        found = stance(cxy, feet)
+        if found is not None:
+            com, contacts = found
+            ok = stance_balanced(cxy, feet)
+            hull = MultiPoint(list(contacts.values())).convex_hull
+            if hull.geom_type == "Polygon":
+                hx, hy = hull.exterior.xy
+                ax.fill(hx, hy, color="tab:green" if ok else "tab:red", alpha=0.25)
+                inner = hull.buffer(-margin() / CELL)
+                if not inner.is_empty and inner.geom_type == "Polygon":
+                    ix, iy = inner.exterior.xy
+                    ax.plot(ix, iy, color="tab:green" if ok else "tab:red", linewidth=0.6, linestyle=":")
+            for leg, p in contacts.items():
+                ax.plot([hip[leg][0], p[0]], [hip[leg][1], p[1]], color=colours[leg], linewidth=1.2)
+                ax.add_patch(plt.Circle(p, foot_radius() / CELL, color=colours[leg]))
+                ax.annotate(leg, p, fontsize=5, xytext=(3, 3), textcoords="offset points")
+            ax.plot(com[0], com[1], "X", color="black", markersize=7)
+        for leg in LEGS:
+            if leg not in feet:
+                ax.plot(*hip[leg], "^", color=colours[leg], markersize=5)
+        ax.set_title(title, fontsize=6)
+
+    draw_frames(states, labels, draw, out)

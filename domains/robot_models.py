@@ -1,0 +1,76 @@
+"""The real robot models shared by the real-robot check modules
+(``manipulation_panda``, ``legged_go1``): where example-robot-data put its
+files, and Pinocchio models loaded once per process.
+
+Both packages come with the optional extra ``robots``
+(``pip install "attachplan[robots]"``: Pinocchio ``pin`` with coal, and
+``example-robot-data``, about 800 MB).  Without them, importing this module
+(and so any real-robot check module) raises :class:`ImportError` with that
+command in its message; the binder reports it as a bad-input error.
+
+example-robot-data ships only data: its URDFs and meshes are under
+``<site-packages>/cmeel.prefix/share/example-robot-data/robots/``.  The
+directory is found from the installed distribution's own file list
+(:mod:`importlib.metadata`), then from the interpreter's site directories
+(:mod:`sysconfig`), never from a fixed machine path.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import sysconfig
+from functools import cache
+from pathlib import Path
+
+INSTALL_HINT = 'pip install "attachplan[robots]"'
+"""What to run when the real-robot packages are missing (in every ImportError)."""
+
+MISSING = (
+    "the real-robot checks need Pinocchio (pin) and example-robot-data, "
+    f"which come with the 'robots' extra: {INSTALL_HINT}"
+)
+
+try:
+    import coal
+    import pinocchio as pin
+except ImportError as exc:  # pin is not installed (or broken)
+    raise ImportError(f"{MISSING} ({exc})") from exc
+
+__all__ = ["INSTALL_HINT", "MISSING", "coal", "pin", "robots_dir", "share_dir", "urdf_path"]
+
+_ROBOTS = Path("cmeel.prefix") / "share" / "example-robot-data" / "robots"
+
+
+def _candidates() -> list[Path]:
+    found: list[Path] = []
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        dist = None
+    if dist is not None:
+        found.append(Path(str(dist.locate_file(_ROBOTS))))
+    for key in ("purelib", "platlib"):
+        found.append(Path(sysconfig.get_paths()[key]) / _ROBOTS)
+    return found
+
+
+@cache
+def robots_dir() -> Path:
+    """``.../share/example-robot-data/robots`` of the installed example-robot-data."""
+    for path in _candidates():
+        if path.is_dir():
+            return path
+    raise ImportError(f"{MISSING} (example-robot-data's robots directory was not found)")
+
+
+def share_dir() -> Path:
+    """The ``share`` directory that ``package://example-robot-data/...`` mesh paths resolve against."""
+    return robots_dir().parent.parent
+
+
+def urdf_path(relative: str) -> Path:
+    """A file under the robots directory, e.g. ``panda_description/urdf/panda.urdf``."""
+    path = robots_dir() / relative
+    if not path.is_file():
+        raise ImportError(f"{MISSING} ({relative} is missing from {robots_dir()})")
+    return path
