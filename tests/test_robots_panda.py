@@ -1,0 +1,182 @@
+"""Two Franka Pandas (domains/manipulation_panda.py): IK re-checked by forward
+kinematics, joint limits, collisions, batch = one by one, the instances."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import header_counts
+from test_robots_common import HINT, robots_installed, solve_all
+
+from attachplan import KnowledgeBase, load_task
+from attachplan.attachments import bind_checks
+from attachplan.plans import read_plan
+from attachplan.semantics import Semantics
+
+ROOT = Path(__file__).resolve().parent.parent
+PDDL = ROOT / "pddl" / "manipulation-panda"
+DOMAIN = PDDL / "domain.pddl"
+PROBLEMS = sorted(PDDL.glob("p[0-9][0-9].pddl"))
+sys.path.insert(0, str(ROOT / "domains"))
+
+if not robots_installed():
+    pytest.skip(f"needs pin and example-robot-data (the robots extra: {HINT})", allow_module_level=True)
+
+import manipulation_panda as mp  # noqa: E402
+import pinocchio as pin  # noqa: E402
+
+
+def assert_fk_matches(arm: int, xy: tuple[float, float], q: np.ndarray) -> None:
+    """The TCP computed by forward kinematics is the grasp pose asked for."""
+    tcp = mp.tcp_world(arm, q)
+    target = mp.base_placement(arm) * mp.grasp_target(arm, xy)
+    assert np.allclose(tcp.translation, [xy[0] * mp.CELL, xy[1] * mp.CELL, mp.Z_CARRY * mp.CELL], atol=1e-4)
+    assert np.linalg.norm(pin.log6(target.actInv(tcp)).vector) < mp.IK_TOLERANCE
+    p = mp.panda()
+    assert np.all(q >= p.lower - 1e-12) and np.all(q <= p.upper + 1e-12)
+
+
+# ---------------------------------------------------------------- kinematics
+
+
+@pytest.mark.parametrize("arm, xy", [(0, (5, 5)), (1, (5, 5)), (0, (4, 8)), (1, (6, 2)), (0, (7, 3))])
+def test_reachable_pose_and_forward_kinematics(arm: int, xy: tuple[float, float]) -> None:
+    # 0.4-0.8 m in front of the base at 0.1 m: inside the Panda's documented 855 mm reach
+    r = mp.solve_ik(arm, xy)
+    assert r.q is not None and r.error < mp.IK_TOLERANCE
+    assert_fk_matches(arm, xy, r.q)
+
+
+def test_ik_is_deterministic() -> None:
+    a, b = mp.solve_ik(0, (5, 4)), mp.solve_ik(0, (5, 4))
+    assert a.q is not None and b.q is not None
+    assert np.array_equal(a.q, b.q) and a.iterations == b.iterations
+
+
+def test_beyond_the_reach_is_unreachable() -> None:
+    # grid (10, 0) is 1.1 m ahead and 0.5 m aside of arm 1's base: 1.21 m > 0.855 m reach
+    assert math.hypot(11 * mp.CELL, 5 * mp.CELL) > 0.855 + 0.2
+    r = mp.solve_ik(0, (10, 0))
+    assert r.q is None and r.error > 1e-2
+
+
+def test_behind_the_base_is_outside_the_joint_limits() -> None:
+    # grid (-4, 5) is 0.3 m straight behind arm 1's base, well inside the arm's
+    # length, but facing it needs joint 1 at 180 degrees: its limit is 166 (2.8973 rad)
+    p = mp.panda()
+    assert math.pi > p.upper[0] and -math.pi < p.lower[0]
+    assert mp.solve_ik(0, (-4, 5)).q is None
+    assert mp.solve_ik(1, (14, 5)).q is None
+
+
+# ---------------------------------------------------------------- collisions
+
+
+def test_adjacent_grasps_are_clear() -> None:
+    assert mp.arms_clear_at((4, 5), (5, 5), [])
+    assert mp.arms_clear_at((5, 4), (5, 5), [])
+
+
+def test_two_arms_reaching_the_same_cell_collide() -> None:
+    assert mp.solve_ik(0, (5, 5)).q is not None and mp.solve_ik(1, (5, 5)).q is not None
+    assert not mp.arms_clear_at((5, 5), (5, 5), [])
+
+
+def test_crossed_arms_collide() -> None:
+    # arm 1 (from the left) on the right-hand cell of an east-west rod
+    assert mp.solve_ik(0, (5, 5)).q is not None and mp.solve_ik(1, (4, 5)).q is not None
+    assert not mp.arms_clear_at((5, 5), (4, 5), [])
+
+
+def test_grasp_inside_an_obstacle_collides() -> None:
+    # a 0.2 m tall box on cell (4, 5): the gripper's fingers at 0.1 m are inside it
+    box = (4.0, 5.0, 0.5, 0.5, 2.0)
+    assert not mp.arms_clear_at((4, 5), (5, 5), [box])
+    # the same box two cells away (6, 3) is clear of both arms
+    assert mp.arms_clear_at((4, 5), (5, 5), [(6.0, 3.0, 0.3, 0.3, 0.4)])
+
+
+def test_placed_geometry_follows_the_configuration() -> None:
+    r = mp.solve_ik(0, (5, 5))
+    assert r.q is not None
+    placed = mp.place_arm(0, r.q)
+    tcp = mp.tcp_world(0, r.q).translation
+    hand = [i for i, obj in enumerate(mp.panda().geometry.geometryObjects) if obj.name.startswith("panda_hand")]
+    lo, hi = placed.aabbs[hand[0], :3], placed.aabbs[hand[0], 3:]
+    assert np.all(lo - 0.12 <= tcp) and np.all(tcp <= hi + 0.12)
+
+
+def test_broad_phase_agrees_with_the_narrow_phase_everywhere() -> None:
+    boxes = [(4.2, 6.1, 0.7, 0.5, 2.0), (6.0, 4.0, 0.9, 0.9, 1.6), (5.0, 9.0, 0.3, 0.3, 0.6)]
+    scene = mp.Clearance(boxes)
+    pairs = [((x, y), (x + dx, y + dy)) for x in range(2, 9) for y in range(11) for dx, dy in ((1, 0), (0, 1), (0, -1))]
+    single = [mp.arms_clear_at(a, b, boxes) for a, b in pairs]
+    assert [scene.clear(a, b) for a, b in pairs] == single
+    assert 0 < sum(single) < len(single)
+
+
+def test_batch_agrees_with_single_calls() -> None:
+    task = load_task(DOMAIN, PROBLEMS[-1])
+    functions = bind_checks(task)
+    kb = KnowledgeBase(task, functions)
+    cells = task.objects("cell")
+    pairs = [(a, b) for a in cells[::5] for b in cells[::4]] + [("c4_5", "c5_5"), ("c5_5", "c4_5")]
+    for name in ("arms-clear", "payload-free"):
+        fn = functions[name]
+        assert fn.batch_func(kb.world, pairs) == [fn.func(kb.world, *p) for p in pairs], name
+
+
+# ---------------------------------------------------------------- instances
+
+
+def test_four_instances() -> None:
+    assert [p.stem for p in PROBLEMS] == ["p01", "p02", "p03", "p04"]
+
+
+@pytest.mark.parametrize("problem", PROBLEMS, ids=lambda p: p.stem)
+def test_instance_plan_is_feasible(problem: Path) -> None:
+    task = load_task(DOMAIN, problem)
+    kb = KnowledgeBase(task, bind_checks(task))
+    plan = read_plan(problem.with_suffix(".plan"))
+    length, _ = header_counts(problem)
+    assert len(plan.steps) == length
+    sim = Semantics(task).simulate(plan, lambda n, a, s: kb.holds(n, a, s))
+    assert sim.failure is None, sim.failure
+
+
+def test_p01_int_on_asp(tmp_path: Path) -> None:
+    plans = solve_all(DOMAIN, PROBLEMS[0], ["int"], "asp", tmp_path)
+    assert len(plans) == header_counts(PROBLEMS[0])[1]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("problem", PROBLEMS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("mode", ["int", "pre"])
+def test_instance_solved_on_asp(problem: Path, mode: str, tmp_path: Path) -> None:
+    plans = solve_all(DOMAIN, problem, [mode], "asp", tmp_path)
+    length, count = header_counts(problem)
+    assert len(plans) == count
+    assert all(len(p.steps) == length for p in plans)  # type: ignore[attr-defined]
+
+
+COMBOS = [
+    ["int"],
+    ["pre"],
+    ["filt"],
+    ["repl"],
+    ["arms-clear=pre", "payload-free=filt"],
+    ["arms-clear=pre", "payload-free=repl"],
+    ["arms-clear=pre", "payload-free=int"],
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("backend", ["asp", "search"])
+def test_p01_every_level_gives_the_same_plan_set(backend: str, tmp_path: Path) -> None:
+    sets = {" ".join(c): solve_all(DOMAIN, PROBLEMS[0], c, backend, tmp_path / f"{k}") for k, c in enumerate(COMBOS)}
+    assert len(sets["int"]) == header_counts(PROBLEMS[0])[1]
+    assert all(s == sets["int"] for s in sets.values()), {k: len(v) for k, v in sets.items()}
