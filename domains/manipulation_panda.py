@@ -397,24 +397,26 @@ def arms_clear_many(world: World, args: list[tuple[str, ...]]) -> list[bool]:
 # ---------------------------------------------------------------- pictures
 
 
+def _vertices(geom: Any) -> np.ndarray:
+    """A geometry's points in its own frame: mesh vertices, or a box's corners."""
+    if hasattr(geom, "vertices"):
+        return np.array(geom.vertices())
+    lo, hi = np.array(geom.aabb_local.min_), np.array(geom.aabb_local.max_)
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+
+
 def arm_outlines(arm: int, q: np.ndarray) -> list[tuple[np.ndarray, float]]:
     """Per collision geometry: the convex hull of its vertices seen from above
     (grid units, ``(k, 2)``) and its top height (grid units)."""
     p = panda()
-    placed = place_arm(arm, q)
+    placed = place_arm(arm, q)  # also leaves the placements in the workspace
+    _, gdata = _workspace()
+    base = base_placement(arm)
     out = []
-    for obj, (_geom, _tf), box in zip(p.geometry.geometryObjects, placed.shapes, placed.aabbs):
-        geom = obj.geometry
-        if hasattr(geom, "vertices"):
-            pts = np.array(geom.vertices())
-        else:  # a box primitive (finger pads): its corners
-            lo, hi = np.array(geom.aabb_local.min_), np.array(geom.aabb_local.max_)
-            pts = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-        _, data_g = _workspace()
-        idx = p.geometry.getGeometryId(obj.name)
-        m = base_placement(arm) * data_g.oMg[idx]
-        world = pts @ m.rotation.T + m.translation
-        out.append((_hull2d(world[:, :2] / CELL), float(box[5] / CELL)))
+    for i, obj in enumerate(p.geometry.geometryObjects):
+        m = base * gdata.oMg[i]
+        world = _vertices(obj.geometry) @ m.rotation.T + m.translation
+        out.append((_hull2d(world[:, :2] / CELL), float(placed.aabbs[i, 5] / CELL)))
     return out
 
 
