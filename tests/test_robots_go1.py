@@ -117,8 +117,8 @@ def test_nominal_stance_is_balanced() -> None:
 
 def test_margin_decides_a_three_legged_stance() -> None:
     # lf lifted: the triangle rf (1,1), lh (-1,-1), rh (1,-1); its long edge is the
-    # diagonal y = x.  The CoM (about (0, -0.08)) lies inside the triangle, but
-    # only about 0.06 cells = 12 mm from that edge: less than the 20 mm margin
+    # diagonal y = x.  The CoM (about (0.01, -0.09)) lies inside the triangle, but
+    # only about 0.07 cells = 14 mm from that edge: less than the 20 mm margin
     feet = {k: v for k, v in NOMINAL.items() if k != "lf"}
     found = lg.stance((0, 0), feet)
     assert found is not None
