@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import header_counts
-from test_robots_common import HINT, robots_installed, solve_all
+from test_robots_common import HINT, cli, robots_installed, solve_all
 
 from attachplan import KnowledgeBase, State, load_task
 from attachplan.attachments import bind_checks
@@ -198,6 +198,14 @@ def test_instance_plan_is_feasible(problem: Path) -> None:
     assert len(plan.steps) == header_counts(problem)[0]
     sim = Semantics(task).simulate(plan, lambda n, a, s: kb.holds(n, a, s))
     assert sim.failure is None, sim.failure
+
+
+def test_two_legs_lifted_is_an_infeasible_plan(tmp_path: Path) -> None:
+    plan = tmp_path / "two-lifted.plan"
+    plan.write_text("(lift rh c7_3)\n(lift lf c6_7)\n")
+    run = cli("validate", DOMAIN, PROBLEMS[0], plan)
+    assert run.returncode == 1, run.stdout + run.stderr
+    assert "balanced" in run.stdout + run.stderr
 
 
 def test_p01_int_on_asp(tmp_path: Path) -> None:

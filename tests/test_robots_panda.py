@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import header_counts
-from test_robots_common import HINT, robots_installed, solve_all
+from test_robots_common import HINT, cli, robots_installed, solve_all
 
 from attachplan import KnowledgeBase, load_task
 from attachplan.attachments import bind_checks
@@ -146,6 +146,17 @@ def test_instance_plan_is_feasible(problem: Path) -> None:
     assert len(plan.steps) == length
     sim = Semantics(task).simulate(plan, lambda n, a, s: kb.holds(n, a, s))
     assert sim.failure is None, sim.failure
+
+
+def test_crossed_grasp_is_an_infeasible_plan(tmp_path: Path) -> None:
+    """p04's first step with the arms swapped is classically applicable, but crosses the arms."""
+    first = read_plan(PROBLEMS[3].with_suffix(".plan")).steps[0][0]
+    assert (first.name, first.args) == ("grasp", ("r1", "c7_1", "c8_1"))
+    plan = tmp_path / "crossed.plan"
+    plan.write_text("(grasp r1 c8_1 c7_1)\n")
+    run = cli("validate", DOMAIN, PROBLEMS[3], plan)
+    assert run.returncode == 1, run.stdout + run.stderr
+    assert "check (arms-clear c8_1 c7_1) is false" in run.stdout + run.stderr
 
 
 def test_p01_int_on_asp(tmp_path: Path) -> None:
