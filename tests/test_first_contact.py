@@ -51,7 +51,7 @@ def test_examples_copy_then_solve_and_validate(tmp_path: Path, run_cli: RunCli) 
 
 
 @pytest.mark.parametrize(("argv", "message"), [
-    (["examples", "nosuch"], "no bundled example 'nosuch' (examples: legged, manipulation"),
+    (["examples", "nosuch"], "no bundled example 'nosuch' (examples: legged, legged-go1, manipulation"),
     (["examples", "--copy", "."], "examples --copy needs the NAME of an example"),
 ])
 def test_examples_usage_errors(run_cli: RunCli, argv: list[str], message: str) -> None:
