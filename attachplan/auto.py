@@ -3,7 +3,7 @@
 For a pure check the number of instances the grounded problem can need is
 known before planning (:func:`attachplan.precompute.instances`); a few of them
 are evaluated one by one, and — when the check has a ``.batch`` form —
-batches of doubling size through it for up to half a second, whose last batch
+batches of doubling size through it for up to 0.2 s, whose last batch
 gives the cost per instance once the form's shared work is warm.  If the estimated
 precomputation (instances × cost) fits the budget (``--auto-budget``,
 default :data:`DEFAULT_BUDGET_S` seconds, at most a quarter of ``--timeout``)
@@ -30,11 +30,11 @@ from attachplan.precompute import instances
 from attachplan.task import Task
 
 DEFAULT_BUDGET_S = 10.0
-SAMPLES = 5
+SAMPLES = 3
 """Instances evaluated one by one to estimate a pure check's cost."""
 BATCH_SAMPLES = 50
 """The first batch through a ``.batch`` form when estimating its cost per instance (then doubling)."""
-PROBE_S = 0.5
+PROBE_S = 0.2
 """Seconds spent at most on batches when estimating a ``.batch`` form's cost."""
 
 

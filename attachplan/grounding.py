@@ -33,6 +33,7 @@ import contextlib
 import gc
 import itertools
 import operator
+import weakref
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Union
@@ -168,10 +169,18 @@ def paused_gc() -> Iterator[None]:
             gc.enable()
 
 
+_GROUNDED: weakref.WeakKeyDictionary[Task, Grounding] = weakref.WeakKeyDictionary()
+"""Each task's grounding, computed once: it is a pure function of the (immutable) task, and ``auto``,
+``pre``, the lazy search and ``explain`` may each ask for it in one run."""
+
+
 def ground(task: Task) -> Grounding:
-    """Relevant ground actions, reachable fluent atoms and needed pure check instances."""
-    with paused_gc():
-        return _ground(task)
+    """Relevant ground actions, reachable fluent atoms and needed pure check instances (once per task)."""
+    cached = _GROUNDED.get(task)
+    if cached is None:
+        with paused_gc():
+            cached = _GROUNDED[task] = _ground(task)
+    return cached
 
 
 def _ground(task: Task) -> Grounding:
