@@ -22,6 +22,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from attachplan.registry import BACKENDS
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -51,7 +53,7 @@ def main() -> None:
     args = parser.parse_args()
     rng = random.Random(7)
     print(f"{'backend':8} {'signal':8} {'median s':>9} {'max s':>7}  stats agree")
-    for backend in ("asp", "search", "reference"):
+    for backend in BACKENDS:
         for signum in (signal.SIGINT, signal.SIGTERM):
             runs = [trial(backend, signum, rng) for _ in range(args.trials)]
             lat = [r[0] for r in runs]
