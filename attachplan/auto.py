@@ -8,7 +8,8 @@ gives the cost per instance once the form's shared work is warm.  If the estimat
 precomputation (instances × cost) fits the budget (``--auto-budget``,
 default :data:`DEFAULT_BUDGET_S` seconds, at most a quarter of ``--timeout``)
 the check goes to ``pre``, otherwise to ``int``, which evaluates only the
-instances the search reaches.  A state-dependent check goes to ``int``: it
+instances the search reaches — on the robotics domains a small share, which
+is why the default budget is small.  A state-dependent check goes to ``int``: it
 cannot be precomputed, and ``repl`` only pays when the check is rarely false
 on the candidates, which nothing measures before planning (the paper's
 legged runs and this project's report show ``int`` ahead there).
@@ -29,7 +30,9 @@ from attachplan.levels import Level
 from attachplan.precompute import instances
 from attachplan.task import Task
 
-DEFAULT_BUDGET_S = 10.0
+DEFAULT_BUDGET_S = 0.5
+"""Measured (experiments/bench_auto.py): on the robotics domains ``int`` beats ``pre`` unless precomputing
+is nearly free — the search touches a small share of the instances — so the default budget is small."""
 SAMPLES = 3
 """Instances evaluated one by one to estimate a pure check's cost."""
 BATCH_SAMPLES = 50
@@ -90,7 +93,8 @@ class AutoChooser:
         per_call = self._timed(lambda: [self.kb.evaluate(k) for k in one], check) / len(one)
         per_batch: float | None = None
         done = len(one)
-        if self.kb.functions[check].batch_func is not None and done < n:
+        cheap_anyway = (n - done) * per_call <= self.budget_s
+        if self.kb.functions[check].batch_func is not None and done < n and not cheap_anyway:
             # A .batch form shares work between instances (inverse kinematics per cell, say), so its cost per
             # instance falls as more are done: batches of doubling size, until PROBE_S is spent, and the last
             # batch's cost per instance is the estimate for the rest.
@@ -99,7 +103,7 @@ class AutoChooser:
                 keys = [self.kb.key(check, a) for a in order[done:done + size]]
                 took = self._timed(lambda keys=keys: self.kb.evaluate_many(keys), check)
                 per_batch, done, spent, size = took / len(keys), done + len(keys), spent + took, size * 2
-                if spent >= PROBE_S:
+                if spent >= PROBE_S or (n - done) * per_batch <= self.budget_s:
                     break
         cost = per_batch if per_batch is not None else per_call
         estimate = (n - done) * cost

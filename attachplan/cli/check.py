@@ -85,6 +85,6 @@ def add_parser(sub: Any) -> None:
                    help="also print the level --mode auto would choose for each check, and why (measures the "
                    "checks on PROBLEM; default: off)")
     k.add_argument("--auto-budget", metavar="S", type=_seconds, default=None,
-                   help="the precomputation budget of --auto (default: 10)")
+                   help="the precomputation budget of --auto (default: 0.5)")
     _attachments_option(k)
     k.set_defaults(func=cmd_check)

@@ -345,7 +345,7 @@ def add_parser(sub: Any) -> None:
     s.add_argument(
         "--auto-budget", metavar="S", type=_seconds, default=None,
         help="--mode auto: precompute a pure check (pre) when its measured cost times its instances fits S "
-        "seconds, else evaluate it lazily (int) (default: 10, at most a quarter of --timeout)",
+        "seconds, else evaluate it lazily (int) (default: 0.5, at most a quarter of --timeout)",
     )
     s.add_argument(
         "--explain", action="store_true",
