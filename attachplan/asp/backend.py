@@ -35,6 +35,7 @@ from attachplan import model as m
 from attachplan.asp.compile import Program, compile_program, config_for, precompute
 from attachplan.asp.groups import Shortener, find_groups
 from attachplan.asp.propagator import CheckPropagator
+from attachplan.asp.strategy import DEFAULT, Strategy
 from attachplan.attachments import KnowledgeBase, State
 from attachplan.errors import UsageError
 from attachplan.semantics import Semantics, Simulation
@@ -74,7 +75,8 @@ class _Session:
     def __init__(self, run: _Run):
         self.run = run
         self.messages: list[str] = []
-        self.ctl = clingo.Control(["--warn=none"], logger=self._log)
+        args = ["--warn=none"] + (["--stats"] if run.strategy.clingo_stats else [])
+        self.ctl = clingo.Control(args, logger=self._log)
         try:
             self.ctl.add("base", [], run.program.text())
         except RuntimeError as exc:
@@ -86,6 +88,8 @@ class _Session:
         self.ctl.configuration.solve.models = 0  # type: ignore[union-attr]
         self.ctl.configuration.solve.project = "auto"  # type: ignore[union-attr]
         self.horizon = -1
+        self.ground_s = 0.0
+        """Seconds spent in clingo's grounder so far."""
         self.read_atoms: dict[int, dict[m.GroundAtom, int]] = {}
 
     def _log(self, code: clingo.MessageCode, message: str) -> None:
@@ -101,11 +105,16 @@ class _Session:
                 parts = [("base", []), ("state", [n]), ("check", [n])]
             else:
                 parts = [("step", [n]), ("state", [n]), ("check", [n])]
+            started = time.perf_counter()
             try:
                 self.ctl.ground(parts)
+                self.ground_s += time.perf_counter() - started
             except RuntimeError as exc:
                 raise UsageError(f"internal error: grounding the ASP program failed: {self.messages}") from exc
             self.horizon = t
+            prop = self.run.propagator
+            if prop is not None and self.run.strategy.eager_pure:
+                prop.resolve_pure(self.ctl)
             self._index_reads(t)
             self.run.apply_learned_step(self, t)
         for t in range(horizon):
@@ -162,14 +171,17 @@ class _Session:
         if timer is not None:
             timer.daemon = True
             timer.start()
+        prop = self.run.propagator
+        assumptions: list[int] = []
+        if prop is not None and self.run.strategy.eager_pure:
+            assumptions = prop.unneeded_false(self.ctl)
         try:
-            with self.ctl.solve(yield_=True) as handle:
+            with self.ctl.solve(yield_=True, assumptions=assumptions) as handle:
                 yield from handle
                 result = handle.get()
         finally:
             if timer is not None:
                 timer.cancel()
-        prop = self.run.propagator
         if prop is not None and prop.error is not None:
             raise prop.error
         if result.interrupted or deadline.expired():
@@ -177,8 +189,21 @@ class _Session:
 
 
 class _Run:
-    def __init__(self, task: Task, kb: KnowledgeBase, options: SolveOptions, progress: Progress, deadline: Deadline):
+    def __init__(
+        self,
+        task: Task,
+        kb: KnowledgeBase,
+        options: SolveOptions,
+        progress: Progress,
+        deadline: Deadline,
+        strategy: Strategy = DEFAULT,
+    ):
         self.task, self.kb, self.options, self.progress, self.deadline = task, kb, options, progress, deadline
+        self.strategy = strategy
+        self.unsat_s = 0.0
+        """Seconds spent on horizons that had no feasible plan."""
+        self.horizon_log: list[dict[str, object]] = []
+        """Per solved horizon: its number, seconds (grounding + solving), plans found, clingo figures."""
         self.start = time.perf_counter()
         self.sem = Semantics(task)
         self.result = SolveResult(Status.UNSOLVABLE)
@@ -220,11 +245,13 @@ class _Run:
             for h in range(first, last + 1):
                 if self.deadline.expired():
                     raise _Interrupted
+                started = time.perf_counter()
                 session.extend(h)
                 if self.post is Level.REPL:
                     session = self._replan(session, h)
                 else:
                     self._enumerate(session, h)
+                self._log_horizon(session, h, started)
                 self._report(h)
                 if self.plans:
                     horizon = h
@@ -244,6 +271,22 @@ class _Run:
             )
         return self._finish(status, horizon, message)
 
+    def _log_horizon(self, session: _Session, h: int, started: float) -> None:
+        seconds = time.perf_counter() - started
+        if not self.plans:
+            self.unsat_s += seconds
+        entry: dict[str, object] = {
+            "h": h,
+            "time_s": round(seconds, 4),
+            "ground_total_s": round(session.ground_s, 4),
+            "plans": len(self.plans),
+        }
+        if self.strategy.clingo_stats:
+            entry["clingo"] = clingo_figures(session.ctl)
+            if self.propagator is not None:
+                entry["propagator"] = self.propagator.timing()
+        self.horizon_log.append(entry)
+
     def _report(self, h: int) -> None:
         distinct = sum(st.distinct for st in self.kb.stats.values())
         self.progress(
@@ -260,6 +303,9 @@ class _Run:
             r.solver_restarts = self.restarts
         if self.propagator is not None:
             r.extra["propagator_clauses"] = self.propagator.clauses
+        if self.horizon_log:
+            r.extra["horizons"] = self.horizon_log
+            r.extra["time_unsat_s"] = round(self.unsat_s, 4)
         return r
 
     # ---------------------------------------------------------------- candidates
@@ -427,10 +473,35 @@ class _Run:
             self._apply_state(session, item, t)
 
 
+def clingo_figures(ctl: clingo.Control) -> dict[str, float]:
+    """The search figures of the last solve call (needs ``--stats``): choices, conflicts, ..."""
+    st = ctl.statistics
+    solvers = st["solving"]["solvers"]
+    out = {k: float(solvers[k]) for k in ("choices", "conflicts", "restarts") if k in solvers}
+    extra = solvers.get("extra", {}) if hasattr(solvers, "get") else {}
+    for k in ("lemmas", "lemmas_conflict", "lemmas_other"):
+        if k in extra:
+            out[k] = float(extra[k])
+    times = st["summary"]["times"]
+    out["solve_s"] = round(float(times["solve"]), 4)
+    prob = st.get("problem", {}).get("generator", {}) if hasattr(st, "get") else {}
+    for k in ("vars", "constraints"):
+        if k in prob:
+            out[k] = float(prob[k])
+    return out
+
+
 def solve(task: Task, kb: KnowledgeBase, options: SolveOptions, progress: Progress, deadline: Deadline) -> SolveResult:
     """The asp backend (SPEC §4/§5): plans of length H* with every check at its level.
 
     Raises AttachmentFailure when a check fails at run time (the propagator
     stops the solver and re-raises it after the solve call).
     """
-    return _Run(task, kb, options, progress, deadline).execute()
+    return solve_with(task, kb, options, progress, deadline, DEFAULT)
+
+
+def solve_with(
+    task: Task, kb: KnowledgeBase, options: SolveOptions, progress: Progress, deadline: Deadline, strategy: Strategy
+) -> SolveResult:
+    """:func:`solve` with an explicit :class:`Strategy` (the benchmark's entry point)."""
+    return _Run(task, kb, options, progress, deadline, strategy).execute()

@@ -26,6 +26,7 @@ atom, as a safety net; on a correct run it adds nothing.
 
 from __future__ import annotations
 
+import time
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -95,12 +96,95 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
         self.pending: list[tuple[clingo.Symbol, int]] = []
         self.records: dict[clingo.Symbol, _Pure | _StateCheck | None] = {}
         """Program-level records (program atoms; 0 = fact) of every need atom grounded so far."""
+        self.needed: set[clingo.Symbol] = set()
+        """Check instances some grounded need atom mentions (the current control)."""
+        self._pure_atoms: list[tuple[clingo.Symbol, int]] | None = None
+        """(instance, program literal) of every pure int check atom, read once after base is grounded."""
+        self.resolved: dict[clingo.Symbol, bool] = {}
+        """Pure instances fixed in the program by :meth:`resolve_pure` (the current control)."""
+        self.seconds: dict[str, float] = {"init": 0.0, "propagate": 0.0, "check": 0.0}
+        self.calls: dict[str, int] = {"init": 0, "propagate": 0, "check": 0}
         self._reset()
+
+    def timing(self) -> dict[str, float]:
+        """Seconds spent in and calls of the callbacks so far (for the profile)."""
+        out = {f"{k}_s": round(v, 4) for k, v in self.seconds.items()}
+        out.update({f"{k}_calls": float(v) for k, v in self.calls.items()})
+        return out
+
+    def _timed(self, what: str, started: float) -> None:
+        self.seconds[what] += time.perf_counter() - started
+        self.calls[what] += 1
 
     def reset_program(self) -> None:
         """Forget the program-level records (a new control is being built)."""
         self.pending.clear()
         self.records.clear()
+        self.resolved.clear()
+        self.needed.clear()
+        self._pure_atoms = None
+
+    def unneeded_false(self, ctl: clingo.Control) -> list[int]:
+        """Assumptions for one solve call: every pure int atom no grounded ``need`` atom mentions is false.
+
+        A check atom that no need atom of the grounded program mentions cannot
+        matter to any plan of this horizon (the compiled program grounds a need
+        atom wherever a rule relies on the atom), so fixing it is sound; left
+        free, clasp would decide each one for every model it enumerates (tens
+        of thousands of choices per plan on legged).  As assumptions, they
+        hold for this solve call only: a later horizon that needs the
+        instance evaluates it.
+        """
+        if self._pure_atoms is None:
+            pure = {self.names.asp(c) for c in self.checks if self.kb.task.checks[c].reads is None}
+            self._pure_atoms = []
+            for atom in ctl.symbolic_atoms.by_signature("chk", 1):
+                x = atom.symbol.arguments[0]
+                if x.name in pure and atom.literal != 0:
+                    self._pure_atoms.append((x, atom.literal))
+        needed = self.needed
+        return [-lit for x, lit in self._pure_atoms if x not in needed]
+
+    def resolve_pure(self, ctl: clingo.Control) -> int:
+        """Eager int for pure checks: fix, at the program level, every newly grounded pure instance.
+
+        Called after each grounding call, before solving.  Every pure ``int``
+        instance that a ``need`` atom grounded since the last call can rely on
+        is evaluated — the misses of one check in one ``.batch`` call when the
+        check has one (:meth:`KnowledgeBase.evaluate_many`) — and its atom
+        ``chk(X)`` is fixed by a constraint of the program (``:- chk(X).`` or
+        ``:- not chk(X).``).  A pure value does not depend on the step, so an
+        instance is evaluated once per control: its need atoms at later steps
+        are dropped.  Instances whose ``chk`` atom does not exist stay lazy
+        (the propagator handles them).  Returns the number of constraints added.
+        """
+        todo: dict[clingo.Symbol, tuple[CheckKey, int]] = {}
+        rest: list[tuple[clingo.Symbol, int]] = []
+        sa = ctl.symbolic_atoms
+        for item in self.pending:
+            x = item[0].arguments[0]
+            if x in self.resolved or x in todo:
+                continue
+            name, args = self.names.decode(x)
+            if name not in self.checks or self.kb.task.checks[name].reads is not None:
+                rest.append(item)
+                continue
+            chk = _program_literal(sa[clingo.Function("chk", [x])])
+            if chk is None or chk == 0:
+                rest.append(item)
+                continue
+            todo[x] = (self.kb.key(name, args), chk)
+        self.pending = rest
+        if not todo:
+            return 0
+        items = list(todo.items())
+        values = self.kb.evaluate_many([key for _, (key, _) in items])
+        with ctl.backend() as backend:
+            for (x, (_, chk)), value in zip(items, values):
+                backend.add_rule([], [-chk] if value else [chk])
+                self.resolved[x] = value
+        self.clauses += len(items)
+        return len(items)
 
     def _reset(self) -> None:
         self.pure_by_need: dict[int, list[_Pure]] = {}
@@ -118,6 +202,7 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
         """Observer callback: a ``need`` atom was grounded (``atom`` 0: a fact)."""
         if symbol.name == "need":
             self.pending.append((symbol, atom))
+            self.needed.add(symbol.arguments[0])
 
     def _index_pending(self, init: clingo.PropagateInit) -> None:
         """Program-level records of the need atoms grounded since the last solve."""
@@ -126,7 +211,7 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
         for sym, atom in self.pending:
             x, t_sym, kind = sym.arguments
             rec = self.records.get(x)
-            if rec is None:
+            if rec is None and x not in self.records:
                 name, args = self.names.decode(x)
                 if name not in self.checks:
                     self.records[x] = None
@@ -152,6 +237,13 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
         self.pending.clear()
 
     def init(self, init: clingo.PropagateInit) -> None:
+        started = time.perf_counter()
+        try:
+            self._init(init)
+        finally:
+            self._timed("init", started)
+
+    def _init(self, init: clingo.PropagateInit) -> None:
         self._reset()
         self._index_pending(init)
         true_lit = self._true_literal(init)
@@ -268,6 +360,13 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
 
     # ---------------------------------------------------------------- search
     def propagate(self, control: clingo.PropagateControl, changes: Sequence[int]) -> None:
+        started = time.perf_counter()
+        try:
+            self._propagate(control, changes)
+        finally:
+            self._timed("propagate", started)
+
+    def _propagate(self, control: clingo.PropagateControl, changes: Sequence[int]) -> None:
         ass = control.assignment
         complete: list[tuple[_Group, int]] = []
         for lit in changes:  # counters first, so that an early return leaves them consistent
@@ -295,6 +394,13 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
                 g.unassigned[t] += 1
 
     def check(self, control: clingo.PropagateControl) -> None:
+        started = time.perf_counter()
+        try:
+            self._check(control)
+        finally:
+            self._timed("check", started)
+
+    def _check(self, control: clingo.PropagateControl) -> None:
         ass = control.assignment
         if self.queue and not self._flush(control):
             return

@@ -1,0 +1,37 @@
+"""How the asp backend searches over horizons: the ingredients of issue 16, each switchable.
+
+The user-facing options (``--threads``, ``--satisficing``) live in
+:class:`~attachplan.solving.SolveOptions`; a :class:`Strategy` holds the
+internal ingredients, so that ``experiments/bench_asp_horizon.py`` can run the
+naive linear loop (:data:`NAIVE`, the behaviour before issue 16) against each
+ingredient and the default (:data:`DEFAULT`) side by side in one process.
+Every strategy returns the same plans; only the work done differs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+
+@dataclass(frozen=True)
+class Strategy:
+    eager_pure: bool = True
+    """int, pure checks: evaluate, in one batch per grounded step, every pure
+    instance the newly grounded program can rely on, and fix its atom by a
+    program-level constraint (instead of one lazy clause per need in search)."""
+    lower_bound: bool = True
+    """Start the horizon loop at the relaxed plan-length bound (bounds.py)
+    instead of 0; the horizons below are proven empty without being solved."""
+    earliest: bool = True
+    """Add earliest-time constraints: an action cannot occur, a fluent cannot
+    become true, before its relaxed level (bounds.py)."""
+    clingo_stats: bool = False
+    """Run clingo with ``--stats`` and keep its per-horizon figures in ``extra``."""
+
+    def with_(self, **changes: bool) -> Strategy:
+        return replace(self, **changes)
+
+
+DEFAULT = Strategy()
+NAIVE = Strategy(eager_pure=False, lower_bound=False, earliest=False)
+"""The linear loop from horizon 0 with lazily evaluated pure checks (before issue 16)."""
