@@ -204,6 +204,7 @@ def _solve_options(args: argparse.Namespace, task: Any) -> Any:
         restart=args.restart,
         optimal=args.optimal,
         max_candidates=args.max_candidates,
+        threads=args.threads,
     )
 
 
@@ -616,6 +617,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="search backend: use an optimal engine, so the first plan is a shortest/cheapest one "
         "(default: satisficing). The asp backend's plans are always shortest; it refuses --optimal on a "
         "task with action costs, whose cost it does not minimise",
+    )
+    s.add_argument(
+        "--threads", metavar="N", type=_positive_int, default=1,
+        help="asp: clingo solver threads (parallel search; default: 1)",
     )
     s.add_argument("-q", "--quiet", action="store_true", help="no progress messages on stderr (default: shown)")
     s.set_defaults(func=cmd_solve)

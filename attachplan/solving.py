@@ -111,6 +111,8 @@ class SolveOptions:
     optimal: bool = False
     max_candidates: int | None = None
     """Stop (status limit) after checking this many candidate plans (filt/repl)."""
+    threads: int = 1
+    """asp: clingo solver threads (``--threads``)."""
 
     def levels(self, level: Level) -> list[str]:
         """The checks integrated at ``level``."""

@@ -34,6 +34,8 @@ def main() -> int:
     ap.add_argument("--plans", default="1")
     ap.add_argument("--parallel", action="store_true")
     ap.add_argument("--timeout", type=float, default=120.0)
+    ap.add_argument("--horizon", type=int, default=None)
+    ap.add_argument("--clasp", action="append", default=[], help="an extra clingo option (repeatable)")
     ap.add_argument("--strategy", choices=("naive", "default"), default="default")
     args = ap.parse_args()
     task = load_task(args.domain, args.problem)
@@ -42,9 +44,10 @@ def main() -> int:
         modes=parse_modes(args.mode, task),
         plans=None if args.plans == "all" else int(args.plans),
         parallel=args.parallel,
+        horizon=args.horizon,
         timeout=args.timeout,
     )
-    strategy = (NAIVE if args.strategy == "naive" else DEFAULT).with_(clingo_stats=True)
+    strategy = (NAIVE if args.strategy == "naive" else DEFAULT).with_(clingo_stats=True, clasp=tuple(args.clasp))
     start = time.perf_counter()
     result = solve_with(task, kb, options, quiet, Deadline(args.timeout), strategy)
     total = time.perf_counter() - start

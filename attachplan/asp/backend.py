@@ -35,11 +35,11 @@ from attachplan import model as m
 from attachplan.asp.compile import Program, compile_program, config_for, precompute
 from attachplan.asp.groups import Shortener, find_groups
 from attachplan.asp.propagator import CheckPropagator
-from attachplan.asp.strategy import DEFAULT, Strategy
+from attachplan.asp.strategy import DEFAULT, NAIVE, Strategy
 from attachplan.attachments import KnowledgeBase, State
 from attachplan.errors import UsageError
 from attachplan.semantics import Semantics, Simulation
-from attachplan.solving import CandidateLog, Deadline, Level, Progress, SolveOptions, SolveResult, Status
+from attachplan.solving import CandidateLog, Deadline, Level, Progress, SolveOptions, SolveResult, Status, quiet
 from attachplan.task import Task
 
 
@@ -75,7 +75,9 @@ class _Session:
     def __init__(self, run: _Run):
         self.run = run
         self.messages: list[str] = []
-        args = ["--warn=none"] + (["--stats"] if run.strategy.clingo_stats else [])
+        args = ["--warn=none", *run.strategy.clasp] + (["--stats"] if run.strategy.clingo_stats else [])
+        if run.options.threads > 1:
+            args.append(f"--parallel-mode={run.options.threads}")
         self.ctl = clingo.Control(args, logger=self._log)
         try:
             self.ctl.add("base", [], run.program.text())
@@ -97,6 +99,13 @@ class _Session:
 
     def extend(self, horizon: int) -> None:
         """Ground up to ``horizon`` and make it the query horizon."""
+        self.ground_to(horizon)
+        for t in range(horizon):
+            self.ctl.release_external(clingo.Function("query", [clingo.Number(t)]))
+        self.ctl.assign_external(clingo.Function("query", [clingo.Number(horizon)]), True)
+
+    def ground_to(self, horizon: int) -> None:
+        """Ground the steps up to ``horizon``."""
         while self.horizon < horizon:
             t = self.horizon + 1
             n = clingo.Number(t)
@@ -117,9 +126,6 @@ class _Session:
                 prop.resolve_pure(self.ctl)
             self._index_reads(t)
             self.run.apply_learned_step(self, t)
-        for t in range(horizon):
-            self.ctl.release_external(clingo.Function("query", [clingo.Number(t)]))
-        self.ctl.assign_external(clingo.Function("query", [clingo.Number(horizon)]), True)
 
     def _index_reads(self, t: int) -> None:
         preds = self.run.program.read_predicates
@@ -135,6 +141,16 @@ class _Session:
             if pred in preds and (atom.literal != 0 or atom.is_fact):
                 out[(pred, *(names.pddl(a.name) for a in f.arguments))] = atom.literal
         self.read_atoms[t] = out
+
+    def goal_possible(self, horizon: int) -> bool:
+        """Whether the grounder derived ``goal(horizon)`` as possible.
+
+        gringo grounds step by step what is reachable in the delete relaxation
+        (positive bodies; negative literals and check atoms optimistic), so
+        ``goal(h)`` is absent exactly when the goal's relaxed (planning-graph)
+        level exceeds h: no plan of length h exists, without solving.
+        """
+        return self.literal(clingo.Function("goal", [clingo.Number(horizon)])) is not None
 
     def literal(self, sym: clingo.Symbol) -> int | None:
         """The program literal of an atom; None if it is false (absent, or simplified away: literal 0)."""
@@ -171,6 +187,7 @@ class _Session:
         if timer is not None:
             timer.daemon = True
             timer.start()
+        beat = _Heartbeat(self.run, self.horizon)
         prop = self.run.propagator
         assumptions: list[int] = []
         if prop is not None and self.run.strategy.eager_pure:
@@ -180,12 +197,40 @@ class _Session:
                 yield from handle
                 result = handle.get()
         finally:
+            beat.stop()
             if timer is not None:
                 timer.cancel()
         if prop is not None and prop.error is not None:
             raise prop.error
         if result.interrupted or deadline.expired():
             raise _Interrupted
+
+
+class _Heartbeat:
+    """A progress line every :data:`HEARTBEAT_S` seconds while one solve call runs."""
+
+    def __init__(self, run: _Run, horizon: int):
+        self.run, self.horizon = run, horizon
+        self.started = time.perf_counter()
+        self.done = threading.Event()
+        self.thread = threading.Thread(target=self._beat, daemon=True)
+        self.thread.start()
+
+    def _beat(self) -> None:
+        while not self.done.wait(HEARTBEAT_S):
+            run = self.run
+            self.run.progress(
+                f"asp: horizon {self.horizon}: solving for {time.perf_counter() - self.started:.0f} s, "
+                f"{run.log.candidates} candidates, {len(run.plans)} plans so far"
+            )
+
+    def stop(self) -> None:
+        self.done.set()
+        self.thread.join()
+
+
+HEARTBEAT_S = 5.0
+"""Seconds between two heartbeat lines during a long solve call (SPEC: at least every 5 s)."""
 
 
 class _Run:
@@ -200,6 +245,8 @@ class _Run:
     ):
         self.task, self.kb, self.options, self.progress, self.deadline = task, kb, options, progress, deadline
         self.strategy = strategy
+        self.bound: int | None = None
+        """The relaxed lower bound: the first horizon whose goal atom the grounder derived."""
         self.unsat_s = 0.0
         """Seconds spent on horizons that had no feasible plan."""
         self.horizon_log: list[dict[str, object]] = []
@@ -247,6 +294,14 @@ class _Run:
                     raise _Interrupted
                 started = time.perf_counter()
                 session.extend(h)
+                if self.strategy.lower_bound and self.bound is None:
+                    if not session.goal_possible(h):
+                        self.progress(f"asp: horizon {h} proven empty: the goal is not reachable in {h} steps "
+                                      "(relaxed, checks optimistic)")
+                        continue
+                    self.bound = h
+                    if h > first:
+                        self.progress(f"asp: relaxed lower bound on the plan length: {h}")
                 if self.post is Level.REPL:
                     session = self._replan(session, h)
                 else:
@@ -289,9 +344,11 @@ class _Run:
 
     def _report(self, h: int) -> None:
         distinct = sum(st.distinct for st in self.kb.stats.values())
+        seconds = self.horizon_log[-1]["time_s"] if self.horizon_log else 0.0
+        verdict = "proven empty" if not self.plans else f"{len(self.plans)} plans"
         self.progress(
-            f"asp: horizon {h}: {self.log.candidates} candidates, {self.log.infeasible} infeasible, "
-            f"{len(self.plans)} plans, {distinct} distinct checks"
+            f"asp: horizon {h} {verdict} ({seconds:.2f} s): {self.log.candidates} candidates, "
+            f"{self.log.infeasible} infeasible, {distinct} distinct checks"
         )
 
     def _finish(self, status: Status, horizon: int | None, message: str) -> SolveResult:
@@ -303,6 +360,8 @@ class _Run:
             r.solver_restarts = self.restarts
         if self.propagator is not None:
             r.extra["propagator_clauses"] = self.propagator.clauses
+        if self.bound is not None:
+            r.extra["relaxed_bound"] = self.bound
         if self.horizon_log:
             r.extra["horizons"] = self.horizon_log
             r.extra["time_unsat_s"] = round(self.unsat_s, 4)
@@ -489,6 +548,21 @@ def clingo_figures(ctl: clingo.Control) -> dict[str, float]:
         if k in prob:
             out[k] = float(prob[k])
     return out
+
+
+def relaxed_bound(task: Task, kb: KnowledgeBase, options: SolveOptions, limit: int) -> int | None:
+    """The relaxed lower bound on the plan length (see :meth:`_Session.goal_possible`), None if above ``limit``.
+
+    Grounds horizon by horizon without solving; pre checks are precomputed
+    first, as in a run (``options`` decides the levels).
+    """
+    run = _Run(task, kb, options, quiet, Deadline(None), NAIVE)
+    session = _Session(run)
+    for h in range(limit + 1):
+        session.extend(h)
+        if session.goal_possible(h):
+            return h
+    return None
 
 
 def solve(task: Task, kb: KnowledgeBase, options: SolveOptions, progress: Progress, deadline: Deadline) -> SolveResult:

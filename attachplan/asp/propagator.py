@@ -26,6 +26,7 @@ atom, as a safety net; on a correct run it adds nothing.
 
 from __future__ import annotations
 
+import threading
 import time
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
@@ -74,6 +75,30 @@ class _Group:
     """T -> read atom -> solver literal."""
     vars_at: dict[int, set[int]] = field(default_factory=dict)
     unassigned: dict[int, int] = field(default_factory=dict)
+    """T -> read atoms not fixed at level 0 (the start value of every thread's counters)."""
+    index: int = 0
+
+
+@dataclass
+class _Thread:
+    """What one solver thread has seen and added (clingo: one propagator state per ``thread_id``).
+
+    Clauses added through a thread's ``PropagateControl`` belong to that
+    thread's solver, so each thread remembers its own evaluations-turned-clauses.
+    """
+
+    unassigned: list[dict[int, int]] = field(default_factory=list)
+    """Per group (its index), T -> read atoms still unassigned in this thread's assignment."""
+    queue: deque[list[int]] = field(default_factory=deque)
+    done_pure: set[int] = field(default_factory=set)
+    done_state: set[tuple[int, int, frozenset[m.GroundAtom]]] = field(default_factory=set)
+    failed_states: set[tuple[str, tuple[str, ...], frozenset[m.GroundAtom]]] = field(default_factory=set)
+
+    def copy(self) -> _Thread:
+        return _Thread(
+            [dict(u) for u in self.unassigned], deque(self.queue), set(self.done_pure), set(self.done_state),
+            set(self.failed_states),
+        )
 
 
 class CheckPropagator(clingo.Propagator, clingo.Observer):
@@ -104,7 +129,17 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
         """Pure instances fixed in the program by :meth:`resolve_pure` (the current control)."""
         self.seconds: dict[str, float] = {"init": 0.0, "propagate": 0.0, "check": 0.0}
         self.calls: dict[str, int] = {"init": 0, "propagate": 0, "check": 0}
+        self._local = threading.local()
+        """``th``: the :class:`_Thread` of the solver thread running the current callback."""
+        self._kb_lock = threading.Lock()
         self._reset()
+
+    @property
+    def th(self) -> _Thread:
+        return self._local.th
+
+    def _enter(self, thread_id: int) -> None:
+        self._local.th = self.threads[thread_id]
 
     def timing(self) -> dict[str, float]:
         """Seconds spent in and calls of the callbacks so far (for the profile)."""
@@ -192,10 +227,8 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
         self.groups: dict[frozenset[str], _Group] = {}
         self.state_by_need: dict[int, list[tuple[_StateCheck, _Group, int]]] = {}
         self.read_vars: dict[int, list[tuple[_Group, int]]] = {}
-        self.done_pure: set[int] = set()
-        self.queue: deque[list[int]] = deque()
-        self.done_state: set[tuple[int, int, frozenset[m.GroundAtom]]] = set()
-        self.failed_states: set[tuple[str, tuple[str, ...], frozenset[m.GroundAtom]]] = set()
+        self.threads: list[_Thread] = [_Thread()]
+        self._local.th = self.threads[0]
 
     # ---------------------------------------------------------------- init
     def output_atom(self, symbol: clingo.Symbol, atom: int) -> None:
@@ -270,6 +303,8 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
                 init.add_watch(n)
         self._init_groups(init)
         self._init_fixed(init)
+        base = self.th
+        self.threads = [base] + [base.copy() for _ in range(init.number_of_threads - 1)]
 
     @staticmethod
     def _true_literal(init: clingo.PropagateInit) -> int:
@@ -298,7 +333,8 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
                 if name in g.reads:
                     g.atoms.setdefault(t, {})[ground] = lit
         self.horizon = horizon
-        for g in self.groups.values():
+        for i, g in enumerate(self.groups.values()):
+            g.index = i
             steps = {t for s in g.checks for t in s.needs} | set(g.atoms)
             for t in steps:
                 vs = {abs(lit) for lit in g.atoms.get(t, {}).values() if not init.assignment.is_fixed(lit)}
@@ -314,6 +350,7 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
         for v in self.read_vars:
             init.add_watch(v)
             init.add_watch(-v)
+        self.th.unassigned = [dict(g.unassigned) for g in self.groups.values()]
 
     def _init_fixed(self, init: clingo.PropagateInit) -> None:
         """Early evaluation: known instances, and needs already true at level 0."""
@@ -331,14 +368,14 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
                         self._add_init(init, [-n])
             else:
                 self._add_init(init, [p.chk if value else -p.chk])
-            self.done_pure.add(id(p))  # fixed for this whole solve call
+            self.th.done_pure.add(id(p))  # fixed for this whole solve call
         # remembered failures of state-dependent checks: forbid their read state at every step
         for key, value in list(self.kb.results.items()):
             if len(key) == 3 and key[0] in self.checks and not value:
-                self.failed_states.add((key[0], key[1], key[2].atoms_))
+                self.th.failed_states.add((key[0], key[1], key[2].atoms_))
         for g in self.groups.values():
             for s in g.checks:
-                for name, args, state in self.failed_states:
+                for name, args, state in self.th.failed_states:
                     if (name, args) == (s.name, s.args):
                         for t in s.needs:
                             clause = self._state_clause(g, s, t, state, False)
@@ -361,6 +398,7 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
     # ---------------------------------------------------------------- search
     def propagate(self, control: clingo.PropagateControl, changes: Sequence[int]) -> None:
         started = time.perf_counter()
+        self._enter(control.thread_id)
         try:
             self._propagate(control, changes)
         finally:
@@ -369,19 +407,21 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
     def _propagate(self, control: clingo.PropagateControl, changes: Sequence[int]) -> None:
         ass = control.assignment
         complete: list[tuple[_Group, int]] = []
+        unassigned = self.th.unassigned
         for lit in changes:  # counters first, so that an early return leaves them consistent
             for g, t in self.read_vars.get(abs(lit), ()):
-                g.unassigned[t] -= 1
-                if g.unassigned[t] == 0:
+                counts = unassigned[g.index]
+                counts[t] -= 1
+                if counts[t] == 0:
                     complete.append((g, t))
-        if self.queue and not self._flush(control):
+        if self.th.queue and not self._flush(control):
             return
         for lit in changes:
             for p in self.pure_by_need.get(lit, ()):
                 if not self._fix_pure(control, p):
                     return
             for s, g, t in self.state_by_need.get(lit, ()):
-                if g.unassigned.get(t, 0) == 0 and not self._fix_state(control, g, s, t, ass):
+                if unassigned[g.index].get(t, 0) == 0 and not self._fix_state(control, g, s, t, ass):
                     return
         for g, t in complete:
             for s in g.checks:
@@ -389,12 +429,14 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
                     return
 
     def undo(self, thread_id: int, assignment: clingo.Assignment, changes: Sequence[int]) -> None:
+        unassigned = self.threads[thread_id].unassigned
         for lit in changes:
             for g, t in self.read_vars.get(abs(lit), ()):
-                g.unassigned[t] += 1
+                unassigned[g.index][t] += 1
 
     def check(self, control: clingo.PropagateControl) -> None:
         started = time.perf_counter()
+        self._enter(control.thread_id)
         try:
             self._check(control)
         finally:
@@ -402,7 +444,7 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
 
     def _check(self, control: clingo.PropagateControl) -> None:
         ass = control.assignment
-        if self.queue and not self._flush(control):
+        if self.th.queue and not self._flush(control):
             return
         for p in self.pure:
             if any(ass.is_true(n) for n in p.needs) and not self._fix_pure(control, p):
@@ -420,27 +462,29 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
         not added because an earlier one conflicted stays queued for the next
         call instead of being lost.
         """
-        while self.queue:
-            clause = self.queue.popleft()
+        queue = self.th.queue
+        while queue:
+            clause = queue.popleft()
             self.clauses += 1
             if not control.add_clause(clause, lock=True):
                 return False
         return control.propagate()
 
     def _fix_pure(self, control: clingo.PropagateControl, p: _Pure) -> bool:
-        if id(p) not in self.done_pure:
-            self.done_pure.add(id(p))
+        th = self.th
+        if id(p) not in th.done_pure:
+            th.done_pure.add(id(p))
             value = self._evaluate(self.kb.key(p.name, p.args))
             if value is None:
-                self.queue.append([])
+                th.queue.append([])
             else:
                 for n in p.needs:
                     if p.chk is None:
                         if value:
-                            self.queue.append([-n])
+                            th.queue.append([-n])
                         # an absent chk atom is false: nothing to fix when the value is false
                     else:
-                        self.queue.append([-n, p.chk if value else -p.chk])
+                        th.queue.append([-n, p.chk if value else -p.chk])
         return self._flush(control)
 
     def _fix_state(
@@ -448,20 +492,21 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
     ) -> bool:
         state = self._read_state(g, t, ass)
         mark = (id(s), t, state)
-        if mark not in self.done_state:
-            self.done_state.add(mark)
+        th = self.th
+        if mark not in th.done_state:
+            th.done_state.add(mark)
             value = self._evaluate(self.kb.key(s.name, s.args, state))
             if value is None:
-                self.queue.append([])
+                th.queue.append([])
                 return self._flush(control)
             steps = [t]
-            if not value and (s.name, s.args, state) not in self.failed_states:
-                self.failed_states.add((s.name, s.args, state))
+            if not value and (s.name, s.args, state) not in th.failed_states:
+                th.failed_states.add((s.name, s.args, state))
                 steps = [t] + [u for u in s.needs if u != t]
             for u in steps:
                 clause = self._state_clause(g, s, u, state, value)
                 if clause is not None:
-                    self.queue.append(clause)
+                    th.queue.append(clause)
         return self._flush(control)
 
     # ---------------------------------------------------------------- helpers
@@ -489,7 +534,8 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
         if self.error is not None:
             return None
         try:
-            return self.kb.evaluate(key)
+            with self._kb_lock:  # solver threads share K; one evaluation of an instance, counted once
+                return self.kb.evaluate(key)
         except AttachplanError as exc:
             self.error = exc
             return None

@@ -1,6 +1,6 @@
 """How the asp backend searches over horizons: the ingredients of issue 16, each switchable.
 
-The user-facing options (``--threads``, ``--satisficing``) live in
+The user-facing option ``--threads`` lives in
 :class:`~attachplan.solving.SolveOptions`; a :class:`Strategy` holds the
 internal ingredients, so that ``experiments/bench_asp_horizon.py`` can run the
 naive linear loop (:data:`NAIVE`, the behaviour before issue 16) against each
@@ -11,6 +11,7 @@ Every strategy returns the same plans; only the work done differs.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -25,10 +26,12 @@ class Strategy:
     earliest: bool = True
     """Add earliest-time constraints: an action cannot occur, a fluent cannot
     become true, before its relaxed level (bounds.py)."""
+    clasp: tuple[str, ...] = ()
+    """Extra clingo command-line options (configuration experiments)."""
     clingo_stats: bool = False
     """Run clingo with ``--stats`` and keep its per-horizon figures in ``extra``."""
 
-    def with_(self, **changes: bool) -> Strategy:
+    def with_(self, **changes: Any) -> Strategy:
         return replace(self, **changes)
 
 

@@ -1,0 +1,139 @@
+"""Benchmark (issue 16): the asp horizon loop, naive against each ingredient and the default, side by side.
+
+Per instance and variant, ``--repeats`` runs (each in a child process, so no
+cache or grounding is shared between runs; task parsing is not timed) under
+the shared benchmark lock; the table shows medians of the solve time, the
+share of it spent on horizons without a feasible plan (UNSAT), the relaxed
+lower bound, H*, plans and distinct check evaluations.
+
+Variants (attachplan.asp.strategy):
+  naive       the linear loop from horizon 0, pure int checks lazily in the propagator (before issue 16)
+  eager-pure  + pure int instances evaluated in one batch per grounded step and fixed in the program,
+              unneeded pure atoms assumed false per solve call
+  bound       naive + horizons below the relaxed (grounding) level of the goal skipped without solving
+  default     every ingredient (what ``attachplan solve`` runs)
+  pre/int     default with pure checks at pre (the target's reference: asp INT within 2x of it)
+
+Instances: legged (pddl/legged) at INT with all plans, and first problems of
+a few IPC domains ($ATTACHPLAN_IPC or /work/shared/ipc) with one plan.
+
+    python experiments/bench_asp_horizon.py [--repeats 3] [--timeout 60] [--legged p08,p11,p14]
+        [--ipc miconic,driverlog,tpp] [--variants naive,eager-pure,default,pre/int] [--ipc-variants naive,bound]
+"""
+
+from __future__ import annotations
+
+import argparse
+import fcntl
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+LOCK = "/tmp/attachplan-bench.lock"
+VARIANTS = ("naive", "eager-pure", "bound", "default", "pre/int")
+
+
+def one(domain: str, problem: str, variant: str, plans: str, timeout: float) -> None:
+    """Child process: one timed solve; prints a JSON line."""
+    sys.path.insert(0, str(ROOT))
+    from attachplan.asp.backend import solve_with
+    from attachplan.asp.strategy import DEFAULT, NAIVE
+    from attachplan.attachments import KnowledgeBase, bind_checks
+    from attachplan.checker import load_task
+    from attachplan.solving import Deadline, SolveOptions, parse_modes, quiet
+
+    task = load_task(domain, problem)
+    kb = KnowledgeBase(task, bind_checks(task))
+    strategy = {
+        "naive": NAIVE,
+        "eager-pure": NAIVE.with_(eager_pure=True),
+        "bound": NAIVE.with_(lower_bound=True),
+        "default": DEFAULT,
+        "pre/int": DEFAULT,
+    }[variant]
+    specs = ["int"]
+    if variant == "pre/int":
+        specs += [f"{c}=pre" for c, d in task.checks.items() if not d.state_dependent]
+    options = SolveOptions(modes=parse_modes(specs, task), plans=None if plans == "all" else int(plans),
+                           timeout=timeout)
+    start = time.perf_counter()
+    r = solve_with(task, kb, options, quiet, Deadline(timeout), strategy)
+    seconds = time.perf_counter() - start
+    print(json.dumps({
+        "status": str(r.status), "seconds": seconds, "unsat_s": r.extra.get("time_unsat_s", 0.0),
+        "bound": r.extra.get("relaxed_bound"), "horizon": r.horizon, "plans": len(r.plans),
+        "distinct": sum(st.distinct for st in kb.stats.values()),
+    }))
+
+
+def run(domain: Path, problem: Path, variant: str, plans: str, timeout: float) -> dict[str, object]:
+    cmd = [sys.executable, __file__, "--one", str(domain), str(problem), variant, plans, "--timeout", str(timeout)]
+    with open(LOCK, "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout + 120, cwd=ROOT)
+        except subprocess.TimeoutExpired:
+            return {"status": "killed", "seconds": timeout}
+    lines = [x for x in proc.stdout.splitlines() if x.startswith("{")]
+    if proc.returncode != 0 or not lines:
+        return {"status": "error", "seconds": float("nan"), "message": proc.stderr.strip()[-300:]}
+    out: dict[str, object] = json.loads(lines[-1])
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--timeout", type=float, default=60.0)
+    ap.add_argument("--legged", default="p08,p11,p14")
+    ap.add_argument("--ipc", default="miconic,driverlog,tpp")
+    ap.add_argument("--variants", default="naive,eager-pure,default,pre/int")
+    ap.add_argument("--ipc-variants", default="naive,bound")
+    ap.add_argument("--one", nargs=4, metavar=("DOMAIN", "PROBLEM", "VARIANT", "PLANS"))
+    args = ap.parse_args()
+    if args.one:
+        one(*args.one, timeout=args.timeout)
+        return 0
+    ipc = Path(os.environ.get("ATTACHPLAN_IPC", "/work/shared/ipc"))
+    cases: list[tuple[str, Path, Path, str, list[str]]] = []
+    variants = args.variants.split(",")
+    for p in filter(None, args.legged.split(",")):
+        cases.append((f"legged-{p}", ROOT / "pddl/legged/domain.pddl", ROOT / f"pddl/legged/{p}.pddl", "all", variants))
+    for d in filter(None, args.ipc.split(",")):
+        if (ipc / d / "p01.pddl").is_file():
+            # no checks: eager-pure and pre/int are the same program as naive and default
+            vs = args.ipc_variants.split(",")
+            cases.append((f"{d}-p01", ipc / d / "domain.pddl", ipc / d / "p01.pddl", "1", vs))
+    print(f"asp horizon benchmark: medians of {args.repeats} runs, limit {args.timeout:.0f} s per run "
+          "(solve only, parsing excluded); shared 2-core machine")
+    print("| instance | variant | status | time (s) | UNSAT share | bound | H | plans | distinct checks |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for name, domain, problem, plans, vs in cases:
+        base: float | None = None
+        for v in vs:
+            runs = [run(domain, problem, v, plans, args.timeout) for _ in range(args.repeats)]
+            ok = [r for r in runs if r["status"] == "solved"]
+            statuses = sorted({str(r["status"]) for r in runs})
+            if len(ok) < len(runs):
+                t = f">{args.timeout:.0f}" if any(r["status"] == "limit" for r in runs) else "?"
+                print(f"| {name} | {v} | {'/'.join(statuses)} | {t} | | | | | |", flush=True)
+                continue
+            med = statistics.median(float(r["seconds"]) for r in ok)  # type: ignore[arg-type]
+            share = statistics.median(float(r["unsat_s"]) / max(float(r["seconds"]), 1e-9) for r in ok)  # type: ignore[arg-type]
+            dist = statistics.median(int(r["distinct"]) for r in ok)  # type: ignore[call-overload]
+            r0 = ok[0]
+            if v == "naive":
+                base = med
+            ratio = f" ({base / med:.1f}x)" if base and v != "naive" else ""
+            print(f"| {name} | {v} | solved | {med:.2f}{ratio} | {100 * share:.0f} % | {r0['bound']} | "
+                  f"{r0['horizon']} | {r0['plans']} | {dist:.0f} |", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

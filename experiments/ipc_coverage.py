@@ -1,0 +1,104 @@
+"""IPC coverage of the asp backend: which first problems solve within a time limit, per strategy.
+
+For every domain directory of the IPC set ($ATTACHPLAN_IPC or
+/work/shared/ipc) with a ``domain.pddl`` and a ``p01.pddl``, runs the asp
+backend (one plan, shortest) in a child process per problem and strategy,
+under the shared benchmark lock (taken per problem, so other benchmarks
+interleave), with a wall-clock limit that counts parsing too. Prints one row
+per problem and the number solved per strategy.
+
+    python experiments/ipc_coverage.py [--timeout 60] [--strategies naive,default]
+"""
+
+from __future__ import annotations
+
+import argparse
+import fcntl
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+LOCK = "/tmp/attachplan-bench.lock"
+
+
+def ipc_dir() -> Path:
+    return Path(os.environ.get("ATTACHPLAN_IPC", "/work/shared/ipc"))
+
+
+def first_problems() -> list[tuple[str, Path, Path]]:
+    out = []
+    for d in sorted(ipc_dir().iterdir()):
+        if (d / "domain.pddl").is_file() and (d / "p01.pddl").is_file():
+            out.append((d.name, d / "domain.pddl", d / "p01.pddl"))
+    return out
+
+
+def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
+    """Child process: solve and print a JSON line (status, horizon, seconds, bound)."""
+    sys.path.insert(0, str(ROOT))
+    from attachplan.asp.backend import solve_with
+    from attachplan.asp.strategy import DEFAULT, NAIVE
+    from attachplan.attachments import KnowledgeBase, bind_checks
+    from attachplan.checker import load_task
+    from attachplan.solving import Deadline, SolveOptions, parse_modes, quiet
+
+    deadline = Deadline(timeout)
+    task = load_task(domain, problem)
+    kb = KnowledgeBase(task, bind_checks(task))
+    options = SolveOptions(modes=parse_modes([], task), plans=1, timeout=timeout)
+    r = solve_with(task, kb, options, quiet, deadline, NAIVE if strategy == "naive" else DEFAULT)
+    print(json.dumps({"status": str(r.status), "horizon": r.horizon, "seconds": round(deadline.elapsed(), 2),
+                      "bound": r.extra.get("relaxed_bound"), "unsat_s": r.extra.get("time_unsat_s")}))
+
+
+def run(domain: Path, problem: Path, strategy: str, timeout: float) -> dict[str, object]:
+    cmd = [sys.executable, __file__, "--one", str(domain), str(problem), strategy, "--timeout", str(timeout)]
+    with open(LOCK, "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        start = time.perf_counter()
+        try:
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout + 60, cwd=ROOT)
+        except subprocess.TimeoutExpired:
+            return {"status": "killed", "seconds": round(time.perf_counter() - start, 1)}
+    lines = [x for x in proc.stdout.splitlines() if x.startswith("{")]
+    if proc.returncode != 0 or not lines:
+        return {"status": "error", "message": proc.stderr.strip().splitlines()[-1:] or [""]}
+    result: dict[str, object] = json.loads(lines[-1])
+    return result
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--timeout", type=float, default=60.0)
+    ap.add_argument("--strategies", default="naive,default")
+    ap.add_argument("--one", nargs=3, metavar=("DOMAIN", "PROBLEM", "STRATEGY"))
+    args = ap.parse_args()
+    if args.one:
+        one(*args.one, timeout=args.timeout)
+        return 0
+    strategies = args.strategies.split(",")
+    solved = {s: 0 for s in strategies}
+    problems = first_problems()
+    print(f"IPC first problems from {ipc_dir()}: {len(problems)}; limit {args.timeout:.0f} s each (parse included)")
+    print("| domain | " + " | ".join(strategies) + " |")
+    print("|---|" + "---|" * len(strategies))
+    for name, domain, problem in problems:
+        cells = []
+        for s in strategies:
+            r = run(domain, problem, s, args.timeout)
+            if r.get("status") == "solved":
+                solved[s] += 1
+                cells.append(f"H={r['horizon']} {r['seconds']} s (bound {r.get('bound')})")
+            else:
+                cells.append(f"{r.get('status')} {r.get('seconds', '')}")
+        print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
+    print("solved within the limit: " + ", ".join(f"{s} {solved[s]}/{len(problems)}" for s in strategies))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
