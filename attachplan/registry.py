@@ -68,7 +68,7 @@ BACKENDS: dict[str, BackendInfo] = {
             "attachplan.asp.backend:solve",
             "clingo, incremental over the plan length",
             Capabilities(shortest=True, optimal_option=False, parallel=True, all_plans=True, engines=False,
-                         threads=False, scales=True),
+                         threads=True, scales=True),
             Compiler("asp", "attachplan.asp.compile:compile_text", "the asp backend's compiler", "program.lp"),
         ),
         BackendInfo(

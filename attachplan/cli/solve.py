@@ -51,6 +51,9 @@ def _solve_options(args: argparse.Namespace, task: Any) -> Any:
         raise UsageError(f"--optimal: the {info.name} backend's plans are shortest in length, but it does not "
                          "minimise their cost; on a task with action costs use --backend "
                          f"{' or '.join(with_capability('optimal_option'))}")
+    if args.threads > 1 and not caps.threads:
+        raise UsageError(f"--threads: the {info.name} backend solves with one thread; parallel solving comes from "
+                         f"--backend {' or '.join(with_capability('threads'))}")
     if args.horizon is not None and args.horizon > args.max_horizon:
         raise UsageError(f"--horizon {args.horizon} exceeds --max-horizon {args.max_horizon}")
     engine = args.engine
@@ -75,6 +78,7 @@ def _solve_options(args: argparse.Namespace, task: Any) -> Any:
         restart=args.restart,
         optimal=args.optimal,
         max_candidates=args.max_candidates,
+        threads=args.threads,
     )
 
 
@@ -341,6 +345,10 @@ def add_parser(sub: Any) -> None:
         help="search backend: use an optimal engine, so the first plan is a shortest/cheapest one "
         "(default: satisficing). The asp backend's plans are always shortest; it refuses --optimal on a "
         "task with action costs, whose cost it does not minimise",
+    )
+    s.add_argument(
+        "--threads", metavar="N", type=_positive_int, default=1,
+        help="solver threads: clingo's parallel search on the asp backend, with the same plans (default: 1)",
     )
     s.add_argument(
         "--auto-budget", metavar="S", type=_seconds, default=None,
