@@ -7,7 +7,7 @@ Every user-facing error carries a :class:`Span` and renders as
         ^
 
 which is the format of GCC, Fast Downward's translator and VAL.  The exit
-codes are those of SPEC.md §5.
+codes are those of docs/cli.md.
 """
 
 from __future__ import annotations
@@ -97,7 +97,7 @@ def _window(line: str, column: int, width: int = EXCERPT_WIDTH) -> tuple[str, in
 
 
 class AttachplanError(Exception):
-    """Base of all errors shown to the user; ``exit_code`` is SPEC §5's."""
+    """Base of all errors shown to the user; ``exit_code`` is docs/cli.md#exit-codes."""
 
     exit_code = EXIT_BAD_INPUT
 

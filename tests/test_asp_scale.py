@@ -1,4 +1,4 @@
-"""Issue 16: the asp backend's scaling ingredients keep SPEC's answers.
+"""Issue 16: the asp backend's scaling ingredients keep the same answers (docs/levels.md).
 
 - the relaxed lower bound never exceeds H* (the generators' proven H* in the
   robotics headers, the solved horizon on the vendored test domains);

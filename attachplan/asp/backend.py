@@ -1,6 +1,6 @@
 """The asp backend: incremental clingo solving with the four integration levels.
 
-Pipeline (DESIGN §1/§2): ``pre`` checks are evaluated first through K and
+Pipeline (docs/architecture.md#data-flow): ``pre`` checks are evaluated first through K and
 become facts; the program is compiled once and grounded step by step
 (``#program step(t)``, ``state(t)``, ``check(t)``; ``#external query(t)``
 selects the horizon); ``int`` checks are fixed by
@@ -233,7 +233,7 @@ class _Heartbeat:
 
 
 HEARTBEAT_S = 5.0
-"""Seconds between two heartbeat lines during a long solve call (SPEC: at least every 5 s)."""
+"""Seconds between two heartbeat lines during a long solve call (docs/cli.md: at least every 5 s)."""
 
 
 class _Run:
@@ -570,7 +570,7 @@ def relaxed_bound(task: Task, kb: KnowledgeBase, options: SolveOptions, limit: i
 
 
 def solve(task: Task, kb: KnowledgeBase, options: SolveOptions, progress: Progress, deadline: Deadline) -> SolveResult:
-    """The asp backend (SPEC §4/§5): plans of length H* with every check at its level.
+    """The asp backend (docs/levels.md#per-backend): plans of length H* with every check at its level.
 
     Raises AttachmentFailure when a check fails at run time (the propagator
     stops the solver and re-raises it after the solve call).

@@ -1,4 +1,4 @@
-"""At-most-one groups of fluent atoms, for short state-dependent nogoods (DESIGN §2).
+"""At-most-one groups of fluent atoms, for short state-dependent nogoods (docs/levels.md).
 
 A group is a fluent predicate ``p`` with a set of *fixed* argument positions:
 in every reachable state, at most one atom of ``p`` with given fixed

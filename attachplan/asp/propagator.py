@@ -9,7 +9,7 @@ through the knowledge base K):
   evaluated and, for every ``need`` literal ``n`` of X, the clause
   ``¬n ∨ ±chk(X)`` is added (locked).  Instances already in K are fixed in
   ``init`` with unit clauses, at decision level 0, where they cost nothing —
-  the unit-nogood backjump trap of LIBRARIES.md is avoided by giving run-time
+  the unit-nogood backjump trap of docs/architecture.md#library-notes is avoided by giving run-time
   clauses the ``need`` literal as context.
 - **state-dependent** check ``chks(X,T)``: once every read atom ``holds(F,T)``
   (F of a ``:reads`` predicate) is assigned and X is needed at T, the read
