@@ -572,6 +572,11 @@ class KnowledgeBase:
         return {name: st.as_dict() for name, st in self.stats.items()}
 
 
+def format_key(key: CheckKey) -> str:
+    """A check instance as text: ``(name arg ...)``, with its read state if it has one."""
+    return _fmt(key)
+
+
 def _fmt(key: CheckKey) -> str:
     text = "(" + " ".join((key[0], *key[1])) + ")"
     if len(key) == 3:

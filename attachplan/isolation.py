@@ -32,7 +32,9 @@ from collections.abc import Sequence
 from multiprocessing.connection import Connection
 from typing import Any
 
+from attachplan.attachments import format_key
 from attachplan.errors import AttachmentFailure, Span
+from attachplan.stopping import RunStopped
 
 Key = tuple[Any, ...]
 
@@ -106,7 +108,14 @@ class IsolatedEvaluator:
         remaining = self._remaining()
         wait = None if remaining is None else max(remaining, 0.0) + 1.0
         try:
-            if not worker.conn.poll(wait):
+            try:
+                answered = worker.conn.poll(wait)
+            except RunStopped as stop:
+                if stop.signum is not None:  # a signal stops the run as a limit, whatever the check does
+                    self._drop(worker)
+                    raise
+                answered = False  # the time limit came while the check ran: the check hangs
+            if not answered:
                 self._drop(worker)
                 raise AttachmentFailure(f"check {what} did not return within the time limit (--isolate)", span)
             status, value = worker.conn.recv()
@@ -147,7 +156,14 @@ class IsolatedEvaluator:
         shares = [keys[i::n] for i in range(n)]
         for w, share in zip(workers, shares):
             w.send(("batch", share))
-        results = [self._receive(w, what, span) for w in workers]
+        try:
+            results = [self._receive(w, what, span) for w in workers]
+        except AttachmentFailure as failure:
+            if "--isolate" not in failure.message:
+                raise  # the check's own error, already naming its instance
+            for k in keys:  # a worker died or hung inside the batch: find the instance, one call at a time
+                self.call(k, format_key(k), span)
+            raise
         out: list[bool] = [False] * len(keys)
         for i, values in enumerate(results):
             out[i::n] = values

@@ -39,10 +39,12 @@ _WAKE = getattr(signal, "SIGALRM", None)
 class RunStopped(BaseException):
     """The run was stopped (a BaseException, so that no ``except Exception`` swallows it)."""
 
-    def __init__(self, reason: object):
+    def __init__(self, reason: object, signum: int | None = None):
         # str(): clingo re-raises an exception from its callbacks as ``type(exc)(exc)``
         super().__init__(str(reason))
         self.reason = str(reason)
+        self.signum = signum if signum is not None else getattr(reason, "signum", None)
+        """The signal that stopped the run; None for the time limit."""
 
 
 def _describe(signum: int) -> str:
@@ -85,7 +87,7 @@ def guard(deadline: Deadline, grace: float = GRACE) -> Iterator[None]:
         if signum != _WAKE:
             requested(_describe(signum), signum)
         if deadline.stopped is not None and (deadline.shielded == 0 or forced.is_set()):
-            raise RunStopped(deadline.stopped)
+            raise RunStopped(deadline.stopped, deadline.signal)
 
     def on_time_limit() -> None:
         requested(deadline.reason())
