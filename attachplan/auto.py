@@ -25,7 +25,6 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from attachplan.attachments import KnowledgeBase
-from attachplan.grounding import Grounding, ground
 from attachplan.levels import Level
 from attachplan.precompute import instances
 from attachplan.task import Task
@@ -68,7 +67,6 @@ class AutoChooser:
     def __init__(self, task: Task, kb: KnowledgeBase, budget_s: float, seed: int = 0):
         self.task, self.kb, self.budget_s = task, kb, budget_s
         self.choices: dict[str, AutoChoice] = {}
-        self._grounding: Grounding | None = None
         self._rng = random.Random(seed)
 
     def decide(self, check: str) -> Level:
@@ -80,9 +78,7 @@ class AutoChooser:
         decl = self.task.checks[check]
         if decl.state_dependent:
             return AutoChoice("int", "state-dependent: it cannot be precomputed, and int prunes earliest")
-        if self._grounding is None:
-            self._grounding = ground(self.task)
-        todo = instances(self.task, [check], "needed", self._grounding)[check]
+        todo = instances(self.task, [check], "needed")[check]  # grounds once per task (grounding.ground)
         n = len(todo)
         if n == 0:
             return AutoChoice("pre", "pure, and no instance can be needed", instances=0, estimate_s=0.0,

@@ -24,9 +24,9 @@ import time
 from pathlib import Path
 
 from attachplan import KnowledgeBase, load_task
-from attachplan.asp.compile import pre_instances
 from attachplan.attachments import CheckFunction, bind_checks
 from attachplan.isolation import IsolatedEvaluator
+from attachplan.precompute import instances
 from attachplan.solving import Level, SolveOptions
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -60,7 +60,7 @@ def _precompute(workers: int | None, use_batch: bool) -> tuple[float, int]:
     d, p = _files("manipulation")
     task = load_task(d, p)
     options = SolveOptions(modes={c: Level.PRE for c in task.checks}, pre_scope="all")
-    todo = pre_instances(task, options)
+    todo = instances(task, options.levels(Level.PRE), options.pre_scope)
     functions = bind_checks(task)
     if not use_batch:  # the same functions without their .batch forms: one call per instance
         functions = {name: CheckFunction(fn.func) for name, fn in functions.items()}

@@ -30,6 +30,7 @@ from importlib import resources
 import clingo
 
 from attachplan import model as m
+from attachplan import precompute as service
 from attachplan.asp.names import NameMap
 from attachplan.attachments import KnowledgeBase
 from attachplan.solving import Level, SolveOptions
@@ -462,29 +463,9 @@ def compile_program(task: Task, config: CompileConfig) -> Program:
     return Compiler(task, config).compile()
 
 
-def pre_instances(task: Task, options: SolveOptions) -> dict[str, list[tuple[str, ...]]]:
-    """The instances of each ``pre`` check to evaluate (grounding's needed set, or all)."""
-    from attachplan import grounding
-
-    checks = options.levels(Level.PRE)
-    if not checks:
-        return {}
-    if options.pre_scope == "all":
-        return {c: grounding.all_check_instances(task, c) for c in checks}
-    needed = grounding.ground(task).check_instances
-    return {c: sorted(needed.get(c, frozenset())) for c in checks}
-
-
 def precompute(task: Task, kb: KnowledgeBase, options: SolveOptions) -> dict[str, frozenset[tuple[str, ...]]]:
-    """Evaluate every ``pre`` instance through K (batched); the true ones per check."""
-    todo = pre_instances(task, options)
-    keys = [kb.key(c, args) for c, inst in todo.items() for args in inst]
-    values = kb.evaluate_many(keys) if keys else []
-    true: dict[str, set[tuple[str, ...]]] = {c: set() for c in todo}
-    for k, v in zip(keys, values):
-        if v:
-            true[k[0]].add(k[1])
-    return {c: frozenset(v) for c, v in true.items()}
+    """Evaluate every ``pre`` instance through K (attachplan.precompute); the true ones per check."""
+    return service.precompute(task, kb, options.levels(Level.PRE), options.pre_scope).true
 
 
 def config_for(task: Task, options: SolveOptions, pre_true: Mapping[str, frozenset[tuple[str, ...]]]) -> CompileConfig:
