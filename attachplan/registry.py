@@ -33,6 +33,9 @@ class Capabilities:
     """``--threads N``: parallel solving."""
     scales: bool
     """Fit for real problems (the experiments' grid); False for an exhaustive reference."""
+    repl_batch: int = 1
+    """The default of ``--repl-batch``: repl candidates checked per solver call before learning (0: every
+    candidate of the call; see :mod:`attachplan.driver`)."""
 
 
 @dataclass(frozen=True)
@@ -76,7 +79,7 @@ BACKENDS: dict[str, BackendInfo] = {
             "attachplan.search.backend:solve",
             "unified-planning engines (Fast Downward, SymK) and attachplan's lazy forward search",
             Capabilities(shortest=False, optimal_option=True, parallel=False, all_plans=True, engines=True,
-                         threads=False, scales=True),
+                         threads=False, scales=True, repl_batch=0),
             Compiler("up", "attachplan.search.up_compile:compile_text", "the unified-planning compiler", "problem.up"),
             default_engine="fast-downward",
         ),
@@ -85,7 +88,7 @@ BACKENDS: dict[str, BackendInfo] = {
             "attachplan.reference.backend:solve",
             "exhaustive breadth-first enumeration over the ground task: small problems, exact answers",
             Capabilities(shortest=True, optimal_option=False, parallel=False, all_plans=True, engines=False,
-                         threads=False, scales=False),
+                         threads=False, scales=False, repl_batch=0),
         ),
     )
 }

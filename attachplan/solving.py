@@ -100,6 +100,9 @@ class SolveOptions:
     """Stop (status limit) after checking this many candidate plans (filt/repl)."""
     threads: int = 1
     """asp: clingo solver threads (``--threads``)."""
+    repl_batch: int | None = None
+    """repl: candidates checked per solver call before learning (``--repl-batch``; 0: all of the call);
+    None: the backend's default (:attr:`attachplan.registry.Capabilities.repl_batch`)."""
 
     def levels(self, level: Level) -> list[str]:
         """The checks integrated at ``level``."""

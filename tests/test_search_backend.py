@@ -115,7 +115,8 @@ def test_ipc_first_problem(domain: str) -> None:
         if theirs is not None:
             problem, up_plan = theirs  # type: ignore[misc]
             assert validator.validate(problem, up_plan).status is ValidationResultStatus.VALID
-    assert result.costs[0] == Semantics(task).simulate(plan, lambda n, a, s: True).cost
+    sim = Semantics(task).simulate(plan, lambda n, a, s: True)
+    assert result.costs[0] == (sim.cost if task.uses_costs else len(plan.actions))  # unit cost: the length
 
 
 # ---------------------------------------------------------------- levels on hop

@@ -5,16 +5,19 @@ become facts; the program is compiled once and grounded step by step
 (``#program step(t)``, ``state(t)``, ``check(t)``; ``#external query(t)``
 selects the horizon); ``int`` checks are fixed by
 :class:`~attachplan.asp.propagator.CheckPropagator`; the post level decides
-what happens with each candidate plan:
+what happens with each candidate plan, in the shared post-level driver
+(:mod:`attachplan.driver`), to which this module supplies the candidates of
+one horizon (:class:`_Source`):
 
 - none / ``filt``: every model, projected onto ``occurs`` (so each plan is one
   candidate, whatever its free check atoms), is simulated with the shared
   semantics and the real check values; feasible ones are kept.
-- ``repl``: one model at a time; an infeasible candidate's wrong check
-  assumptions are learned (pure: a constraint on ``chk(X)``; state-dependent:
-  a step-independent nogood over the read atoms, added for every step) and
-  added to the running control, a feasible plan is kept and blocked; then the
-  control solves again.  ``--restart`` rebuilds the control each time.
+- ``repl``: ``--repl-batch`` models per solve call (default 1); an infeasible
+  candidate's wrong check assumptions are learned (pure: a constraint on
+  ``chk(X)``; state-dependent: a step-independent nogood over the read atoms,
+  added for every step) and added to the running control, a feasible plan is
+  kept and blocked; then the control solves again.  ``--restart`` rebuilds
+  the control each time.
 
 The horizon grows from 0 (or is fixed by ``--horizon``); the first horizon
 with a feasible plan is H*, and ``--plans all`` returns every feasible plan of
@@ -24,10 +27,10 @@ its cost is the semantics' cost.
 
 from __future__ import annotations
 
+import functools
 import threading
 import time
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
 
 import clingo
 
@@ -36,9 +39,10 @@ from attachplan.asp.compile import Program, compile_program, config_for, precomp
 from attachplan.asp.groups import Shortener, find_groups
 from attachplan.asp.propagator import CheckPropagator
 from attachplan.asp.strategy import DEFAULT, NAIVE, Strategy
-from attachplan.attachments import KnowledgeBase, State
+from attachplan.attachments import KnowledgeBase
+from attachplan.driver import Candidate, CandidateLimit, Lesson, PostDriver
 from attachplan.errors import UsageError
-from attachplan.semantics import Semantics, Simulation
+from attachplan.registry import BACKENDS
 from attachplan.solving import CandidateLog, Deadline, Level, Progress, SolveOptions, SolveResult, Status, quiet
 from attachplan.stopping import RunStopped
 from attachplan.task import Task
@@ -46,28 +50,6 @@ from attachplan.task import Task
 
 class _Interrupted(Exception):
     """The deadline passed (or, with a message, another limit was reached)."""
-
-
-@dataclass(frozen=True)
-class _StateLearned:
-    """A learned state-dependent fact: ``check(args)`` has ``value`` on read state ``atoms``."""
-
-    name: str
-    args: tuple[str, ...]
-    atoms: frozenset[m.GroundAtom]
-    value: bool
-
-
-@dataclass
-class _Learned:
-    pure: dict[tuple[str, tuple[str, ...]], bool] = field(default_factory=dict)
-    state: list[_StateLearned] = field(default_factory=list)
-    state_keys: set[tuple[str, tuple[str, ...], frozenset[m.GroundAtom]]] = field(default_factory=set)
-    blocked: list[m.Plan] = field(default_factory=list)
-
-    @property
-    def count(self) -> int:
-        return len(self.pure) + len(self.state)
 
 
 class _Session:
@@ -255,17 +237,15 @@ class _Run:
         self.horizon_log: list[dict[str, object]] = []
         """Per solved horizon: its number, seconds (grounding + solving), plans found, clingo figures."""
         self.start = time.perf_counter()
-        self.sem = Semantics(task)
         self.result = SolveResult(Status.UNSOLVABLE)
         self.log = CandidateLog(self.start)
         self.plans = self.log.plans
         """The feasible plans so far (the log's list)."""
-        self.learned = _Learned()
+        self.driver = PostDriver(task, kb, options, self.log, progress, "asp",
+                                 BACKENDS["asp"].capabilities.repl_batch)
+        self.learned = self.driver.learned
         self.post = options.post_level
         self.restarts = 0
-        self._new_pure: list[tuple[str, tuple[str, ...]]] = []
-        self._new_state: list[_StateLearned] = []
-        """What the last call of :meth:`_learn` added (applied to the running control)."""
         pre_start = time.perf_counter()
         pre_true = precompute(task, kb, options) if options.levels(Level.PRE) else {}
         if options.levels(Level.PRE):
@@ -280,7 +260,6 @@ class _Run:
             self.propagator = CheckPropagator(
                 kb, self.program.names, int_checks, self.shortener.for_reads if self.shortener else None
             )
-        self.oracle = lambda n, a, s: kb.holds(n, a, s)
 
     # ---------------------------------------------------------------- the horizon loop
     def execute(self) -> SolveResult:
@@ -305,10 +284,9 @@ class _Run:
                     self.bound = h
                     if h > first:
                         self.progress(f"asp: relaxed lower bound on the plan length: {h}")
-                if self.post is Level.REPL:
-                    session = self._replan(session, h)
-                else:
-                    self._enumerate(session, h)
+                source = _Source(self, session)
+                self.driver.round(source)
+                session = source.session
                 self._log_horizon(session, h, started)
                 self._report(h)
                 if self.plans:
@@ -321,7 +299,7 @@ class _Run:
                     if opts.horizon is not None
                     else f"no feasible plan up to horizon {last}"
                 )
-        except (_Interrupted, RunStopped) as stop:
+        except (_Interrupted, RunStopped, CandidateLimit) as stop:
             status = Status.LIMIT
             horizon = session.horizon if session.horizon >= 0 else None
             reason = stop.reason if isinstance(stop, RunStopped) else str(stop) or self.deadline.reason()
@@ -372,7 +350,7 @@ class _Run:
         return r
 
     # ---------------------------------------------------------------- candidates
-    def _decode(self, model: clingo.Model) -> m.Plan:
+    def decode(self, model: clingo.Model) -> m.Plan:
         names = self.program.names
         steps: dict[int, list[m.PlanStep]] = {}
         for sym in model.symbols(shown=True):
@@ -383,134 +361,46 @@ class _Run:
         groups = tuple(tuple(sorted(steps[t], key=str)) for t in sorted(steps))
         return m.Plan(groups, parallel=self.options.parallel)
 
-    def _consider(self, plan: m.Plan) -> Simulation:
-        """Simulate a candidate with the real checks; the log keeps it if feasible."""
-        sim = self.sem.simulate(plan, self.oracle)
-        log = self.log
-        log.record(plan, sim, sim.cost if self.task.uses_costs else float(len(plan.actions)))
-        if log.candidates % 1000 == 0:
-            self.progress(f"asp: {log.candidates} candidates so far, {log.infeasible} infeasible, "
-                          f"{len(self.plans)} plans")
-        if not sim.ok and self.post is None:
-            # pre and int never yield an infeasible candidate; if one does, say so loudly
-            self.progress(f"asp: warning: infeasible candidate at a non-post level: {sim.failure}")
-        if log.at_cap(self.options.max_candidates):
-            raise _Interrupted(f"candidate limit of {self.options.max_candidates} reached")
-        return sim
-
-    def _full(self) -> bool:
-        return len(self.plans) >= self.options.plan_cap
-
-    def _enumerate(self, session: _Session, h: int) -> None:
-        for model in session.models(self.deadline):
-            self._consider(self._decode(model))
-            if self._full():
-                break
-            if self.deadline.expired():
-                raise _Interrupted
-
-    # ---------------------------------------------------------------- repl
-    def _replan(self, session: _Session, h: int) -> _Session:
-        while True:
-            model_found = False
-            for model in session.models(self.deadline):
-                model_found = True
-                plan = self._decode(model)
-                sim = self._consider(plan)
-                if sim.ok:
-                    if self._full():
-                        return session
-                    self.learned.blocked.append(plan)
-                    learned_any = False
-                else:
-                    learned_any = self._learn(model, plan, sim)
-                break
-            if not model_found:
-                return session
-            if self.options.restart:
-                session = self._restart(h)
-            elif not sim.ok and learned_any:
-                self._apply_last(session)
-            else:
-                self._block(session, self.learned.blocked[-1])
-
-    def _restart(self, h: int) -> _Session:
+    def restart(self, h: int) -> _Session:
         """The paper's variant: a new control, grounded to ``h``, with everything learned so far."""
         self.restarts += 1
         session = _Session(self)
         session.extend(h)
         for plan in self.learned.blocked:
-            self._block(session, plan)
+            self.block(session, plan)
         return session
 
-    def _learn(self, model: clingo.Model, plan: m.Plan, sim: Simulation) -> bool:
-        """Record the check values the candidate assumed wrongly; True if anything is new."""
-        names = self.program.names
-        self._new_pure.clear()
-        self._new_state.clear()
-        for name, args, state, value in sim.checks_used:
-            if self.options.modes.get(name) is not Level.REPL:
-                continue
-            decl = self.task.checks[name]
-            term = names.term(name, args)
-            if decl.reads is None:
-                if (name, args) in self.learned.pure:
-                    continue
-                if model.contains(clingo.Function("chk", [term])) != value:
-                    self.learned.pure[(name, args)] = value
-                    self._new_pure.append((name, args))
-                continue
-            atoms = State.restrict(state, decl.reads).atoms_
-            if (name, args, atoms) in self.learned.state_keys:
-                continue
-            for t, st in enumerate(sim.states):
-                if st == state and model.contains(clingo.Function("chks", [term, clingo.Number(t)])) != value:
-                    item = _StateLearned(name, args, atoms, value)
-                    self.learned.state.append(item)
-                    self.learned.state_keys.add((name, args, atoms))
-                    self._new_state.append(item)
-                    break
-        if not self._new_pure and not self._new_state:
-            # Cannot happen with a correct encoding; block the candidate so the loop terminates.
-            self.progress(f"asp: warning: nothing to learn from {sim.failure}; blocking the candidate")
-            self.learned.blocked.append(plan)
-            return False
-        return True
+    def apply(self, session: _Session, lesson: Lesson, t: int | None = None) -> None:
+        """Add a learned check value to the control: at every grounded step, or at step ``t`` only."""
+        term = self.program.names.term(lesson.name, lesson.args)
+        if lesson.atoms is None:
+            if t is None or t == 0:
+                sym = clingo.Function("chk", [term])
+                session.add_nogood([], [sym]) if lesson.value else session.add_nogood([sym], [])
+            return
+        for step in range(session.horizon + 1) if t is None else (t,):
+            self._apply_state(session, lesson, step, term)
 
-    def _apply_last(self, session: _Session) -> None:
-        for name, args in self._new_pure:
-            self._apply_pure(session, name, args, self.learned.pure[(name, args)])
-        for item in self._new_state:
-            for t in range(session.horizon + 1):
-                self._apply_state(session, item, t)
-
-    def _apply_pure(self, session: _Session, name: str, args: tuple[str, ...], value: bool) -> None:
-        sym = clingo.Function("chk", [self.program.names.term(name, args)])
-        if value:
-            session.add_nogood([], [sym])
-        else:
-            session.add_nogood([sym], [])
-
-    def _apply_state(self, session: _Session, item: _StateLearned, t: int) -> None:
+    def _apply_state(self, session: _Session, lesson: Lesson, t: int, term: clingo.Symbol) -> None:
+        assert lesson.atoms is not None
         atoms = session.read_atoms.get(t, {})
-        decl = self.task.checks[item.name]
-        reads = frozenset(decl.reads or ())
+        reads = frozenset(self.task.checks[lesson.name].reads or ())
         mine = {a: lit for a, lit in atoms.items() if a[0] in reads}
-        if any(a not in mine for a in item.atoms):
+        if any(a not in mine for a in lesson.atoms):
             return
         if self.shortener is not None:
-            same = self.shortener.for_reads(reads)(item.atoms, mine)
+            same = self.shortener.for_reads(reads)(lesson.atoms, mine)
         else:
-            same = [lit if a in item.atoms else -lit for a, lit in mine.items()]
+            same = [lit if a in lesson.atoms else -lit for a, lit in mine.items()]
         pos = [lit for lit in same if lit > 0]
         neg = [-lit for lit in same if lit < 0]
-        chk = clingo.Function("chks", [self.program.names.term(item.name, item.args), clingo.Number(t)])
-        if item.value:
+        chk = clingo.Function("chks", [term, clingo.Number(t)])
+        if lesson.value:
             session.add_nogood(pos, [*neg, chk])
         else:
             session.add_nogood([*pos, chk], neg)
 
-    def _block(self, session: _Session, plan: m.Plan) -> None:
+    def block(self, session: _Session, plan: m.Plan) -> None:
         names = self.program.names
         # conditioned on query(H): a blocked plan of length H says nothing about longer horizons
         pos: list[clingo.Symbol | int] = [clingo.Function("query", [clingo.Number(len(plan.steps))])]
@@ -529,11 +419,46 @@ class _Run:
         """Re-apply what repl learned to a newly grounded step (and everything on a new control)."""
         if self.post is not Level.REPL:
             return
-        if t == 0:
-            for (name, args), value in self.learned.pure.items():
-                self._apply_pure(session, name, args, value)
-        for item in self.learned.state:
-            self._apply_state(session, item, t)
+        for lesson in self.learned.lessons:
+            self.apply(session, lesson, t)
+
+
+class _Source:
+    """The candidates of one horizon for the post-level driver: the models of the session's solve calls."""
+
+    live = False
+    complete_calls = True
+
+    def __init__(self, run: _Run, session: _Session):
+        self.run, self.session = run, session
+        self.stale = False
+        """--restart: something was learned or blocked since the control was built."""
+
+    def candidates(self) -> Iterator[Candidate]:
+        run = self.run
+        if self.stale and run.options.restart:
+            self.session = run.restart(self.session.horizon)
+        self.stale = False
+        for model in self.session.models(run.deadline):
+            yield Candidate(run.decode(model), functools.partial(self._assumed, model))
+            if run.deadline.expired():
+                raise _Interrupted
+
+    def _assumed(self, model: clingo.Model, name: str, args: tuple[str, ...], t: int | None) -> bool:
+        term = self.run.program.names.term(name, args)
+        atom = clingo.Function("chk", [term]) if t is None else clingo.Function("chks", [term, clingo.Number(t)])
+        return bool(model.contains(atom))
+
+    def take(self, lessons: Sequence[Lesson]) -> None:
+        self.stale = True
+        if not self.run.options.restart:
+            for lesson in lessons:
+                self.run.apply(self.session, lesson)
+
+    def block(self, plan: m.Plan) -> None:
+        self.stale = True
+        if not self.run.options.restart:
+            self.run.block(self.session, plan)
 
 
 def clingo_figures(ctl: clingo.Control) -> dict[str, float]:

@@ -25,12 +25,13 @@ plan of length H*. Sequential plans only; no engine, no threads.
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator, Sequence
 
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
+from attachplan.driver import Candidate, CandidateLimit, Lesson, PostDriver
 from attachplan.grounding import GCheck, Grounding, GroundOperator, GroundState, applicable, apply, ground, holds
 from attachplan.levels import literal_value
-from attachplan.semantics import Semantics
 from attachplan.solving import CandidateLog, Deadline, Level, Progress, SolveOptions, SolveResult, Status
 from attachplan.stopping import RunStopped
 from attachplan.task import Task
@@ -48,9 +49,8 @@ class _Reference:
         self.task, self.kb, self.options, self.progress, self.deadline = task, kb, options, progress, deadline
         self.levels = {c: options.modes.get(c, Level.INT) for c in task.checks}
         self.log = CandidateLog(time.perf_counter())
-        self.sem = Semantics(task)
+        self.driver = PostDriver(task, kb, options, self.log, progress, "reference", strict=True)
         self.nodes = 0
-        self.learned = 0
         self.precompute_s: float | None = None
 
     # -- check atoms, as each level reads them
@@ -75,7 +75,7 @@ class _Reference:
                 message = "the goal is not reachable even with every check true"
             else:
                 for h in range(first, last + 1):
-                    self.enumerate(g, h)
+                    self.driver.round(_Enumeration(self, g, h))
                     self.progress(f"reference: horizon {h}: {self.log.candidates} candidates, "
                                   f"{len(self.log.plans)} plans, {self.nodes} nodes")
                     if self.log.plans:
@@ -86,13 +86,15 @@ class _Reference:
                         f"no feasible plan up to horizon {last}"
         except _Stop as stop:
             status, message = stop.status, stop.message
+        except CandidateLimit as stop:
+            status, message = Status.LIMIT, str(stop)
         except RunStopped as stopped:
             status, message = Status.LIMIT, stopped.reason
         result = SolveResult(
             status=status,
             horizon=horizon,
             time_precompute_s=self.precompute_s,
-            learned_constraints=self.learned if opts.post_level is Level.REPL else None,
+            learned_constraints=self.driver.learned.count if opts.post_level is Level.REPL else None,
             message=message,
             extra={"nodes": self.nodes},
         )
@@ -108,22 +110,21 @@ class _Reference:
         self.kb.evaluate_many(keys)
         self.precompute_s = time.perf_counter() - start
 
-    def enumerate(self, g: Grounding, h: int) -> None:
-        """Every candidate of exactly ``h`` steps, in a fixed order, until enough plans are found."""
+    def enumerate(self, g: Grounding, h: int) -> Iterator[m.Plan]:
+        """Every candidate of exactly ``h`` steps, in a fixed order (reading K as it goes)."""
         ops, goal, constraints, init = g.operators, g.goal, g.constraints, self.task.fluent_init
         if not all(holds(c, init, self.value) for c in constraints):
             return
         path: list[GroundOperator] = []
 
-        def dfs(state: GroundState) -> bool:
-            """False once enough plans are found (stop the whole enumeration)."""
+        def dfs(state: GroundState) -> Iterator[m.Plan]:
             self.nodes += 1
             if self.nodes % 4096 == 0 and self.deadline.expired():
                 raise _Stop(Status.LIMIT, self.deadline.reason())
             if len(path) == h:
                 if holds(goal, state, self.value):
-                    return self.candidate(path)
-                return True
+                    yield m.Plan.sequential([m.PlanStep(op.action.name, op.action.args) for op in path])
+                return
             for op in ops:
                 if not applicable(op, state, self.value):
                     continue
@@ -131,27 +132,31 @@ class _Reference:
                 if not all(holds(c, succ, self.value) for c in constraints):
                     continue
                 path.append(op)
-                go_on = dfs(succ)
+                yield from dfs(succ)
                 path.pop()
-                if not go_on:
-                    return False
-            return True
 
-        dfs(init)
+        yield from dfs(init)
 
-    def candidate(self, path: list[GroundOperator]) -> bool:
-        plan = m.Plan.sequential([m.PlanStep(op.action.name, op.action.args) for op in path])
-        false_before = sum(st.false for st in self.kb.stats.values())
-        sim = self.sem.simulate(plan, self.oracle)
-        if not sim.ok and self.options.post_level is None:
-            raise RuntimeError(f"the ground enumeration and the semantics disagree on {plan}: {sim.failure}")
-        cost = sim.cost if self.task.uses_costs else float(len(plan.actions))
-        self.log.record(plan, sim, cost)
-        if not sim.ok and self.options.post_level is Level.REPL:
-            self.learned += sum(st.false for st in self.kb.stats.values()) - false_before
-        if self.log.at_cap(self.options.max_candidates):
-            raise _Stop(Status.LIMIT, f"candidate limit of {self.options.max_candidates} reached")
-        return len(self.log.plans) < self.options.plan_cap
+
+class _Enumeration:
+    """One horizon's candidates for the post-level driver; repl lessons are in K, which the enumeration
+    reads as it goes (``live``), so a value found false on one candidate prunes every later one."""
+
+    live = True
+    complete_calls = True
+
+    def __init__(self, ref: _Reference, g: Grounding, h: int):
+        self.ref, self.g, self.h = ref, g, h
+
+    def candidates(self) -> Iterator[Candidate]:
+        for plan in self.ref.enumerate(self.g, self.h):
+            yield Candidate(plan)
+
+    def take(self, lessons: Sequence[Lesson]) -> None:
+        return None
+
+    def block(self, plan: m.Plan) -> None:
+        return None
 
 
 def solve(task: Task, kb: KnowledgeBase, options: SolveOptions, progress: Progress, deadline: Deadline) -> SolveResult:

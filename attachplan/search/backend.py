@@ -45,13 +45,13 @@ from typing import Any
 
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
+from attachplan.driver import Candidate, CandidateLimit, ForeignPlan, Outcome, PostDriver
 from attachplan.grounding import ground
 from attachplan.precompute import precompute
 from attachplan.registry import BACKENDS
 from attachplan.search.engine import register
 from attachplan.search.lazy import LazySearch
 from attachplan.search.up_compile import compile_task, up_environment
-from attachplan.semantics import Semantics, Simulation
 from attachplan.solving import CandidateLog, Deadline, Level, Progress, SolveOptions, SolveResult, Status
 from attachplan.stopping import RunStopped
 from attachplan.task import Task
@@ -149,11 +149,9 @@ class _Run:
     options: SolveOptions
     progress: Progress
     deadline: Deadline
-    semantics: Semantics = field(init=False)
     start: float = field(default_factory=time.perf_counter)
     log: CandidateLog = field(init=False)
-    seen: set[m.Plan] = field(default_factory=set)
-    learned: int = 0
+    driver: PostDriver = field(init=False)
     restarts: int = 0
     solver_calls: int = 0
     solver_time: float = 0.0
@@ -162,11 +160,17 @@ class _Run:
     horizon: int | None = None
     method: str = ""
     extra_lazy: dict[str, Any] = field(default_factory=dict)
-    taught: bool = False
 
     def __post_init__(self) -> None:
-        self.semantics = Semantics(self.task)
         self.log = CandidateLog(self.start)
+        batch = BACKENDS["search"].capabilities.repl_batch
+        if self.options.engine not in (None, LAZY):
+            batch = 1  # an engine call is a new process: learn from each candidate at once
+        self.driver = PostDriver(self.task, self.kb, self.options, self.log, self.progress, "search", batch)
+
+    @property
+    def learned(self) -> int:
+        return self.driver.learned.count
 
     @property
     def plans(self) -> list[m.Plan]:
@@ -206,32 +210,6 @@ class _Run:
 
     def _has_state_knowledge(self) -> bool:
         return any(self.task.checks[c].state_dependent for c in self.knowledge())
-
-    def accept(self, plan: m.Plan) -> Simulation:
-        """Simulate a candidate with the real checks; keep it if feasible.
-
-        Sets ``self.taught``: whether this simulation put new repl-check values
-        into K (a failing candidate is refuted by the next compiled problem
-        exactly when it did).
-        """
-        before = self._repl_known()
-        sim = self.semantics.simulate(plan, self.oracle)
-        self.taught = self._repl_known() > before
-        if self.log.record(plan, sim, sim.cost):
-            self.progress(f"search: first feasible plan (length {len(plan)}) after {self.log.candidates} candidate(s)")
-        if sim.failure is not None and sim.failure.kind == "unknown-action":
-            raise _Stop(Status.ERROR, f"the engine's plan does not fit the task: "
-                                      f"{sim.failure.message}")
-        if self.log.at_cap(self.options.max_candidates):
-            raise _Stop(Status.LIMIT, f"candidate limit of {self.options.max_candidates} reached")
-        return sim
-
-    def _repl_known(self) -> int:
-        return sum(self.kb.stats[c].distinct for c in self.task.checks if self.level(c) is Level.REPL)
-
-    def learns(self, sim: Simulation) -> bool:
-        """Whether a failed candidate taught K repl-check values (so the next problem excludes it)."""
-        return not sim.ok and self.taught
 
     # -- engines
     def oneshot(self, compiled: Any, optimal: bool) -> m.Plan | None:
@@ -296,127 +274,106 @@ class _Run:
         finally:
             self.solver_time += time.perf_counter() - t
 
-    # -- methods
+    # -- methods: each supplies the post-level driver (attachplan.driver) with candidates
     def classical_first(self) -> None:
         """``--plans 1`` without filt: plan, check, learn, plan (repl), or plan once (pre)."""
         self.method = f"{self.engine}" + (" repl loop" if self.options.post_level else "")
-        while True:
-            compiled = self.compile("costs" if not self.options.optimal else "length")
-            plan = self.oneshot(compiled, self.options.optimal)
-            if plan is None:
-                raise _Stop(Status.UNSOLVABLE, f"engine '{self.engine}': no plan exists"
-                            + (f" ({self.learned} learned constraint(s))" if self.learned else ""))
-            sim = self.accept(plan)
-            if sim.ok:
-                self.horizon = len(plan)
-                return
-            if not self.learns(sim):
-                raise RuntimeError("an infeasible candidate taught nothing (a bug: repl would loop): "
-                                   f"{sim.failure.message if sim.failure else ''}")
-            self.learned += 1
+        self.driver.round(_Calls(self, self._oneshot_call))
+        if not self.plans:
+            raise _Stop(Status.UNSOLVABLE, f"engine '{self.engine}': no plan exists"
+                        + (f" ({self.learned} learned constraint(s))" if self.learned else ""))
+        self.horizon = len(self.plans[0])
+
+    def _oneshot_call(self, call: int) -> Iterator[m.Plan]:
+        if call > 1:
             self.restarts += 1
-            why = sim.failure.message if sim.failure else ""
-            self.progress(f"repl: candidate {self.log.candidates} infeasible ({why}); replanning")
-            self.timeout()
+            self.progress(f"repl: learned {self.learned} constraint(s); replanning with {self.engine}")
+        self.timeout()
+        compiled = self.compile("costs" if not self.options.optimal else "length")
+        plan = self.oneshot(compiled, self.options.optimal)
+        if plan is not None:
+            yield plan
 
     def enumerate(self) -> None:
         """Candidates in order of length from SymK, checked; H* = the first feasible length."""
         opts = self.options
-        cap = opts.plan_cap
-        want_all = opts.plans is None or cap > 1
-        target = opts.horizon
-        bound = (target if target is not None else opts.max_horizon) + 1
         self.method = f"{ENUMERATOR} enumeration" + (" + repl" if opts.post_level is Level.REPL else "")
-        hstar = target
-        while True:
-            compiled = self.compile("length")
-            restart = False
-            for plan in self.stream(compiled, bound):
-                n = len(plan)
-                if target is not None and n < target:
-                    continue
-                if hstar is not None and n > hstar and self.plans:
-                    self.horizon = hstar
-                    return
-                if plan in self.seen:
-                    continue
-                self.seen.add(plan)
-                sim = self.accept(plan)
-                if sim.ok:
-                    hstar = n
-                    if not want_all or len(self.plans) >= cap:
-                        self.horizon = n
-                        return
-                elif self.learns(sim):
-                    self.learned += 1
-                    restart = True
-                    break
-                if self.deadline.expired():
-                    raise _Stop(Status.LIMIT, self.deadline.reason())
-            if not restart:
-                if self.plans:
-                    self.horizon = hstar
-                    return
-                what = f"of length {target}" if target is not None else f"of length <= {opts.max_horizon}"
-                raise _Stop(Status.UNSOLVABLE, f"no feasible plan {what} ({self.log.candidates} candidate(s) checked)")
+        self._hstar = opts.horizon
+        self.driver.round(_Calls(self, self._symk_call))
+        if not self.plans:
+            what = f"of length {opts.horizon}" if opts.horizon is not None else f"of length <= {opts.max_horizon}"
+            raise _Stop(Status.UNSOLVABLE, f"no feasible plan {what} ({self.log.candidates} candidate(s) checked)")
+        self.horizon = len(self.plans[0])
+
+    def _symk_call(self, call: int) -> Iterator[m.Plan]:
+        opts = self.options
+        target = opts.horizon
+        if call > 1:
             self.restarts += 1
             self.progress(f"repl: learned {self.learned} constraint(s); restarting {ENUMERATOR}")
+        bound = (target if target is not None else opts.max_horizon) + 1
+        for plan in self.stream(self.compile("length"), bound):
+            n = len(plan)
+            if target is not None and n < target:
+                continue
+            if self.plans:
+                if n > len(self.plans[0]):
+                    return  # past H*: every candidate of length H* has been proposed
+            yield plan
+            if self.deadline.expired():
+                raise _Stop(Status.LIMIT, self.deadline.reason())
 
     def lazy(self) -> None:
         """int: attachplan's lazy forward search; post-level checks verified on its plans.
 
         The search evaluates int (and pre) checks through K, treats filt checks
-        optimistically and uses what K knows of repl checks.  Its plans are
-        simulated with every check: with repl, a failure is learned (it is in K)
-        and the search runs again; with filt, the horizon grows until some
-        candidate of that length is feasible.
+        optimistically and uses what K knows of repl checks.  Its plans go to the
+        post-level driver: with repl, a failure is learned (it is in K) and the
+        same compiled search runs again (``forget``: nothing is recompiled); with
+        filt, the horizon grows until some candidate of that length is feasible.
         """
         opts = self.options
         post = opts.post_level
         levels = {c: self.level(c) for c in self.task.checks}
         want_all = opts.plans != 1 or opts.horizon is not None
         self.method = "attachplan-lazy" + (f" + {post}" if post else "")
-        horizon = opts.horizon
         search = LazySearch(self.task, self.kb, self.ground(), levels, self.deadline, self.progress)
-        while True:
+        self._lazy_horizon = opts.horizon
+        last: list[Any] = []
+
+        def call(n: int) -> Iterator[m.Plan]:
+            if n > 1:
+                self.restarts += 1
+                self.progress(f"repl: learned {self.learned} constraint(s); searching again")
             search.forget()  # one compiled search for the whole loop; only K's new values are news to it
             self.solver_calls += 1
             if not want_all and post is not Level.FILT:
                 out = search.first_plan(opts.optimal, max_length=opts.max_horizon)
             else:
-                out = search.all_plans(horizon, opts.max_plans, max_length=opts.max_horizon)
+                out = search.all_plans(self._lazy_horizon, opts.max_plans, max_length=opts.max_horizon)
             self._lazy_stats(out)
-            learned = False
-            for plan in out.plans:
-                if plan in self.seen:
-                    continue
-                self.seen.add(plan)
-                sim = self.accept(plan)
-                if not sim.ok and self.learns(sim):
-                    self.learned += 1
-                    learned = True
-                if self.plans and (not want_all or len(self.plans) >= opts.plan_cap):
-                    break
-            if self.plans:
+            last[:] = [out]
+            yield from out.plans
+
+        while True:
+            outcome = self.driver.round(_Calls(self, call))
+            out = last[0]
+            if outcome is Outcome.FULL or self.plans:
                 self.horizon = len(self.plans[0])
                 if out.status is Status.LIMIT:
                     raise _Stop(Status.LIMIT, out.message or "limit reached in the lazy search")
                 return
             if out.status is Status.LIMIT:
                 raise _Stop(Status.LIMIT, out.message or "limit reached in the lazy search")
-            if learned:
-                self.restarts += 1
-                self.progress(f"repl: learned {self.learned} constraint(s); searching again")
-                continue
             # filt: no feasible candidate of this length.  The next length may
             # still have candidates even when this one had none at all (exact
             # lengths are not monotone), so only the horizon bound ends it.
-            tried = horizon if horizon is not None else out.horizon
+            tried = self._lazy_horizon if self._lazy_horizon is not None else out.horizon
             if post is Level.FILT and opts.horizon is None and tried is not None:
-                horizon = tried + 1
-                if horizon > opts.max_horizon:
+                self._lazy_horizon = tried + 1
+                if self._lazy_horizon > opts.max_horizon:
                     raise _Stop(Status.UNSOLVABLE, f"no feasible plan of length <= {opts.max_horizon}")
-                self.progress(f"filt: no feasible candidate of length {tried}; trying {horizon}")
+                self.progress(f"filt: no feasible candidate of length {tried}; trying {self._lazy_horizon}")
                 continue
             raise _Stop(Status.UNSOLVABLE, out.message or "no feasible plan")
 
@@ -445,6 +402,10 @@ class _Run:
                 self.classical_first()
             else:
                 self.enumerate()
+        except CandidateLimit as stop:
+            status, message = Status.LIMIT, str(stop)
+        except ForeignPlan as stop:
+            status, message = Status.ERROR, str(stop)
         except _Stop as stop:
             # A limit stays a limit even with plans in hand (as on the asp
             # backend): the statistics must not claim a complete enumeration.
@@ -473,6 +434,33 @@ class _Run:
         )
         self.log.fill(result, opts)
         return result
+
+
+class _Calls:
+    """A candidate source for the driver: each round's call is one engine or lazy-search call.
+
+    Learned values reach the next call through K (the next compiled problem, or the lazy search's
+    known-or-optimistic reading), so ``take`` has nothing to add, and a plan proposed again is one the
+    driver has seen (``block``: nothing to add either).
+    """
+
+    live = False
+    complete_calls = False
+
+    def __init__(self, run: _Run, call: Any):
+        self.run, self.call, self.calls = run, call, 0
+
+    def candidates(self) -> Iterator[Candidate]:
+        self.calls += 1
+        for plan in self.call(self.calls):
+            yield Candidate(plan)
+
+    def take(self, lessons: Any) -> None:
+        return None
+
+    def block(self, plan: m.Plan) -> None:
+        if not self.run.plans or plan not in self.run.plans:
+            raise RuntimeError(f"an infeasible candidate taught nothing (a bug: repl would loop): {plan}")
 
 
 def solve(task: Task, kb: KnowledgeBase, options: SolveOptions, progress: Progress, deadline: Deadline) -> SolveResult:
