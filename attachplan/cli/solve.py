@@ -79,6 +79,7 @@ def _solve_options(args: argparse.Namespace, task: Any) -> Any:
         optimal=args.optimal,
         max_candidates=args.max_candidates,
         threads=args.threads,
+        repl_batch=args.repl_batch,
     )
 
 
@@ -334,6 +335,12 @@ def add_parser(sub: Any) -> None:
         "--restart", action="store_true",
         help="repl: restart the solver from scratch after each learned constraint instead of adding it to "
         "the running solver (the paper's variant; default: incremental)",
+    )
+    s.add_argument(
+        "--repl-batch", metavar="N", type=_non_negative_int, default=None,
+        help="repl: check up to N candidates of one solver call before learning from all of them and solving "
+        "again (1: the paper's REPL; N > 1: hybrid REPL; 0: every candidate of the call). Default: 1 on asp, "
+        "every candidate of a lazy-search call on the search backend (1 with --engine)",
     )
     s.add_argument(
         "--max-candidates", metavar="N", type=_positive_int, default=None,
