@@ -339,8 +339,8 @@ def add_parser(sub: Any) -> None:
     s.add_argument(
         "--repl-batch", metavar="N", type=_non_negative_int, default=None,
         help="repl: check up to N candidates of one solver call before learning from all of them and solving "
-        "again (1: the paper's REPL; N > 1: hybrid REPL; 0: every candidate of the call). Default: 1 on asp, "
-        "every candidate of a lazy-search call on the search backend (1 with --engine)",
+        "again (1: the paper's REPL; N > 1: hybrid REPL; 0: every candidate of the call) (default: 1 on asp, "
+        "every candidate of a lazy-search call on the search backend, 1 with --engine)",
     )
     s.add_argument(
         "--max-candidates", metavar="N", type=_positive_int, default=None,
