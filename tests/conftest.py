@@ -152,3 +152,53 @@ def reference_plans(
     result = load_backend("reference")(task, kb, options, quiet, Deadline(600))
     assert result.status in (Status.SOLVED, Status.UNSOLVABLE), result.message
     return (result.horizon if horizon is None else horizon), {p.actions for p in result.plans}
+
+
+def brute_force_plans(
+    task: Any, length: int, oracle: Any = None, ground_actions: Any = None
+) -> set[tuple[Any, ...]]:
+    """Every feasible sequential plan of exactly ``length`` steps, by depth-first search with Semantics alone.
+
+    The oracle of the oracle: no grounding, encoding or backend in between (the reference backend is
+    checked against it in tests/test_reference.py).  ``oracle`` answers check atoms (default: the real
+    checks through a fresh knowledge base); ``ground_actions`` (``(name, args)`` pairs, e.g. a
+    grounding's relevant actions) replaces the full product of every action's parameters.
+    """
+    from attachplan import model as m
+    from attachplan.attachments import KnowledgeBase, bind_checks
+    from attachplan.semantics import Semantics
+
+    if oracle is None:
+        kb = KnowledgeBase(task, bind_checks(task))
+
+        def oracle(n: str, a: tuple[str, ...], s: frozenset[Any]) -> bool:
+            return kb.holds(n, a, s)
+
+    sem = Semantics(task)
+    if ground_actions is None:
+        ground_actions = [
+            (action.name, tuple(b[p.name] for p in action.params))
+            for action in task.actions.values()
+            for b in sem.bindings(action.params, {})
+        ]
+    acts = [(task.actions[name], args) for name, args in ground_actions]
+    out: set[tuple[Any, ...]] = set()
+
+    def ok(state: frozenset[Any]) -> bool:
+        return all(sem.holds(c, state, {}, oracle) for c in task.domain.constraints)
+
+    def dfs(state: frozenset[Any], prefix: tuple[Any, ...]) -> None:
+        if len(prefix) == length:
+            if sem.holds(task.problem.goal, state, {}, oracle):
+                out.add(prefix)
+            return
+        for action, args in acts:
+            binding = dict(zip((p.name for p in action.params), args))
+            if sem.holds(action.precondition, state, binding, oracle):
+                nxt, _ = sem.apply(action, args, state, oracle)
+                if ok(nxt):
+                    dfs(nxt, (*prefix, m.PlanStep(action.name, args)))
+
+    if ok(task.fluent_init):
+        dfs(task.fluent_init, ())
+    return out

@@ -14,7 +14,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from conftest import IPC_DOMAINS, UP_UNREADABLE, ipc_files, ipc_name
+from conftest import IPC_DOMAINS, UP_UNREADABLE, brute_force_plans, ipc_files, ipc_name
 
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase, bind_checks
@@ -66,28 +66,8 @@ def _steps(plan: m.Plan) -> tuple[str, ...]:
 
 def brute_force(task: Task, g: Grounding, length: int, oracle: Oracle) -> set[tuple[str, ...]]:
     """Every feasible plan of exactly ``length`` steps over the grounded actions, by Semantics alone."""
-    sem = Semantics(task)
-    acts = [(task.actions[a.name], a) for a in g.actions]
-    out: set[tuple[str, ...]] = set()
-
-    def ok_state(s: State) -> bool:
-        return all(sem.holds(c, s, {}, oracle) for c in task.domain.constraints)
-
-    def rec(state: State, prefix: list[m.PlanStep]) -> None:
-        if len(prefix) == length:
-            if sem.holds(task.problem.goal, state, {}, oracle):
-                out.add(tuple(str(p) for p in prefix))
-            return
-        for action, ga in acts:
-            binding = dict(zip((p.name for p in action.params), ga.args))
-            if sem.holds(action.precondition, state, binding, oracle):
-                succ, _ = sem.apply(action, ga.args, state, oracle)
-                if ok_state(succ):
-                    rec(succ, [*prefix, m.PlanStep(ga.name, ga.args)])
-
-    if ok_state(task.fluent_init):
-        rec(task.fluent_init, [])
-    return out
+    plans = brute_force_plans(task, length, oracle, [(a.name, a.args) for a in g.actions])
+    return {tuple(str(step) for step in plan) for plan in plans}
 
 
 def bfs_length(task: Task, g: Grounding, oracle: Oracle, limit: int = 12) -> int | None:

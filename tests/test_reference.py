@@ -12,51 +12,19 @@ import itertools
 from pathlib import Path
 
 import pytest
-from conftest import PDDL, ROOT, RunCli, header_counts, reference_plans
+from conftest import PDDL, ROOT, RunCli, brute_force_plans, header_counts, reference_plans
 from test_search_backend import LEVEL_PAIRS, hop_task, plan_set, run
 
 from attachplan import load_task
 from attachplan import model as m
-from attachplan.attachments import KnowledgeBase, bind_checks
 from attachplan.registry import BACKENDS, with_capability
-from attachplan.semantics import Semantics
 from attachplan.solving import Status
 from attachplan.task import Task
 
 
 def semantics_brute_force(task: Task, length: int) -> set[tuple[m.PlanStep, ...]]:
     """Every feasible sequential plan of exactly ``length`` steps, by depth-first search with Semantics."""
-    kb = KnowledgeBase(task, bind_checks(task))
-    sem = Semantics(task)
-
-    def oracle(n: str, a: tuple[str, ...], s: frozenset[m.GroundAtom]) -> bool:
-        return kb.holds(n, a, s)
-
-    ground = [
-        (action, tuple(b[p.name] for p in action.params))
-        for action in task.actions.values()
-        for b in sem.bindings(action.params, {})
-    ]
-    out: set[tuple[m.PlanStep, ...]] = set()
-
-    def ok(state: frozenset[m.GroundAtom]) -> bool:
-        return all(sem.holds(c, state, {}, oracle) for c in task.domain.constraints)
-
-    def dfs(state: frozenset[m.GroundAtom], prefix: tuple[m.PlanStep, ...]) -> None:
-        if len(prefix) == length:
-            if sem.holds(task.problem.goal, state, {}, oracle):
-                out.add(prefix)
-            return
-        for action, args in ground:
-            binding = dict(zip((p.name for p in action.params), args))
-            if sem.holds(action.precondition, state, binding, oracle):
-                nxt, _ = sem.apply(action, args, state, oracle)
-                if ok(nxt):
-                    dfs(nxt, (*prefix, m.PlanStep(action.name, args)))
-
-    if ok(task.fluent_init):
-        dfs(task.fluent_init, ())
-    return out
+    return brute_force_plans(task, length)
 
 
 @pytest.mark.parametrize("name", ["back", "flag", "blocked"])
