@@ -79,6 +79,18 @@ def step_label(plan: Any, i: int) -> str:
     return f"step {i + 1}"
 
 
+def grid_axes(ax: Any, xs: Sequence[float], ys: Sequence[float], xlim: tuple[float, float],
+              ylim: tuple[float, float], labelsize: float = 5) -> None:
+    """A top view over a grid: equal aspect, a tick per grid coordinate, light grid lines."""
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+    ax.set_aspect("equal")
+    ax.set_xticks(sorted(set(xs)))
+    ax.set_yticks(sorted(set(ys)))
+    ax.tick_params(labelsize=labelsize)
+    ax.grid(True, linewidth=0.3, color="0.85")
+
+
 def draw_frames(states: Sequence[Any], labels: Sequence[str], draw: Callable[[Any, Any, str], None], out: Path) -> None:
     """Call ``draw(ax, state, label)`` per state: gif frames for ``.gif``,
     otherwise panels (up to six a row) of one image."""

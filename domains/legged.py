@@ -167,6 +167,24 @@ def balanced(world: World, *, state: State) -> bool:
 # ---------------------------------------------------------------- pictures
 
 
+def draw_grid(ax: Any, world: World, occupied: list[str], goal_cells: list[str]) -> None:
+    """The grid seen from above: occupied cells dark, goal cells outlined in red (shared with legged_go1)."""
+    import matplotlib.pyplot as plt
+
+    from attachplan.render import grid_axes
+
+    cells = world.objects("cell")
+    xs = [world.value("x", c) for c in cells]
+    ys = [world.value("y", c) for c in cells]
+    grid_axes(ax, xs, ys, (min(xs) - 0.5, max(xs) + 0.5), (min(ys) - 0.5, max(ys) + 0.5))
+    for c in occupied:
+        x, y = cell_xy(world, c)
+        ax.add_patch(plt.Rectangle((x - 0.5, y - 0.5), 1, 1, color="0.35"))
+    for c in goal_cells:
+        x, y = cell_xy(world, c)
+        ax.add_patch(plt.Rectangle((x - 0.5, y - 0.5), 1, 1, fill=False, edgecolor="red", linewidth=1.5))
+
+
 def render(world: World, states: list[State], plan: Any, out: Path) -> None:
     """Draw the plan: grid, obstacles, feet, support polygon and CM per state.
 
@@ -175,13 +193,10 @@ def render(world: World, states: list[State], plan: Any, out: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     from attachplan.render import draw_frames, step_label
 
     cells = world.objects("cell")
-    xs = [world.value("x", c) for c in cells]
-    ys = [world.value("y", c) for c in cells]
     occupied = [c for c in cells if world.holds("occupied", c)]
     goal_cells = _goal_cells(world)
     labels = ["initial state"] + [step_label(plan, i) for i in range(len(states) - 1)]
@@ -189,19 +204,7 @@ def render(world: World, states: list[State], plan: Any, out: Path) -> None:
     colours = dict(zip(legs, ["tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink"]))
 
     def draw(ax: Any, state: State, title: str) -> None:
-        ax.set_xlim(min(xs) - 0.5, max(xs) + 0.5)
-        ax.set_ylim(min(ys) - 0.5, max(ys) + 0.5)
-        ax.set_aspect("equal")
-        ax.set_xticks(sorted(set(xs)))
-        ax.set_yticks(sorted(set(ys)))
-        ax.tick_params(labelsize=5)
-        ax.grid(True, linewidth=0.3, color="0.85")
-        for c in occupied:
-            x, y = cell_xy(world, c)
-            ax.add_patch(plt.Rectangle((x - 0.5, y - 0.5), 1, 1, color="0.35"))
-        for c in goal_cells:
-            x, y = cell_xy(world, c)
-            ax.add_patch(plt.Rectangle((x - 0.5, y - 0.5), 1, 1, fill=False, edgecolor="red", linewidth=1.5))
+        draw_grid(ax, world, occupied, goal_cells)
         feet = grounded_feet(state)
         pts = [cell_xy(world, c) for c in feet.values()]
         hull = support_polygon(pts) if pts else None

@@ -51,7 +51,7 @@ from typing import Any
 
 import legged as light
 import numpy as np
-from robot_models import pin, share_dir, urdf_path
+from robot_models import load_urdf, pin
 from shapely.geometry import MultiPoint, Point
 
 from attachplan import State, World, check
@@ -92,9 +92,7 @@ class Go1:
 
 @cache
 def go1() -> Go1:
-    urdf = urdf_path("go1_description/urdf/go1.urdf")
-    model = pin.buildModelFromUrdf(str(urdf))
-    collision = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.COLLISION, package_dirs=[str(share_dir())])
+    model, collision = load_urdf("go1_description/urdf/go1.urdf")
     foot: dict[str, int] = {}
     joints: dict[str, slice] = {}
     radii = []
@@ -290,8 +288,6 @@ def render(world: World, states: list[State], plan: Any, out: Path) -> None:
     from attachplan.render import draw_frames, step_label
 
     cells = world.objects("cell")
-    xs = [world.value("x", c) for c in cells]
-    ys = [world.value("y", c) for c in cells]
     occupied = [c for c in cells if world.holds("occupied", c)]
     goal_cells = [c for c in cells if world.holds("goal-cell", c)]
     labels = ["initial state"] + [step_label(plan, i) for i in range(len(states) - 1)]
@@ -310,19 +306,7 @@ def render(world: World, states: list[State], plan: Any, out: Path) -> None:
         return out_
 
     def draw(ax: Any, state: State, title: str) -> None:
-        ax.set_xlim(min(xs) - 0.5, max(xs) + 0.5)
-        ax.set_ylim(min(ys) - 0.5, max(ys) + 0.5)
-        ax.set_aspect("equal")
-        ax.set_xticks(sorted(set(xs)))
-        ax.set_yticks(sorted(set(ys)))
-        ax.tick_params(labelsize=5)
-        ax.grid(True, linewidth=0.3, color="0.85")
-        for c in occupied:
-            x, y = cell_xy(world, c)
-            ax.add_patch(plt.Rectangle((x - 0.5, y - 0.5), 1, 1, color="0.35"))
-        for c in goal_cells:
-            x, y = cell_xy(world, c)
-            ax.add_patch(plt.Rectangle((x - 0.5, y - 0.5), 1, 1, fill=False, edgecolor="red", linewidth=1.5))
+        light.draw_grid(ax, world, occupied, goal_cells)
         cm = cm_cell(state)
         if cm is None:
             ax.set_title(title, fontsize=6)

@@ -378,6 +378,33 @@ def _arm_polyline(world: World, arm_index: int, cell: str) -> list[np.ndarray] |
     return value
 
 
+def scene(world: World) -> tuple[list[Box], list[float], list[float], float, dict[str, str],
+                                  dict[str, tuple[str, str]]]:
+    """What both manipulation renderers draw from: obstacles, cell coordinates, the tallest obstacle,
+    a colour per rod and the rods' goal places."""
+    boxes = obstacles(world)
+    cells = world.objects("cell")
+    xs = [world.value("x", c) for c in cells]
+    ys = [world.value("y", c) for c in cells]
+    hmax = max([b[4] for b in boxes], default=1.0)
+    colours = dict(zip(world.objects("rod"), ["tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown"]))
+    return boxes, xs, ys, hmax, colours, _goal_rods(world)
+
+
+def draw_rods(ax: Any, world: World, state: State, goals: dict[str, tuple[str, str]],
+              colours: dict[str, str]) -> None:
+    """The rods' goal places (faint) and where the resting rods lie (shared with manipulation_panda)."""
+    for rod, (a, b) in goals.items():
+        (ax_, ay), (bx, by) = cell_xy(world, a), cell_xy(world, b)
+        ax.plot([ax_, bx], [ay, by], color=colours.get(rod, "k"), linewidth=6, alpha=0.2)
+    ends: dict[str, list[str]] = {}
+    for rod, cell in state.atoms("rod-end"):
+        ends.setdefault(rod, []).append(cell)
+    for rod, cs in ends.items():
+        pts = [cell_xy(world, c) for c in sorted(cs)]
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], color=colours.get(rod, "k"), linewidth=3)
+
+
 def render(world: World, states: list[State], plan: Any, out: Path) -> None:
     """Top view per state: obstacles (darker = taller; hatched if taller than
     the rod's underside), resting rods, the carried rod and both arms."""
@@ -386,25 +413,13 @@ def render(world: World, states: list[State], plan: Any, out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from attachplan.render import draw_frames, step_label
+    from attachplan.render import draw_frames, grid_axes, step_label
 
-    boxes = obstacles(world)
-    cells = world.objects("cell")
-    xs = [world.value("x", c) for c in cells]
-    ys = [world.value("y", c) for c in cells]
-    hmax = max([b[4] for b in boxes], default=1.0)
-    rod_colour = dict(zip(world.objects("rod"), ["tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown"]))
+    boxes, xs, ys, hmax, rod_colour, goals = scene(world)
     labels = ["initial state"] + [step_label(plan, i) for i in range(len(states) - 1)]
-    goals = _goal_rods(world)
 
     def draw(ax: Any, state: State, title: str) -> None:
-        ax.set_xlim(-2.0, 12.0)
-        ax.set_ylim(-1.0, 11.0)
-        ax.set_aspect("equal")
-        ax.set_xticks(sorted(set(xs)))
-        ax.set_yticks(sorted(set(ys)))
-        ax.tick_params(labelsize=4)
-        ax.grid(True, linewidth=0.3, color="0.85")
+        grid_axes(ax, xs, ys, (-2.0, 12.0), (-1.0, 11.0), labelsize=4)
         for cx, cy, w, d, h in boxes:
             tall = h > Z_CARRY - ROD_RADIUS
             ax.add_patch(
@@ -412,15 +427,7 @@ def render(world: World, states: list[State], plan: Any, out: Path) -> None:
                     (cx - w / 2, cy - d / 2), w, d, color=str(0.85 - 0.6 * h / hmax), hatch="xx" if tall else None
                 )
             )
-        for rod, (a, b) in goals.items():
-            (ax_, ay), (bx, by) = cell_xy(world, a), cell_xy(world, b)
-            ax.plot([ax_, bx], [ay, by], color=rod_colour.get(rod, "k"), linewidth=6, alpha=0.2)
-        ends: dict[str, list[str]] = {}
-        for rod, cell in state.atoms("rod-end"):
-            ends.setdefault(rod, []).append(cell)
-        for rod, cs in ends.items():
-            pts = [cell_xy(world, c) for c in sorted(cs)]
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], color=rod_colour.get(rod, "k"), linewidth=3)
+        draw_rods(ax, world, state, goals, rod_colour)
         e1 = [c for (c,) in state.atoms("end1")]
         e2 = [c for (c,) in state.atoms("end2")]
         held = [r for (r,) in state.atoms("holding")]

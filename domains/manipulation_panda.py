@@ -65,7 +65,7 @@ from typing import Any
 
 import manipulation as light
 import numpy as np
-from robot_models import coal, pin, share_dir, urdf_path
+from robot_models import coal, load_urdf, pin
 
 from attachplan import State, World, check
 
@@ -109,9 +109,7 @@ class Panda:
 
 @cache
 def panda() -> Panda:
-    urdf = urdf_path("panda_description/urdf/panda.urdf")
-    full = pin.buildModelFromUrdf(str(urdf))
-    collision = pin.buildGeomFromUrdf(full, str(urdf), pin.GeometryType.COLLISION, package_dirs=[str(share_dir())])
+    full, collision = load_urdf("panda_description/urdf/panda.urdf")
     locked = [full.getJointId("panda_finger_joint1"), full.getJointId("panda_finger_joint2")]
     reference = pin.neutral(full)
     reference[7:] = FINGER_OPENING
@@ -451,16 +449,10 @@ def render(world: World, states: list[State], plan: Any, out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from attachplan.render import draw_frames, step_label
+    from attachplan.render import draw_frames, grid_axes, step_label
 
-    boxes = obstacles(world)
-    cells = world.objects("cell")
-    xs = [world.value("x", c) for c in cells]
-    ys = [world.value("y", c) for c in cells]
-    hmax = max([b[4] for b in boxes], default=1.0)
-    rod_colour = dict(zip(world.objects("rod"), ["tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown"]))
+    boxes, xs, ys, hmax, rod_colour, goals = light.scene(world)
     labels = ["initial state"] + [step_label(plan, i) for i in range(len(states) - 1)]
-    goals = light._goal_rods(world)
     outlines: dict[tuple[int, str], list[tuple[np.ndarray, float]] | None] = {}
 
     def arm_at(arm: int, cell: str) -> list[tuple[np.ndarray, float]] | None:
@@ -470,24 +462,10 @@ def render(world: World, states: list[State], plan: Any, out: Path) -> None:
         return outlines[(arm, cell)]
 
     def draw(ax: Any, state: State, title: str) -> None:
-        ax.set_xlim(-3.0, 13.0)
-        ax.set_ylim(-1.5, 11.5)
-        ax.set_aspect("equal")
-        ax.set_xticks(sorted(set(xs)))
-        ax.set_yticks(sorted(set(ys)))
-        ax.tick_params(labelsize=4)
-        ax.grid(True, linewidth=0.3, color="0.85")
+        grid_axes(ax, xs, ys, (-3.0, 13.0), (-1.5, 11.5), labelsize=4)
         for cx, cy, w, d, h in boxes:
             ax.add_patch(plt.Rectangle((cx - w / 2, cy - d / 2), w, d, color=str(0.85 - 0.6 * h / hmax)))
-        for rod, (a, b) in goals.items():
-            (ax_, ay), (bx, by) = cell_xy(world, a), cell_xy(world, b)
-            ax.plot([ax_, bx], [ay, by], color=rod_colour.get(rod, "k"), linewidth=6, alpha=0.2)
-        ends: dict[str, list[str]] = {}
-        for rod, c in state.atoms("rod-end"):
-            ends.setdefault(rod, []).append(c)
-        for rod, cs in ends.items():
-            pts = [cell_xy(world, c) for c in sorted(cs)]
-            ax.plot([q[0] for q in pts], [q[1] for q in pts], color=rod_colour.get(rod, "k"), linewidth=3)
+        light.draw_rods(ax, world, state, goals, rod_colour)
         e1 = sorted(a[0] for a in state.atoms("end1"))
         e2 = sorted(a[0] for a in state.atoms("end2"))
         held = sorted(a[0] for a in state.atoms("holding"))

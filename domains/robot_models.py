@@ -21,6 +21,7 @@ import importlib.metadata
 import sysconfig
 from functools import cache
 from pathlib import Path
+from typing import Any
 
 INSTALL_HINT = 'pip install "attachplan[robots]"'
 """What to run when the real-robot packages are missing (in every ImportError)."""
@@ -36,7 +37,7 @@ try:
 except ImportError as exc:  # pin is not installed (or broken)
     raise ImportError(f"{MISSING} ({exc})") from exc
 
-__all__ = ["INSTALL_HINT", "MISSING", "coal", "pin", "robots_dir", "share_dir", "urdf_path"]
+__all__ = ["INSTALL_HINT", "MISSING", "coal", "load_urdf", "pin", "robots_dir", "share_dir", "urdf_path"]
 
 _ROBOTS = Path("cmeel.prefix") / "share" / "example-robot-data" / "robots"
 
@@ -74,3 +75,12 @@ def urdf_path(relative: str) -> Path:
     if not path.is_file():
         raise ImportError(f"{MISSING} ({relative} is missing from {robots_dir()})")
     return path
+
+
+def load_urdf(relative: str) -> tuple[Any, Any]:
+    """The kinematic model and the collision geometry model of a URDF under the robots directory
+    (its ``package://`` mesh paths resolved against :func:`share_dir`)."""
+    urdf = urdf_path(relative)
+    model = pin.buildModelFromUrdf(str(urdf))
+    collision = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.COLLISION, package_dirs=[str(share_dir())])
+    return model, collision
