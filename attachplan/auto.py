@@ -78,7 +78,7 @@ class AutoChooser:
         decl = self.task.checks[check]
         if decl.state_dependent:
             return AutoChoice("int", "state-dependent: it cannot be precomputed, and int prunes earliest")
-        todo = instances(self.task, [check], "needed")[check]  # grounds once per task (grounding.ground)
+        todo = instances(self.task, [check], "needed")[check]  # gringo's relaxed grounding: no Python grounding
         n = len(todo)
         if n == 0:
             return AutoChoice("pre", "pure, and no instance can be needed", instances=0, estimate_s=0.0,

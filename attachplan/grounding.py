@@ -24,7 +24,12 @@ into a compact representation (:class:`GroundOperator`) with formulas in
 negation normal form, static parts evaluated away, for the forward search.
 
 :func:`all_check_instances` is the full cartesian product of a check's
-parameter types (``--pre-scope all``).
+parameter types (``--pre-scope all``); the *needed* instances
+(``Grounding.check_instances``, :func:`relaxed_check_instances`) are the
+check atoms of every relaxed-reachable action, of the ``always``
+constraints and of the goal, derived by gringo in the same relaxed program
+(``cneed`` atoms), so that counting or precomputing them needs no
+instantiation in Python.
 """
 
 from __future__ import annotations
@@ -134,7 +139,9 @@ class Grounding:
 
     ``reachable_atoms`` are the *fluent* atoms true in some relaxed-reachable
     state (the fluent initial atoms included); static facts are
-    ``task.static_facts``.  ``check_instances`` has one entry per pure check.
+    ``task.static_facts``.  ``check_instances`` has one entry per pure check: the instances some
+    relaxed-reachable action, ``always`` constraint or the goal mentions (gringo's ``cneed`` atoms; a
+    superset of those the ground operators keep after static simplification).
     ``operators`` is aligned with ``actions``; ``goal`` and ``constraints`` are
     the ground NNF goal and ``always`` constraints; ``goal_reachable`` says
     whether the goal holds in the relaxation (if not, no plan exists).
@@ -184,9 +191,9 @@ def ground(task: Task) -> Grounding:
 
 
 def _ground(task: Task) -> Grounding:
-    program = _RelaxedProgram(task)
+    program = _RelaxedProgram(task, _pure_checks(task))
     text = program.text()
-    acts, atoms, goal_ok = _solve_relaxed(text, program)
+    acts, atoms, goal_ok, needed = _solve_relaxed(text, program)
     grounder = _Instantiator(task, atoms)
     operators: list[GroundOperator] = []
     for ga in acts:
@@ -195,19 +202,11 @@ def _ground(task: Task) -> Grounding:
             operators.append(op)
     goal = grounder.formula(task.problem.goal, {})
     constraints = tuple(grounder.formula(c, {}) for c in task.domain.constraints)
-    instances: dict[str, set[tuple[str, ...]]] = {c: set() for c, d in task.checks.items() if not d.state_dependent}
-    for op in operators:
-        _collect_checks(op.precondition, instances)
-        for e in op.effects:
-            _collect_checks(e.condition, instances)
-    _collect_checks(goal, instances)
-    for c in constraints:
-        _collect_checks(c, instances)
     operators.sort(key=lambda o: (o.action.name, o.action.args))
     return Grounding(
         actions=tuple(o.action for o in operators),
         reachable_atoms=frozenset(atoms),
-        check_instances={c: frozenset(v) for c, v in instances.items()},
+        check_instances=needed,
         operators=tuple(operators),
         goal=goal,
         constraints=constraints,
@@ -215,20 +214,45 @@ def _ground(task: Task) -> Grounding:
     )
 
 
+def _pure_checks(task: Task) -> frozenset[str]:
+    return frozenset(c for c, d in task.checks.items() if not d.state_dependent)
+
+
+def relaxed_check_instances(task: Task) -> dict[str, frozenset[tuple[str, ...]]]:
+    """:func:`ground`'s ``check_instances`` without the rest of the grounding: gringo's grounding of the
+    delete relaxation alone, with no instantiation in Python (what ``--mode auto`` counts and the asp
+    backend precomputes; the same program as :func:`ground`'s, so the same sets)."""
+    cached = _GROUNDED.get(task)
+    if cached is not None:
+        return dict(cached.check_instances)
+    needed = _NEEDED.get(task)
+    if needed is None:
+        program = _RelaxedProgram(task, _pure_checks(task))
+        ctl = clingo.Control(["--warn=none"])
+        ctl.add("base", [], program.text())
+        ctl.ground([("base", [])])
+        needed = _NEEDED[task] = _needed(ctl, program)
+    return dict(needed)
+
+
+_NEEDED: weakref.WeakKeyDictionary[Task, dict[str, frozenset[tuple[str, ...]]]] = weakref.WeakKeyDictionary()
+"""Per task, :func:`relaxed_check_instances` (auto counts them, then pre evaluates them)."""
+
+
+def _needed(ctl: clingo.Control, program: _RelaxedProgram) -> dict[str, frozenset[tuple[str, ...]]]:
+    """The ``cneed`` atoms of a grounded relaxed program: check -> argument tuples."""
+    out: dict[str, set[tuple[str, ...]]] = {c: set() for c in program.checks}
+    for atom in ctl.symbolic_atoms.by_signature("cneed", 2):
+        name, args = atom.symbol.arguments
+        out[name.string].add(tuple(a.string for a in args.arguments))
+    return {c: frozenset(v) for c, v in out.items()}
+
+
 def all_check_instances(task: Task, check: str) -> list[tuple[str, ...]]:
     """Every argument tuple of ``check`` over its parameter types (``--pre-scope all``)."""
     decl = task.checks[check]
     domains = [task.objects_of(p.types) for p in decl.params]
     return [tuple(t) for t in itertools.product(*domains)]
-
-
-def _collect_checks(f: GFormula, out: dict[str, set[tuple[str, ...]]]) -> None:
-    if isinstance(f, GCheck):
-        if f.name in out:
-            out[f.name].add(f.args)
-    elif isinstance(f, (GAnd, GOr)):
-        for g in f.args:
-            _collect_checks(g, out)
 
 
 def iter_checks(f: GFormula) -> Iterator[GCheck]:
@@ -260,8 +284,12 @@ Body = list[str]
 class _RelaxedProgram:
     """Translates a task's delete relaxation (checks optimistic) into ASP text."""
 
-    def __init__(self, task: Task):
+    def __init__(self, task: Task, checks: frozenset[str] = frozenset()):
         self.task = task
+        self.checks = checks
+        """Pure checks whose instances the program derives too (``cneed`` atoms, :func:`relaxed_check_instances`)."""
+        self.site: list[str] = []
+        """The head of the action (or ``goal``) whose formulas are being translated."""
         self.pred_ids: dict[str, str] = {}
         self.domains: dict[tuple[str, ...], str] = {}
         self.rules: list[str] = []
@@ -308,6 +336,12 @@ class _RelaxedProgram:
         """A conjunction of body literals equivalent to the relaxed ``f`` (None: false)."""
         if isinstance(f, m.Atom):
             if f.pred in self.task.checks:
+                if f.pred in self.checks:
+                    # an instance the relaxed problem can rely on: wherever its site is reachable
+                    _, typing = self.free_vars(scope)
+                    args = "".join(self.term(t, scope) + "," for t in f.args)
+                    site = ", ".join(self.site + typing) or "#true"
+                    self.rules.append(f"cneed({_quote(f.pred)},({args})) :- {site}.")
                 return []
             text = self.atom_text(f.pred, [self.term(t, scope) for t in f.args])
             if f.pred in self.task.fluent_predicates:
@@ -403,11 +437,15 @@ class _RelaxedProgram:
             self.action_ids[aid] = name
             scope, cvars, typing = self.bind(_Scope({}), action.params)
             head = f"{aid}({','.join(cvars)})" if cvars else aid
+            self.site = [head]
             body = self.formula(action.precondition, True, scope)
             if body is None:
                 continue
             self.rules.append(f"{head} :- {', '.join(body + typing) or '#true'}.")
             self.effects(action.effects, [head], scope)
+        self.site = []
+        for c in task.domain.constraints:
+            self.formula(c, True, _Scope({}))  # only for the cneed rules of its check atoms
         goal = self.formula(task.problem.goal, True, _Scope({}))
         if goal is not None:
             self.rules.append(f"goal :- {', '.join(goal) or '#true'}.")
@@ -422,8 +460,11 @@ class _RelaxedProgram:
         return "\n".join(facts + self.rules + shows) + "\n"
 
 
-def _solve_relaxed(text: str, program: _RelaxedProgram) -> tuple[list[GroundAction], set[GroundAtom], bool]:
-    """Evaluate the relaxed program: relevant ground actions, reachable fluent atoms, goal."""
+def _solve_relaxed(
+    text: str, program: _RelaxedProgram
+) -> tuple[list[GroundAction], set[GroundAtom], bool, dict[str, frozenset[tuple[str, ...]]]]:
+    """Evaluate the relaxed program: relevant ground actions, reachable fluent atoms, goal, needed check
+    instances."""
     ctl = clingo.Control(["--warn=none", "--models=1"])
     ctl.add("base", [], text)
     ctl.ground([("base", [])])
@@ -450,7 +491,7 @@ def _solve_relaxed(text: str, program: _RelaxedProgram) -> tuple[list[GroundActi
             acts.append(GroundAction(program.action_ids[name], args))
         else:
             atoms.add((names[name], *args))
-    return acts, atoms, goal
+    return acts, atoms, goal, _needed(ctl, program)
 
 
 # ---------------------------------------------------------------- instantiation into NNF

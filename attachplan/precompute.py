@@ -2,8 +2,10 @@
 
 Every backend and ``compile --to pddl`` precompute through here
 (docs/levels.md#pre).  ``scope="needed"``: the instances that occur in some
-relevant ground action, goal or constraint of the delete-relaxed problem
-with every check optimistic (:func:`attachplan.grounding.ground`);
+relaxed-reachable action, goal or constraint of the delete-relaxed problem
+with every check optimistic (gringo derives them:
+:func:`attachplan.grounding.relaxed_check_instances`, with no grounding in
+Python unless a backend has one already);
 ``scope="all"``: the full cartesian product over the parameter types, as in
 the paper.  Values go into K through :meth:`KnowledgeBase.evaluate_many`, so
 a check's ``.batch`` form (and ``--isolate``'s workers) serve them.
@@ -52,8 +54,8 @@ def instances(task: Task, checks: Iterable[str], scope: str = "needed",
         return {}
     if scope == "all":
         return {c: gr.all_check_instances(task, c) for c in checks}
-    g = grounding if grounding is not None else gr.ground(task)
-    return {c: sorted(g.check_instances.get(c, frozenset())) for c in checks}
+    needed = grounding.check_instances if grounding is not None else gr.relaxed_check_instances(task)
+    return {c: sorted(needed.get(c, frozenset())) for c in checks}
 
 
 def precompute(task: Task, kb: KnowledgeBase, checks: Iterable[str], scope: str = "needed",

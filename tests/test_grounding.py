@@ -33,6 +33,7 @@ from attachplan.grounding import (
     apply,
     ground,
     holds,
+    iter_checks,
 )
 from attachplan.semantics import Semantics, optimistic
 from attachplan.task import Task
@@ -299,3 +300,29 @@ def test_either_types_constants_and_equality(tmp_path: Path) -> None:
     assert g.check_instances["ok"] == frozenset({("a1", "c1"), ("a1", "c2"), ("a1", "home")})
     assert set(all_check_instances(task, "ok")) == {(x, y) for x in ("a1", "b1") for y in ("home", "c1", "c2")}
     assert g.goal_reachable and ("done", "a1") in g.reachable_atoms
+
+
+def test_relaxed_check_instances_are_the_groundings(tmp_path: Path) -> None:
+    """The cheap path (gringo alone) gives the grounding's sets, on a fresh task and on a grounded one; a
+    check under a true static disjunct is counted although no ground operator keeps it."""
+    from attachplan.grounding import relaxed_check_instances
+
+    dom = tmp_path / "d.pddl"
+    dom.write_text("""(define (domain d) (:requirements :adl :attachments) (:types t)
+      (:predicates (wide ?x - t) (at ?x - t))
+      (:attachments (:check (ok ?x ?y - t) :python "m:ok"))
+      (:action go :parameters (?x ?y - t)
+        :precondition (and (at ?x) (or (wide ?y) (ok ?x ?y)))
+        :effect (and (not (at ?x)) (at ?y))))""")
+    prob = tmp_path / "p.pddl"
+    prob.write_text("""(define (problem x) (:domain d) (:objects a b - t)
+      (:init (at a) (wide b)) (:goal (at b)))""")
+    fresh = relaxed_check_instances(load_task(dom, prob))
+    task = load_task(dom, prob)
+    g = ground(task)
+    assert fresh == dict(g.check_instances) == relaxed_check_instances(task)
+    assert fresh["ok"] == frozenset({(x, y) for x in "ab" for y in "ab"})
+    kept = {c.args for op in g.operators for c in iter_checks(op.precondition)}
+    assert ("a", "b") not in kept  # (wide b) decides go(a, b) statically
+    for problem in (HOP / "p1.pddl",):
+        assert relaxed_check_instances(load_task(HOP / "domain.pddl", problem)) == dict(_hop()[1].check_instances)
