@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 from test_asp import run
 
-from attachplan.asp.groups import find_groups
 from attachplan.checker import load_task
+from attachplan.groups import find_groups
 from attachplan.solving import Status
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -36,12 +36,12 @@ import clingo
 
 from attachplan import model as m
 from attachplan.asp.compile import Program, compile_program, config_for, precompute
-from attachplan.asp.groups import Shortener, find_groups
 from attachplan.asp.propagator import CheckPropagator
 from attachplan.asp.strategy import DEFAULT, NAIVE, Strategy
 from attachplan.attachments import KnowledgeBase
 from attachplan.driver import Candidate, CandidateLimit, Lesson, PostDriver
 from attachplan.errors import UsageError
+from attachplan.groups import Shortener, find_groups
 from attachplan.registry import BACKENDS
 from attachplan.solving import CandidateLog, Deadline, Level, Progress, SolveOptions, SolveResult, Status, quiet
 from attachplan.stopping import RunStopped

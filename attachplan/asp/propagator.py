@@ -17,7 +17,7 @@ through the knowledge base K):
   → chks(X,T) has its value" is added.  A failure is step-independent: the
   same clause is added for every step T' of the horizon, and again for new
   steps in later solves.  With exactly-one/at-most-one groups (see
-  :mod:`attachplan.asp.groups`) the clause only needs the group's true atom
+  :mod:`attachplan.groups`) the clause only needs the group's true atom
   (short nogoods).
 
 ``check`` (on total assignments) re-runs both rules over every assigned

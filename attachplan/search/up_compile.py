@@ -68,6 +68,7 @@ from typing import TYPE_CHECKING, Any
 
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase, State
+from attachplan.groups import Group, find_groups
 from attachplan.precompute import precompute
 from attachplan.task import Task
 
@@ -227,7 +228,7 @@ class _Compiler:
         self.functions: dict[str, Any] = {}
         self.var_counter = 0
         self.up_actions: dict[str, Any] = {}
-        self._groups: Mapping[str, Any] | None = None
+        self._groups: Mapping[str, Group] | None = None
         self._dead: Any = None
         self.ifuns: dict[str, Any] = {}
         self._read_cache: dict[tuple[str, ...], list[m.GroundAtom]] = {}
@@ -421,7 +422,7 @@ class _Compiler:
         """The conjunction that holds exactly in reachable states whose restriction is ``state``.
 
         Short nogoods (docs/levels.md): where a read predicate forms an at-most-one
-        group (``attachplan.asp.groups``: proved invariants such as "a leg
+        group (``attachplan.groups``: proved invariants such as "a leg
         stands on one cell"), a true atom of a partition implies the others
         false, so only partitions without a true atom list their atoms negated.
         """
@@ -446,14 +447,9 @@ class _Compiler:
         return self.em.And(*lits)
 
     @property
-    def groups(self) -> Mapping[str, Any]:
+    def groups(self) -> Mapping[str, Group]:
         if self._groups is None:
-            try:
-                from attachplan.asp.groups import find_groups
-
-                self._groups = find_groups(self.task)
-            except ImportError:  # pragma: no cover - the asp package is part of attachplan
-                self._groups = {}
+            self._groups = find_groups(self.task)
         return self._groups
 
     # -- formulas
