@@ -20,6 +20,7 @@ from typing import TypeVar
 
 from attachplan import model as m
 from attachplan.errors import PDDLSemanticError, Span
+from attachplan.normal import normal_domain, normal_problem
 from attachplan.syntax import locate_args, read_domain, read_problem
 from attachplan.task import DomainInfo, Task, Warning_, effect_conditions, iter_effects, iter_subformulas
 
@@ -132,13 +133,15 @@ def check_domain(domain: m.Domain) -> DomainInfo:
         )
     warnings += scope.warnings
     warnings += _unused_checks(checks, occurrences, in_problem=False)
+    # every later stage reads the formulas in negation normal form (attachplan/normal.py): normalised once, here
+    normal = normal_domain(domain)
     return DomainInfo(
-        domain=domain,
+        domain=normal,
         ancestors=ancestors,
         predicates=predicates,
         functions=functions,
         checks=checks,
-        actions=actions,
+        actions={a.name: a for a in normal.actions},
         fluent_predicates=fluents,
         check_occurrences={c: tuple(dict.fromkeys(v)) for c, v in occurrences.items()},
         free_objects=tuple(scope.free_objects),
@@ -479,7 +482,7 @@ def check_problem(info: DomainInfo, problem: m.Problem) -> Task:
             objects_of_type[t].append(name)
     return Task(
         info=info,
-        problem=problem,
+        problem=normal_problem(problem),
         object_types=objects,
         objects_of_type={t: tuple(v) for t, v in objects_of_type.items()},
         init=frozenset(init),

@@ -47,6 +47,7 @@ import clingo
 
 from attachplan import model as m
 from attachplan.model import GroundAtom
+from attachplan.normal import require
 from attachplan.task import Task
 
 # ---------------------------------------------------------------- ground formulas (NNF)
@@ -351,9 +352,8 @@ class _RelaxedProgram:
             op = "=" if positive else "!="
             return [f"{self.term(f.left, scope)}{op}{self.term(f.right, scope)}"]
         if isinstance(f, m.Not):
+            require(f)  # the task's formulas are in negation normal form: not only above a literal
             return self.formula(f.arg, not positive, scope)
-        if isinstance(f, m.Imply):
-            return self.formula(m.Or((m.Not(f.left), f.right)), positive, scope)
         if isinstance(f, (m.And, m.Or)):
             conjunctive = isinstance(f, m.And) == positive
             if conjunctive:
@@ -586,9 +586,8 @@ class _Instantiator:
 
             return equals
         if isinstance(f, m.Not):
+            require(f)  # the task's formulas are in negation normal form: not only above a literal
             return self._compile(f.arg, not positive)
-        if isinstance(f, m.Imply):
-            return self._compile(m.Or((m.Not(f.left), f.right)), positive)
         if isinstance(f, (m.And, m.Or)):
             conj = isinstance(f, m.And) == positive
             children = [self._compile(g, positive) for g in f.args]

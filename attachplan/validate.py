@@ -148,8 +148,6 @@ def _unsatisfied(sem: Semantics, f: m.Formula, state: State, binding: Mapping[st
         for b in sem.bindings(f.params, binding):
             if not sem.holds(f.body, state, b, oracle):
                 return _unsatisfied(sem, f.body, state, b, oracle)
-    if isinstance(f, m.Imply) and sem.holds(f.left, state, binding, oracle):
-        return _unsatisfied(sem, f.right, state, binding, oracle)
     return formula_text(substitute(f, binding))
 
 

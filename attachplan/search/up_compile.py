@@ -69,6 +69,7 @@ from typing import TYPE_CHECKING, Any
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase, State
 from attachplan.groups import Group, find_groups
+from attachplan.normal import require
 from attachplan.precompute import precompute
 from attachplan.task import Task
 
@@ -471,15 +472,12 @@ class _Compiler:
             eq = em.Equals(left, right) if _comparable(left, right) else em.FALSE()
             return eq if positive else em.Not(eq)
         if isinstance(f, m.Not):
+            require(f)  # the task's formulas are in negation normal form: not only above a literal
             return self.formula(f.arg, not positive, scope)
         if isinstance(f, (m.And, m.Or)):
             parts = [self.formula(g, positive, scope) for g in f.args]
             conj = isinstance(f, m.And) == positive
             return em.And(*parts) if conj else em.Or(*parts)
-        if isinstance(f, m.Imply):
-            if positive:
-                return em.Or(self.formula(f.left, False, scope), self.formula(f.right, True, scope))
-            return em.And(self.formula(f.left, True, scope), self.formula(f.right, False, scope))
         if isinstance(f, (m.Exists, m.Forall)):
             inner = dict(scope)
             variables, guards = [], []
