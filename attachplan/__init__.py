@@ -1,7 +1,7 @@
 """attachplan: task planning with semantic attachments.
 
 The public Python API for check modules (docs/api.md) is :func:`check`,
-:class:`World` and :class:`State`; :func:`load_task` parses and checks a
+:class:`World`, :class:`State` and :class:`Refuted`; :func:`load_task` parses and checks a
 domain and problem.  Importing attachplan also makes its lazy search
 available to unified-planning as the engine ``attachplan-lazy``
 (:mod:`attachplan.up_plugin`; unified-planning itself is not imported).
@@ -9,9 +9,10 @@ available to unified-planning as the engine ``attachplan-lazy``
 
 from attachplan.attachments import CheckFunction, KnowledgeBase, State, World, check
 from attachplan.checker import load_domain, load_task
+from attachplan.refutation import Refuted
 from attachplan.up_plugin import install as _install_up_engine
 
 _install_up_engine()
 
-__all__ = ["check", "CheckFunction", "World", "State", "KnowledgeBase", "load_task", "load_domain"]
+__all__ = ["check", "Refuted", "CheckFunction", "World", "State", "KnowledgeBase", "load_task", "load_domain"]
 __version__ = "0.1.0"

@@ -27,6 +27,7 @@ from typing import Any
 from attachplan import model as m
 from attachplan.bundled import DOMAINS_DIR
 from attachplan.errors import AttachmentFailure, BindingError, Span
+from attachplan.refutation import Nogood, Refuted, project, state_nogood
 from attachplan.task import Task
 
 BUNDLED_DOMAINS = DOMAINS_DIR
@@ -64,7 +65,8 @@ def check(func: Callable[..., Any]) -> CheckFunction:
     """Mark ``func`` as callable from a domain's ``:python`` option.
 
     ``func(world, *args)`` for a pure check; ``func(world, *args, state=...)``
-    for one with ``:reads``.  It must return a bool and be deterministic.
+    for one with ``:reads``.  It must return a bool (or, instead of False, a
+    :class:`~attachplan.refutation.Refuted`) and be deterministic.
     """
     return CheckFunction(func)
 
@@ -410,9 +412,41 @@ class CheckStats:
     calls: int = 0
     false: int = 0
     time_s: float = 0.0
+    refuted: int = 0
+    """Distinct false instances whose check returned a refutation that K kept."""
+    implied: int = 0
+    """Distinct instances K answered false from a kept refutation, without calling the check."""
 
     def as_dict(self) -> dict[str, Any]:
-        return {"distinct": self.distinct, "calls": self.calls, "false": self.false, "time_s": round(self.time_s, 6)}
+        return {"distinct": self.distinct, "calls": self.calls, "false": self.false, "time_s": round(self.time_s, 6),
+                "refuted": self.refuted, "implied": self.implied}
+
+
+@dataclass
+class _StateRefutations:
+    """The kept refutations of one state-dependent check instance (name, args), indexed by one of their atoms."""
+
+    by_atom: dict[m.GroundAtom, list[tuple[Nogood, Refuted]]] = field(default_factory=dict)
+    anywhere: list[tuple[Nogood, Refuted]] = field(default_factory=list)
+    """Refutations without true atoms (only absent ones, or none: false in every state)."""
+
+    def add(self, refuted: Refuted) -> None:
+        nogood = state_nogood(frozenset(), refuted)
+        entry = (nogood, refuted)
+        if nogood.true:
+            self.by_atom.setdefault(min(nogood.true), []).append(entry)
+        else:
+            self.anywhere.append(entry)
+
+    def covering(self, state: frozenset[m.GroundAtom]) -> Refuted | None:
+        for nogood, refuted in self.anywhere:
+            if nogood.covers(state):
+                return refuted
+        for atom in state:
+            for nogood, refuted in self.by_atom.get(atom, ()):
+                if nogood.covers(state):
+                    return refuted
+        return None
 
 
 @dataclass
@@ -421,15 +455,29 @@ class KnowledgeBase:
 
     ``evaluate`` is the only way a check function is called during planning;
     it counts a *call* per lookup and a *distinct* evaluation per cache miss.
+
+    Refutations (docs/api.md#refutations): a false value that names its
+    reason is kept in ``refuted``; an instance a kept refutation covers is
+    answered false without calling the check (counted as *implied*, kept in
+    ``implied``, not in ``results``, which holds evaluated instances only).
+    ``use_refutations=False`` (``--no-refutations``) validates refutations
+    but keeps none: they are plain ``False``.
     """
 
     task: Task
     functions: Mapping[str, CheckFunction]
     isolated: Any = None
     """An :class:`~attachplan.isolation.IsolatedEvaluator` (``--isolate``), or None: checks run in-process."""
+    use_refutations: bool = True
     world: World = field(init=False)
     results: dict[CheckKey, bool] = field(default_factory=dict)
     stats: dict[str, CheckStats] = field(default_factory=dict)
+    refuted: dict[CheckKey, Refuted] = field(default_factory=dict)
+    """Evaluated false instances -> the refutation their check returned."""
+    implied: dict[CheckKey, Refuted] = field(default_factory=dict)
+    """Instances answered false from a refutation without a call -> that refutation."""
+    _state_refs: dict[tuple[str, tuple[str, ...]], _StateRefutations] = field(default_factory=dict)
+    _pure_refs: dict[str, dict[tuple[int, ...], dict[tuple[str, ...], Refuted]]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.world = World(self.task)
@@ -448,8 +496,14 @@ class KnowledgeBase:
         return (name, args, State.restrict(atoms, decl.reads))
 
     def known(self, key: CheckKey) -> bool | None:
-        """The cached value of an instance, or None; does not evaluate or count."""
-        return self.results.get(key)
+        """The value K knows of an instance (evaluated, or covered by a refutation), or None.
+
+        Never calls the check and counts no call.
+        """
+        cached = self.results.get(key)
+        if cached is not None:
+            return cached
+        return False if self._covered(key) else None
 
     def evaluate(self, key: CheckKey) -> bool:
         """The value of a check instance, computing and caching it on a miss."""
@@ -459,9 +513,40 @@ class KnowledgeBase:
         cached = self.results.get(key)
         if cached is not None:
             return cached
+        if self._covered(key):
+            return False
         value = self._call(key)
         self._store(key, value)
-        return value
+        return value is True
+
+    def refutation(self, key: CheckKey) -> Refuted | None:
+        """The refutation K keeps for a false instance (its own, or the one that covers it), or None."""
+        return self.refuted.get(key) or self.implied.get(key)
+
+    def nogood(self, key: CheckKey, value: bool) -> Nogood:
+        """What a learned value of a state-dependent instance covers: its refutation's states, else its state."""
+        return state_nogood(key[2].atoms_, None if value else self.refutation(key))
+
+    def _covered(self, key: CheckKey) -> bool:
+        """Whether a kept refutation covers an instance not evaluated (remembering it as implied)."""
+        if key in self.implied:
+            return True
+        if not self.use_refutations:
+            return False
+        found: Refuted | None = None
+        if len(key) == 3:
+            refs = self._state_refs.get((key[0], key[1]))
+            found = refs.covering(key[2].atoms_) if refs is not None else None
+        else:
+            for positions, table in self._pure_refs.get(key[0], {}).items():
+                found = table.get(project(key[1], positions))
+                if found is not None:
+                    break
+        if found is None:
+            return False
+        self.implied[key] = found
+        self.stats[key[0]].implied += 1
+        return True
 
     def holds(self, name: str, args: tuple[str, ...], atoms: Iterable[m.GroundAtom] | None = None) -> bool:
         return self.evaluate(self.key(name, args, atoms))
@@ -475,7 +560,7 @@ class KnowledgeBase:
         misses: dict[str, list[CheckKey]] = {}
         for k in keys:
             self.stats[k[0]].calls += 1
-            if k not in self.results:
+            if k not in self.results and not self._covered(k):
                 misses.setdefault(k[0], []).append(k)
         for name, todo in misses.items():
             todo = list(dict.fromkeys(todo))
@@ -510,12 +595,12 @@ class KnowledgeBase:
             self.stats[name].time_s += elapsed
             for k, v in zip(todo, values):
                 self._store(k, self._validate(k, v))
-        return [self.results[k] for k in keys]
+        return [self.results.get(k, False) for k in keys]
 
     def _span(self, name: str) -> Span:
         return self.task.checks[name].span
 
-    def _call(self, key: CheckKey) -> bool:
+    def _call(self, key: CheckKey) -> bool | Refuted:
         if self.isolated is None:
             return self.call_in_process(key)
         start = time.perf_counter()
@@ -524,7 +609,7 @@ class KnowledgeBase:
         finally:
             self.stats[key[0]].time_s += time.perf_counter() - start
 
-    def call_in_process(self, key: CheckKey) -> bool:
+    def call_in_process(self, key: CheckKey) -> bool | Refuted:
         """Call the check function of one instance here, validating its value (no caching, no lookup count)."""
         name, args = key[0], key[1]
         fn = self.functions[name]
@@ -547,9 +632,11 @@ class KnowledgeBase:
             self.stats[name].time_s += time.perf_counter() - start
         return self._validate(key, value)
 
-    def _validate(self, key: CheckKey, value: Any) -> bool:
+    def _validate(self, key: CheckKey, value: Any) -> bool | Refuted:
         if isinstance(value, bool):
             return value
+        if isinstance(value, Refuted):
+            return self._validate_refutation(key, value)
         try:
             import numpy as np
 
@@ -561,15 +648,65 @@ class KnowledgeBase:
             f"check {_fmt(key)} returned {type(value).__name__} {value!r}, not a bool", self._span(key[0])
         )
 
-    def _store(self, key: CheckKey, value: bool) -> None:
-        self.results[key] = value
+    def _validate_refutation(self, key: CheckKey, value: Refuted) -> Refuted:
+        """The refutation normalised (argument positions sorted), or AttachmentFailure naming what is wrong."""
+        decl = self.task.checks[key[0]]
+
+        def bad(why: str) -> AttachmentFailure:
+            return AttachmentFailure(f"check {_fmt(key)} returned {value!r}, a bad refutation: {why}",
+                                     self._span(key[0]))
+
+        if decl.reads is None:
+            if value.args is None:
+                raise bad("a pure check names argument positions (args=...), not atoms")
+            n = len(decl.params)
+            wrong = [i for i in value.args if not 0 <= i < n]
+            if wrong:
+                raise bad(f"argument position {wrong[0]} is out of range (the check has {n} argument(s), 0 to {n - 1})")
+            if len(set(value.args)) != len(value.args):
+                raise bad("an argument position is repeated")
+            return Refuted(args=tuple(sorted(value.args)))
+        if value.atoms is None:
+            raise bad("a state-dependent check names read atoms (atoms=...), not argument positions")
+        state: State = key[2]
+        outside = sorted(value.atoms - state.atoms_)
+        if outside:
+            raise bad(f"atom {_atom(outside[0])} is not a read atom true in the state")
+        reads = frozenset(decl.reads or ())
+        for a in sorted(value.absent):
+            if a[0] not in reads:
+                raise bad(f"absent atom {_atom(a)} is not of a read predicate ({' '.join(sorted(reads))})")
+            pred = self.task.info.predicates.get(a[0])
+            if pred is None or len(pred.params) != len(a) - 1:
+                raise bad(f"absent atom {_atom(a)} has the wrong number of arguments")
+            unknown = [x for x in a[1:] if x not in self.task.object_types]
+            if unknown:
+                raise bad(f"absent atom {_atom(a)} names '{unknown[0]}', which is not an object of the problem")
+            if a in state.atoms_:
+                raise bad(f"absent atom {_atom(a)} is true in the state")
+        return value
+
+    def _store(self, key: CheckKey, value: bool | Refuted) -> None:
+        self.results[key] = value is True
         st = self.stats[key[0]]
         st.distinct += 1
-        if not value:
+        if value is not True:
             st.false += 1
+        if isinstance(value, Refuted) and self.use_refutations:
+            self.refuted[key] = value
+            st.refuted += 1
+            if value.args is not None:
+                table = self._pure_refs.setdefault(key[0], {}).setdefault(value.args, {})
+                table.setdefault(project(key[1], value.args), value)
+            else:
+                self._state_refs.setdefault((key[0], key[1]), _StateRefutations()).add(value)
 
     def stats_dict(self) -> dict[str, dict[str, Any]]:
         return {name: st.as_dict() for name, st in self.stats.items()}
+
+
+def _atom(a: m.GroundAtom) -> str:
+    return "(" + " ".join(a) + ")"
 
 
 def format_key(key: CheckKey) -> str:

@@ -7,8 +7,9 @@ plan's history is reported, as VAL does: an unknown action or object, an
 inapplicable action (with the unsatisfied part of its precondition, grounded),
 a violated ``always`` constraint (with the state index), an unmet goal, or a
 check atom that evaluated the wrong way (which check, which arguments, which
-step).  With ``classical=True`` check atoms are assumed true (the classical
-part alone, which is what other validators see).
+step, and the check's refutation when it gave one: docs/api.md#refutations).
+With ``classical=True`` check atoms are assumed true (the classical part
+alone, which is what other validators see).
 
 Parallel plans (``STEP:`` format) follow ∀-step semantics: besides each
 action being applicable in the state where its step starts, no two actions
@@ -86,7 +87,7 @@ def validate_plan(task: Task, plan: m.Plan, kb: KnowledgeBase | None = None, cla
         clash = _interference(sem, plan, sim, oracle)
         if clash is not None and (failure is None or clash.step <= failure.step):
             failure = clash
-    detail = "" if failure is None else _detail(sem, task, plan, sim, failure, oracle)
+    detail = "" if failure is None else _detail(sem, task, plan, sim, failure, oracle, None if classical else kb)
     cost = sim.cost if task.uses_costs else float(len(plan.actions))
     return Report(plan, sim, failure, detail, cost, task.uses_costs)
 
@@ -94,7 +95,10 @@ def validate_plan(task: Task, plan: m.Plan, kb: KnowledgeBase | None = None, cla
 # ---------------------------------------------------------------- explanations
 
 
-def _detail(sem: Semantics, task: Task, plan: m.Plan, sim: Simulation, failure: Failure, oracle: CheckOracle) -> str:
+def _detail(
+    sem: Semantics, task: Task, plan: m.Plan, sim: Simulation, failure: Failure, oracle: CheckOracle,
+    kb: KnowledgeBase | None = None,
+) -> str:
     """The grounded reason of a failure: unsatisfied precondition / goal / constraint, or the false check."""
     if failure.kind == "check" and failure.check is not None:
         name, args, state = failure.check
@@ -104,6 +108,12 @@ def _detail(sem: Semantics, task: Task, plan: m.Plan, sim: Simulation, failure: 
         if decl.reads is not None:
             read = sorted(a for a in state if a[0] in set(decl.reads))
             text += "; read atoms: {" + " ".join("(" + " ".join(a) + ")" for a in read) + "}"
+        refuted = None if kb is None else kb.refutation(kb.key(name, args, state))
+        if refuted is not None:
+            if refuted.args is not None:
+                text += "; refutation: " + refuted.text(tuple(p.name for p in decl.params))
+            else:
+                text += "; refutation: false in every state with " + refuted.text()
         return text
     if failure.kind == "precondition":
         group = plan.steps[failure.step] if failure.step < len(plan.steps) else ()

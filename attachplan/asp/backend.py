@@ -496,12 +496,10 @@ class _Run:
         decl = self.task.checks[item.name]
         reads = frozenset(decl.reads or ())
         mine = {a: lit for a, lit in atoms.items() if a[0] in reads}
-        if any(a not in mine for a in item.atoms):
+        nogood = self.kb.nogood(self.kb.key(item.name, item.args, item.atoms), item.value)  # its refutation, if any
+        same = nogood.literals(mine, self.shortener.for_reads(reads) if self.shortener is not None else None)
+        if same is None:
             return
-        if self.shortener is not None:
-            same = self.shortener.for_reads(reads)(item.atoms, mine)
-        else:
-            same = [lit if a in item.atoms else -lit for a, lit in mine.items()]
         pos = [lit for lit in same if lit > 0]
         neg = [-lit for lit in same if lit < 0]
         chk = clingo.Function("chks", [self.program.names.term(item.name, item.args), clingo.Number(t)])

@@ -18,7 +18,10 @@ through the knowledge base K):
   same clause is added for every step T' of the horizon, and again for new
   steps in later solves.  With exactly-one/at-most-one groups (see
   :mod:`attachplan.asp.groups`) the clause only needs the group's true atom
-  (short nogoods).
+  (short nogoods).  When the check refuted the state
+  (:mod:`attachplan.refutation`), the clause of a false value names only the
+  refutation's atoms: "those atoms true (and its absent ones false) at T →
+  ¬chks(X,T)", which covers every state containing them.
 
 ``check`` (on total assignments) re-runs both rules over every assigned
 atom, as a safety net; on a correct run it adds nothing.
@@ -38,6 +41,7 @@ from attachplan import model as m
 from attachplan.asp.names import NameMap
 from attachplan.attachments import CheckKey, KnowledgeBase
 from attachplan.errors import AttachplanError
+from attachplan.refutation import Nogood
 
 ClauseShortener = Callable[[frozenset[m.GroundAtom], Mapping[m.GroundAtom, int]], list[int]]
 """(true read atoms S, read atom -> literal at T) -> the literals of 'state at T is S'."""
@@ -92,7 +96,8 @@ class _Thread:
     queue: deque[list[int]] = field(default_factory=deque)
     done_pure: set[int] = field(default_factory=set)
     done_state: set[tuple[int, int, frozenset[m.GroundAtom]]] = field(default_factory=set)
-    failed_states: set[tuple[str, tuple[str, ...], frozenset[m.GroundAtom]]] = field(default_factory=set)
+    failed_states: set[tuple[str, tuple[str, ...], Nogood]] = field(default_factory=set)
+    """(check, args, nogood) of every false state-dependent value whose clause was added at every step."""
 
     def copy(self) -> _Thread:
         return _Thread(
@@ -372,22 +377,23 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
         # remembered failures of state-dependent checks: forbid their read state at every step
         for key, value in list(self.kb.results.items()):
             if len(key) == 3 and key[0] in self.checks and not value:
-                self.th.failed_states.add((key[0], key[1], key[2].atoms_))
+                self.th.failed_states.add((key[0], key[1], self.kb.nogood(key, False)))
         for g in self.groups.values():
             for s in g.checks:
-                for name, args, state in self.th.failed_states:
+                for name, args, nogood in self.th.failed_states:
                     if (name, args) == (s.name, s.args):
                         for t in s.needs:
-                            clause = self._state_clause(g, s, t, state, False)
+                            clause = self._state_clause(g, s, t, nogood, False)
                             if clause is not None:
                                 self._add_init(init, clause)
             for t, count in g.unassigned.items():
                 if count == 0:
                     for s in g.checks:
                         if any(ass.is_true(n) for n in s.needs.get(t, ())):
-                            state = self._read_state(g, t, ass)
-                            value = self._evaluate(self.kb.key(s.name, s.args, state))
-                            clause = None if value is None else self._state_clause(g, s, t, state, value)
+                            key = self.kb.key(s.name, s.args, self._read_state(g, t, ass))
+                            value = self._evaluate(key)
+                            clause = None if value is None else self._state_clause(
+                                g, s, t, self.kb.nogood(key, value), value)
                             if clause is not None:
                                 self._add_init(init, clause)
 
@@ -495,16 +501,18 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
         th = self.th
         if mark not in th.done_state:
             th.done_state.add(mark)
-            value = self._evaluate(self.kb.key(s.name, s.args, state))
+            key = self.kb.key(s.name, s.args, state)
+            value = self._evaluate(key)
             if value is None:
                 th.queue.append([])
                 return self._flush(control)
+            nogood = self.kb.nogood(key, value)
             steps = [t]
-            if not value and (s.name, s.args, state) not in th.failed_states:
-                th.failed_states.add((s.name, s.args, state))
+            if not value and (s.name, s.args, nogood) not in th.failed_states:
+                th.failed_states.add((s.name, s.args, nogood))
                 steps = [t] + [u for u in s.needs if u != t]
             for u in steps:
-                clause = self._state_clause(g, s, u, state, value)
+                clause = self._state_clause(g, s, u, nogood, value)
                 if clause is not None:
                     th.queue.append(clause)
         return self._flush(control)
@@ -513,17 +521,11 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
     def _read_state(self, g: _Group, t: int, ass: clingo.Assignment) -> frozenset[m.GroundAtom]:
         return frozenset(a for a, lit in g.atoms.get(t, {}).items() if ass.is_true(lit))
 
-    def _state_clause(
-        self, g: _Group, s: _StateCheck, t: int, state: frozenset[m.GroundAtom], value: bool
-    ) -> list[int] | None:
-        """'read state at t is ``state`` → chks(X,t) = value' as a clause; None if vacuous."""
-        atoms = g.atoms.get(t, {})
-        if any(a not in atoms for a in state):
-            return None  # the state cannot occur at t
-        if self.shorten is not None:
-            same = self.shorten(g.reads)(state, atoms)
-        else:
-            same = [atoms[a] if a in state else -atoms[a] for a in atoms]
+    def _state_clause(self, g: _Group, s: _StateCheck, t: int, nogood: Nogood, value: bool) -> list[int] | None:
+        """'read state at t is covered by ``nogood`` → chks(X,t) = value' as a clause; None if vacuous."""
+        same = nogood.literals(g.atoms.get(t, {}), None if self.shorten is None else self.shorten(g.reads))
+        if same is None:
+            return None  # no covered state can occur at t
         chk = s.chks.get(t)
         if chk is None:
             return None  # no chks atom at t: the compiled program never relies on the instance there
