@@ -108,6 +108,11 @@ class World:
     def has_value(self, function: str, *args: str) -> bool:
         return (function, *args) in self._task.values
 
+    def initial(self, predicate: str) -> frozenset[tuple[str, ...]]:
+        """Argument tuples of the atoms of ``predicate`` true in :init, fluent or static (e.g. to check that an
+        invariant a refutation relies on holds initially)."""
+        return frozenset(a[1:] for a in (*self._task.fluent_init, *self._static) if a[0] == predicate)
+
 
 class UndeclaredRead(Exception):
     """A check asked its :class:`State` for a predicate outside its ``:reads``."""

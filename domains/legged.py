@@ -12,7 +12,10 @@ the body.
 - ``balanced`` (state-dependent, reads ``leg-at on-ground cm-at``): the CM lies
   inside the support polygon, the convex hull of the grounded feet, at least
   ``MARGIN`` away from its boundary.  Fewer than three grounded feet, or
-  collinear feet (a hull without area), are unbalanced.
+  collinear feet (a hull without area), are unbalanced.  An unbalanced state
+  is answered with a refutation when one exists (:func:`refute_unbalanced`,
+  docs/api.md#refutations): the feet that keep the CM out whatever the other
+  legs do.
 
 The geometry is in plain functions (:func:`foot_reachable`,
 :func:`support_balanced`) that take coordinates; the ``@check`` wrappers only
@@ -22,6 +25,7 @@ look the coordinates up in the world.
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -29,7 +33,7 @@ from typing import Any
 import numpy as np
 from shapely.geometry import MultiPoint, Point
 
-from attachplan import State, World, check
+from attachplan import Refuted, State, World, check
 
 R_MIN = 1.0
 """Shortest foot-to-CM distance (cell units): a foot never stands under the body."""
@@ -155,13 +159,129 @@ def reachable_many(world: World, args: list[tuple[str, ...]]) -> list[bool]:
 
 
 @check
-def balanced(world: World, *, state: State) -> bool:
-    """The CM is inside the support polygon of the grounded feet (with margin)."""
+def balanced(world: World, *, state: State) -> bool | Refuted:
+    """The CM is inside the support polygon of the grounded feet (with margin).
+
+    Unbalanced: a refutation when :func:`refute_unbalanced` finds one, else False.
+    """
     cm = cm_cell(state)
     if cm is None:
         return False
     feet = [cell_xy(world, c) for c in grounded_feet(state).values()]
-    return support_balanced(feet, cell_xy(world, cm))
+    if support_balanced(feet, cell_xy(world, cm)):
+        return True
+    refuted = refute_unbalanced(world, state)
+    return False if refuted is None else refuted  # (a Refuted is falsy: no `or` here)
+
+
+# ---------------------------------------------------------------- refutations
+
+
+def refute_unbalanced(world: World, state: State) -> Refuted | None:
+    """A refutation of an unbalanced read state: the feet that keep the CM out, whatever the other legs do.
+
+    The refutation names the CM atom ``(cm-at m)``, the positions
+    ``(leg-at l c)`` of some grounded legs (*kept*), and ``(on-ground u)`` as
+    absent for some lifted legs (*pinned*: lifted).  Every other leg is
+    *free*: it may stand anywhere in its workspace around the CM, or be
+    lifted.  Legs are freed greedily (lifted legs first, then grounded ones,
+    in name order) while the CM stays unbalanced over the kept feet together
+    with every cell centre in the free legs' workspaces; what remains is
+    minimal in that no single kept or pinned leg can be freed.
+
+    Why every reachable state S' with those atoms (and without the absent
+    ones) is unbalanced:
+
+    1. Balance is monotone in the set of grounded feet: for point sets
+       A ⊆ B, hull(A) ⊆ hull(B), so B has at least as many distinct points,
+       at least the area, covers what hull(A) covers, and a CM at distance d
+       inside the convex hull(A) is at distance ≥ d inside hull(B) (the disc
+       of radius d around it lies in hull(A) ⊆ hull(B)).  Hence an
+       unbalanced B makes every subset of B unbalanced.  (Fewer feet can
+       never restore balance; *more* feet can — which is why a refutation
+       cannot simply name the grounded feet of a state with a lifted leg:
+       the state before the lift contains them all and is balanced.)
+    2. In S' the grounded feet are a subset of B = kept feet ∪ workspaces of
+       the free legs: a kept leg has only its named position (``leg-at ?l *``
+       is an at-most-one group, proved by attachplan/asp/groups.py); a pinned
+       leg is not on the ground (no ``on-ground``); a free leg's foot, if any,
+       is reachable from the CM; and S' has only the named CM cell
+       (``cm-at`` is an at-most-one group).
+    3. "Every foot is reachable from the CM" holds in every reachable state:
+       ``place`` requires ``(reachable ?l ?c ?m)`` for the CM cell ``?m``,
+       ``move-cm`` requires every standing foot reachable from the new CM,
+       ``lift`` removes a foot — provided it holds in the initial state,
+       which is checked (:func:`feet_reachable_initially`); otherwise no
+       refutation is given.
+
+    So B is unbalanced (the greedy test), and by 1 and 2 so is S'.  Returns
+    None when the state has no single CM cell or a leg at two cells (outside
+    the invariants).
+    """
+    cm = cm_cell(state)
+    if cm is None or not feet_reachable_initially(world):
+        return None
+    legs = world.objects("leg")
+    at: dict[str, str] = {}
+    for leg, cell in state.atoms("leg-at"):
+        if leg in at:
+            return None
+        at[leg] = cell
+    cxy = cell_xy(world, cm)
+    grounded = grounded_feet(state)
+    kept = dict(grounded)
+    free: list[str] = []
+    pinned: list[str] = []
+
+    def out(kept_feet: dict[str, str], free_legs: list[str]) -> bool:
+        points = [cell_xy(world, c) for c in kept_feet.values()]
+        for leg in free_legs:
+            points += workspace(world, leg, cm)
+        return not support_balanced(points, cxy)
+
+    for leg in legs:
+        if leg not in grounded:
+            if out(kept, [*free, leg]):
+                free.append(leg)
+            else:
+                pinned.append(leg)
+    for leg in sorted(grounded):
+        rest = {k: v for k, v in kept.items() if k != leg}
+        if out(rest, [*free, leg]):
+            kept, free = rest, [*free, leg]
+    return Refuted(
+        atoms=[("cm-at", cm), *(("leg-at", leg, cell) for leg, cell in kept.items())],
+        absent=[("on-ground", leg) for leg in pinned],
+    )
+
+
+_WORKSPACES: weakref.WeakKeyDictionary[World, dict[tuple[str, str], list[Point2]]] = weakref.WeakKeyDictionary()
+_REACHABLE_INIT: weakref.WeakKeyDictionary[World, bool] = weakref.WeakKeyDictionary()
+
+
+def workspace(world: World, leg: str, cm: str) -> list[Point2]:
+    """The centres of the cells where ``leg`` may stand with the CM over ``cm`` (the reachable check's geometry)."""
+    memo = _WORKSPACES.setdefault(world, {})
+    found = memo.get((leg, cm))
+    if found is None:
+        cells = world.objects("cell")
+        xy = np.array([cell_xy(world, c) for c in cells], dtype=float)
+        ok = feet_reachable_many(xy - np.array(cell_xy(world, cm)), np.tile(leg_direction(world, leg), (len(cells), 1)))
+        found = memo[(leg, cm)] = [(float(x), float(y)) for (x, y), v in zip(xy, ok) if v]
+    return found
+
+
+def feet_reachable_initially(world: World) -> bool:
+    """Whether, in :init, there is one CM cell and every placed foot is reachable from it (invariant 3 above)."""
+    memo = _REACHABLE_INIT.get(world)
+    if memo is None:
+        cms = [c for (c,) in world.initial("cm-at")]
+        memo = len(cms) == 1 and all(
+            foot_reachable(*np.subtract(cell_xy(world, c), cell_xy(world, cms[0])), *leg_direction(world, leg))
+            for leg, c in world.initial("leg-at")
+        )
+        _REACHABLE_INIT[world] = memo
+    return memo
 
 
 # ---------------------------------------------------------------- pictures

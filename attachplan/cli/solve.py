@@ -172,7 +172,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
             isolated = IsolatedEvaluator(str(args.domain), str(args.problem), args.attachments,
                                          remaining=deadline.remaining)
-        kb = KnowledgeBase(task, functions, isolated=isolated)
+        kb = KnowledgeBase(task, functions, isolated=isolated, use_refutations=not args.no_refutations)
         chooser = None
         if any(spec.rpartition("=")[2].strip().lower() == "auto" for spec in args.mode):
             from attachplan.auto import AutoChooser, budget_for
@@ -366,6 +366,11 @@ def add_parser(sub: Any) -> None:
         help="run the check functions in worker processes: a check that crashes, exits, hangs past --timeout "
         "or changes the working directory is reported (exit 3) instead of breaking the run; pre "
         "evaluates in parallel on every core (default: in-process)",
+    )
+    s.add_argument(
+        "--no-refutations", action="store_true",
+        help="treat a check's refutation (docs/api.md#refutations) as a plain False: learn only the exact "
+        "failing instance (default: refutations are kept and learned from)",
     )
     s.add_argument(
         "-q", "--quiet", action="store_true",
