@@ -526,7 +526,8 @@ class KnowledgeBase:
 
     def refutation(self, key: CheckKey) -> Refuted | None:
         """The refutation K keeps for a false instance (its own, or the one that covers it), or None."""
-        return self.refuted.get(key) or self.implied.get(key)
+        found = self.refuted.get(key)
+        return self.implied.get(key) if found is None else found  # (falsy values: no `or`)
 
     def nogood(self, key: CheckKey, value: bool) -> Nogood:
         """What a learned value of a state-dependent instance covers: its refutation's states, else its state."""
@@ -580,7 +581,8 @@ class KnowledgeBase:
                 continue
             if fn.batch_func is None or self.task.checks[name].reads is not None:
                 for k in todo:
-                    self._store(k, self._call(k))
+                    if not self._covered(k):  # a refutation returned earlier in this loop may cover it
+                        self._store(k, self._call(k))
                 continue
             start = time.perf_counter()
             try:
