@@ -386,12 +386,10 @@ class _Run:
         atoms = session.read_atoms.get(t, {})
         reads = frozenset(self.task.checks[lesson.name].reads or ())
         mine = {a: lit for a, lit in atoms.items() if a[0] in reads}
-        if any(a not in mine for a in lesson.atoms):
+        nogood = self.kb.nogood(self.kb.key(lesson.name, lesson.args, lesson.atoms), lesson.value)  # its refutation
+        same = nogood.literals(mine, self.shortener.for_reads(reads) if self.shortener is not None else None)
+        if same is None:
             return
-        if self.shortener is not None:
-            same = self.shortener.for_reads(reads)(lesson.atoms, mine)
-        else:
-            same = [lit if a in lesson.atoms else -lit for a, lit in mine.items()]
         pos = [lit for lit in same if lit > 0]
         neg = [-lit for lit in same if lit < 0]
         chk = clingo.Function("chks", [term, clingo.Number(t)])
