@@ -22,7 +22,7 @@ from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
-from typing import Any
+from typing import Any, NamedTuple, Union
 
 from attachplan import model as m
 from attachplan.bundled import DOMAINS_DIR
@@ -407,8 +407,23 @@ def bind_checks(task_or_domain: Any, extra_dirs: Iterable[str] = ()) -> dict[str
 # ---------------------------------------------------------------- the knowledge base
 
 
-CheckKey = tuple[Any, ...]
-"""A check instance: ``(name, args)`` for pure checks, ``(name, args, State)`` otherwise."""
+class PureKey(NamedTuple):
+    """A pure check instance: the check's name and its arguments."""
+
+    name: str
+    args: tuple[str, ...]
+
+
+class StateKey(NamedTuple):
+    """A state-dependent check instance: name, arguments and the read-restricted state."""
+
+    name: str
+    args: tuple[str, ...]
+    state: State
+
+
+CheckKey = Union[PureKey, StateKey]
+"""A check instance, as K keys it (:meth:`KnowledgeBase.key`)."""
 
 
 @dataclass
@@ -496,9 +511,9 @@ class KnowledgeBase:
         """The instance key; for a state-dependent check, ``atoms`` is the state."""
         decl = self.task.checks[name]
         if decl.reads is None:
-            return (name, args)
+            return PureKey(name, args)
         assert atoms is not None, f"state-dependent check {name} needs a state"
-        return (name, args, State.restrict(atoms, decl.reads))
+        return StateKey(name, args, State.restrict(atoms, decl.reads))
 
     def known(self, key: CheckKey) -> bool | None:
         """The value K knows of an instance (evaluated, or covered by a refutation), or None.
@@ -531,7 +546,8 @@ class KnowledgeBase:
 
     def nogood(self, key: CheckKey, value: bool) -> Nogood:
         """What a learned value of a state-dependent instance covers: its refutation's states, else its state."""
-        return state_nogood(key[2].atoms_, None if value else self.refutation(key))
+        assert isinstance(key, StateKey), key
+        return state_nogood(key.state.atoms_, None if value else self.refutation(key))
 
     def _covered(self, key: CheckKey) -> bool:
         """Whether a kept refutation covers an instance not evaluated (remembering it as implied)."""
@@ -540,9 +556,9 @@ class KnowledgeBase:
         if not self.use_refutations:
             return False
         found: Refuted | None = None
-        if len(key) == 3:
-            refs = self._state_refs.get((key[0], key[1]))
-            found = refs.covering(key[2].atoms_) if refs is not None else None
+        if isinstance(key, StateKey):
+            refs = self._state_refs.get((key.name, key.args))
+            found = refs.covering(key.state.atoms_) if refs is not None else None
         else:
             for positions, table in self._pure_refs.get(key[0], {}).items():
                 found = table.get(project(key[1], positions))
@@ -622,8 +638,8 @@ class KnowledgeBase:
         fn = self.functions[name]
         start = time.perf_counter()
         try:
-            if len(key) == 3:
-                value = fn.func(self.world, *args, state=key[2])
+            if isinstance(key, StateKey):
+                value = fn.func(self.world, *args, state=key.state)
             else:
                 value = fn.func(self.world, *args)
         except UndeclaredRead as exc:
@@ -675,7 +691,8 @@ class KnowledgeBase:
             return Refuted(args=tuple(sorted(value.args)))
         if value.atoms is None:
             raise bad("a state-dependent check names read atoms (atoms=...), not argument positions")
-        state: State = key[2]
+        assert isinstance(key, StateKey), key
+        state = key.state
         outside = sorted(value.atoms - state.atoms_)
         if outside:
             raise bad(f"atom {_atom(outside[0])} is not a read atom true in the state")
@@ -716,12 +733,12 @@ def _atom(a: m.GroundAtom) -> str:
     return "(" + " ".join(a) + ")"
 
 
-def format_key(key: CheckKey) -> str:
+def format_key(key: tuple[Any, ...]) -> str:
     """A check instance as text: ``(name arg ...)``, with its read state if it has one."""
     return _fmt(key)
 
 
-def _fmt(key: CheckKey) -> str:
+def _fmt(key: tuple[Any, ...]) -> str:
     text = "(" + " ".join((key[0], *key[1])) + ")"
     if len(key) == 3:
         text += " in state {" + " ".join("(" + " ".join(a) + ")" for a in key[2]) + "}"

@@ -60,7 +60,8 @@ def bench_panda(problem: Path, limit: int) -> dict[str, list[float]]:
     cells = task.objects("cell")
     pairs = [(a, b) for a in cells for b in cells][: limit or None]
     keys: list[CheckKey] = [(name, p) for name in ("arms-clear", "payload-free") for p in pairs]
-    KnowledgeBase(task, functions).evaluate(("arms-clear", (cells[0], cells[1])))  # load the model
+    kb = KnowledgeBase(task, functions)
+    kb.evaluate(kb.key("arms-clear", (cells[0], cells[1])))  # load the model
 
     kb1 = KnowledgeBase(task, functions)
     start, cpu = time.perf_counter(), time.process_time()

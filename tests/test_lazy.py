@@ -177,7 +177,7 @@ def test_hop2_all_plans_same_set_at_every_level(hop2: tuple[Path, Path]) -> None
     assert repl == feasible
     # pre: precompute pure instances first, then search: cache hits only for can-hop
     kb2 = KnowledgeBase(task, bind_checks(task))
-    kb2.evaluate_many([("can-hop", a) for a in sorted(g.check_instances["can-hop"])])
+    kb2.evaluate_many([kb2.key("can-hop", a) for a in sorted(g.check_instances["can-hop"])])
     before = kb2.stats_dict()["can-hop"]["distinct"]
     levels = {"can-hop": Level.PRE, "safe": Level.INT}
     pre = {_steps(p) for p in LazySearch(task, kb2, g, levels).all_plans(horizon=6).plans}

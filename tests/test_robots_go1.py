@@ -178,9 +178,10 @@ def test_balanced_check_reads_its_state(first: tuple) -> None:
     reads = task.checks["balanced"].reads
     atoms = {("cm-at", "c4_4")} | {("on-ground", leg) for leg in NOMINAL}
     atoms |= {("leg-at", leg, f"c{4 + int(dx)}_{4 + int(dy)}") for leg, (dx, dy) in NOMINAL.items()}
-    assert kb.evaluate(("balanced", (), State.restrict(atoms, reads or ())))
+    assert kb.evaluate(kb.key("balanced", (), atoms))
+    assert kb.key("balanced", (), atoms).state == State.restrict(atoms, reads or ())
     atoms -= {("on-ground", "rh")}
-    assert not kb.evaluate(("balanced", (), State.restrict(atoms, reads or ())))
+    assert not kb.evaluate(kb.key("balanced", (), atoms))
 
 
 # ---------------------------------------------------------------- instances

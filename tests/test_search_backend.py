@@ -163,7 +163,7 @@ def test_lead_hop_problem_is_unsolvable() -> None:
     result, kb = run(task, modes={"can-hop": "repl", "safe": "repl"}, plans=1)
     assert result.status is Status.UNSOLVABLE
     assert result.learned_constraints == 1
-    assert kb.known(("can-hop", ("c1", "c2"))) is False
+    assert kb.known(kb.key("can-hop", ("c1", "c2"))) is False
 
 
 def test_repl_learns_state_nogoods(tmp_path: Path) -> None:

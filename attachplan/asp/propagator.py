@@ -39,7 +39,7 @@ import clingo
 
 from attachplan import model as m
 from attachplan.asp.names import NameMap
-from attachplan.attachments import CheckKey, KnowledgeBase
+from attachplan.attachments import CheckKey, KnowledgeBase, StateKey
 from attachplan.errors import AttachplanError
 from attachplan.refutation import Nogood
 
@@ -376,8 +376,8 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
             self.th.done_pure.add(id(p))  # fixed for this whole solve call
         # remembered failures of state-dependent checks: forbid their read state at every step
         for key, value in list(self.kb.results.items()):
-            if len(key) == 3 and key[0] in self.checks and not value:
-                self.th.failed_states.add((key[0], key[1], self.kb.nogood(key, False)))
+            if isinstance(key, StateKey) and key.name in self.checks and not value:
+                self.th.failed_states.add((key.name, key.args, self.kb.nogood(key, False)))
         for g in self.groups.values():
             for s in g.checks:
                 for name, args, nogood in self.th.failed_states:

@@ -67,7 +67,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from attachplan import model as m
-from attachplan.attachments import KnowledgeBase, State
+from attachplan.attachments import KnowledgeBase, State, StateKey
 from attachplan.groups import Group, find_groups
 from attachplan.normal import require
 from attachplan.precompute import precompute
@@ -397,8 +397,8 @@ class _Compiler:
         if self.kb is None:
             return out
         for k, v in self.kb.results.items():
-            if len(k) == 3 and k[0] in self.options.knowledge:
-                out.setdefault((k[0], v), []).append((k[1], k[2]))
+            if isinstance(k, StateKey) and k.name in self.options.knowledge:
+                out.setdefault((k.name, v), []).append((k.args, k.state))
         for lst in out.values():
             lst.sort(key=lambda e: (e[0], sorted(e[1].atoms_)))
         return out
