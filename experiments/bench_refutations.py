@@ -115,10 +115,10 @@ def main() -> None:
         d, p, b, mth, on = args.one
         print(json.dumps(one(d, p, b, mth, on == "on", args.timeout)))
         return
-    print(f"{args.domain}, --plans all, median of {args.repeats} (fresh process per run, ways alternating)")
+    print(f"{args.domain}, --plans all, median of {args.repeats} (fresh process per run, ways alternating)", flush=True)
     head = (f"{'inst':5} {'backend':7} {'method':6} {'refut':5} {'first_s':>8} {'all_s':>8} {'cand':>6} "
             f"{'evals':>6} {'implied':>7} {'nogoods':>7} {'size':>6}  same plans")
-    print(head)
+    print(head, flush=True)
     for inst in args.instances:
         for backend in args.backends:
             for method in args.methods:
