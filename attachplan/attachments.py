@@ -438,8 +438,8 @@ class CheckStats:
     """Distinct instances K answered false from a kept refutation, without calling the check."""
 
     def as_dict(self) -> dict[str, Any]:
-        return {"distinct": self.distinct, "calls": self.calls, "false": self.false, "time_s": round(self.time_s, 6),
-                "refuted": self.refuted, "implied": self.implied}
+        """The statistics' ``checks`` figures, exactly (refutations: :meth:`KnowledgeBase.refutation_stats`)."""
+        return {"distinct": self.distinct, "calls": self.calls, "false": self.false, "time_s": round(self.time_s, 6)}
 
 
 @dataclass
@@ -727,6 +727,11 @@ class KnowledgeBase:
 
     def stats_dict(self) -> dict[str, dict[str, Any]]:
         return {name: st.as_dict() for name, st in self.stats.items()}
+
+    def refutation_stats(self) -> dict[str, dict[str, int]]:
+        """Per check that refuted anything: refutations kept and instances answered from them (``extra``)."""
+        return {name: {"refuted": st.refuted, "implied": st.implied}
+                for name, st in self.stats.items() if st.refuted or st.implied}
 
 
 def _atom(a: m.GroundAtom) -> str:

@@ -34,6 +34,7 @@ from typing import Any
 
 from attachplan.attachments import format_key
 from attachplan.errors import AttachmentFailure, Span
+from attachplan.refutation import Refuted
 from attachplan.stopping import RunStopped
 
 Key = tuple[Any, ...]
@@ -140,11 +141,13 @@ class IsolatedEvaluator:
             worker.ready = True
 
     # -- evaluation
-    def call(self, key: Key, what: str, span: Span) -> bool:
+    def call(self, key: Key, what: str, span: Span) -> bool | Refuted:
+        """One instance in a worker: its value as the check returned it (a refutation stays one)."""
         (worker,) = self._get(1)
         self._ready(worker, span)
         worker.send(("call", key))
-        return bool(self._receive(worker, what, span))
+        value = self._receive(worker, what, span)
+        return value if isinstance(value, Refuted) else bool(value)
 
     def batch(self, keys: list[Key], what: str, span: Span, split: bool = True) -> list[bool]:
         """Values of many pure instances, split evenly over every worker (or all in one with ``split=False``:

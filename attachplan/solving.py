@@ -159,6 +159,10 @@ class SolveResult:
             feasible_pct = round(100.0 * len(self.plans) / self.candidates_all, 3)
         elif self.candidates_first and self.plans and options.plans == 1:
             feasible_pct = round(100.0 * len(self.plans) / self.candidates_first, 3)
+        extra = dict(self.extra)
+        refutations = kb.refutation_stats()
+        if refutations:
+            extra["refutations"] = refutations
         return {
             "instance": task.problem.name,
             "domain": task.domain.name,
@@ -182,7 +186,7 @@ class SolveResult:
             "peak_rss_mb": peak_rss_mb(),
             "versions": versions(),
             "message": self.message or None,
-            **({"extra": self.extra} if self.extra else {}),
+            **({"extra": extra} if extra else {}),
         }
 
 

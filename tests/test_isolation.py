@@ -111,7 +111,7 @@ def test_isolated_values_equal_in_process_values() -> None:
     here = KnowledgeBase(task, bind_checks(task))
     cells = task.objects("cell")[:12]
     legs = task.objects("leg")
-    keys = [("reachable", (leg, a, b)) for leg in legs for a in cells for b in cells]
+    keys = [here.key("reachable", (leg, a, b)) for leg in legs for a in cells for b in cells]
     with IsolatedEvaluator(str(domain), str(problem), [], workers=2) as ev:
         there = KnowledgeBase(task, bind_checks(task), isolated=ev)
         assert there.evaluate_many(keys) == here.evaluate_many(keys)

@@ -104,6 +104,20 @@ def test_k_keeps_refutations_and_answers_what_they_cover() -> None:
     assert (w.distinct, w.calls, w.false, w.refuted, w.implied) == (2, 3, 2, 1, 1)
 
 
+def test_isolated_workers_keep_refutations() -> None:
+    """--isolate: the worker's refutation comes back as one, so K covers the same states as in process."""
+    from attachplan.isolation import IsolatedEvaluator
+
+    task = lamps()
+    with IsolatedEvaluator(str(LAMPS / "domain.pddl"), str(LAMPS / "p1.pddl"), [], workers=1) as ev:
+        kb = KnowledgeBase(task, bind_checks(task), isolated=ev)
+        s12 = kb.key("power-ok", (), [("on", "l1"), ("on", "l2")])
+        assert kb.evaluate(s12) is False and kb.refutation(s12) == Refuted(atoms=[("on", "l1"), ("on", "l2")])
+        s124 = kb.key("power-ok", (), [("on", "l1"), ("on", "l2"), ("on", "l4")])
+        assert kb.known(s124) is False  # covered, with no call into the worker
+    assert kb.stats["power-ok"].distinct == 1
+
+
 def test_without_refutations_k_learns_only_instances() -> None:
     task = lamps()
     kb = KnowledgeBase(task, bind_checks(task), use_refutations=False)
