@@ -249,10 +249,11 @@ class PostDriver:
                     break
             if self.post is not Level.REPL or source.live or (not lessons and not blocks) or proposed == 0:
                 return Outcome.EXHAUSTED
-            if complete and (source.complete_calls or not lessons):
-                return Outcome.EXHAUSTED  # the call proposed all it could; only learning changes the next one
+            # what this call taught goes to the solver before anything else: a later horizon relies on it
             self.learned.blocked.extend(blocks)
             for plan in blocks:
                 source.block(plan)
             if lessons:
                 source.take(lessons)
+            if complete and (source.complete_calls or not lessons):
+                return Outcome.EXHAUSTED  # the call proposed all it could; only learning changes the next one

@@ -104,6 +104,16 @@ def test_hybrid_batch_learns_once_from_a_whole_call(tmp_path: Path) -> None:
     assert driver.log.candidates == 3 and driver.log.plans == [GOOD]
 
 
+def test_a_complete_call_still_hands_over_what_it_taught(tmp_path: Path) -> None:
+    """A call that ends below the batch proposed every candidate of the horizon; its lessons and blocks
+    still reach the solver before the round ends (a later horizon relies on them), with no extra call."""
+    task = _hop(tmp_path)
+    driver = _driver(task, batch=3)
+    source = _Scripted([[BROKEN, GOOD], [GOOD]])
+    assert driver.round(source) is Outcome.EXHAUSTED
+    assert source.log == [("call", 2), ("block", GOOD), ("take", (("can-hop", ("c1", "c2"), False),))]
+
+
 def test_the_round_stops_when_enough_plans_are_found(tmp_path: Path) -> None:
     task = _hop(tmp_path)
     driver = _driver(task, batch=0, plans=1)
@@ -142,3 +152,17 @@ def test_repl_batches_give_the_reference_plans(name: str, backend: str, batch: i
     sem = Semantics(task)
     assert all(sem.simulate(p, lambda n, a, s: kb.holds(n, a, s)).ok for p in result.plans)
     assert result.learned_constraints is not None and result.learned_constraints > 0
+
+
+def test_hybrid_repl_on_legged_across_horizons() -> None:
+    """legged p05: complete calls below H* teach pure values that later horizons rely on (a regression:
+    they were recorded but not handed to the control, and the run never left horizon 3)."""
+    problem = PDDL / "legged" / "p05.pddl"
+    task = load_task(PDDL / "legged" / "domain.pddl", problem)
+    kb = KnowledgeBase(task, bind_checks(task))
+    options = SolveOptions(modes={c: Level.REPL for c in task.checks}, plans=None, repl_batch=2, timeout=300)
+    result = load_backend("asp")(task, kb, options, quiet, Deadline(300))
+    assert result.status is Status.SOLVED, result.message
+    assert (result.horizon, len(result.plans)) == header_counts(problem)
+    sem = Semantics(task)
+    assert all(sem.simulate(p, lambda n, a, s: kb.holds(n, a, s)).ok for p in result.plans)
