@@ -33,8 +33,9 @@ from attachplan import model as m
 from attachplan import precompute as service
 from attachplan.asp.names import NameMap
 from attachplan.attachments import KnowledgeBase
+from attachplan.normal import require
 from attachplan.solving import Level, SolveOptions
-from attachplan.task import Task
+from attachplan.task import Task, effect_conditions, iter_subformulas
 
 PARTS = ("base", "state", "step", "check")
 
@@ -196,9 +197,8 @@ class Compiler:
             op = "=" if positive else "!="
             return [f"{self.term(f.left, scope)}{op}{self.term(f.right, scope)}"]
         if isinstance(f, m.Not):
+            require(f)  # the task's formulas are in negation normal form: not only above a literal
             return self.body(f.arg, scope, site, not positive)
-        if isinstance(f, m.Imply):
-            return self.body(m.Or((m.Not(f.left), f.right)), scope, site, positive)
         if isinstance(f, (m.And, m.Or)):
             conj = isinstance(f, m.And) == positive
             parts: list[list[str]] = []
@@ -449,7 +449,6 @@ def free_vars(f: m.Formula) -> set[str]:
 
 
 def _state_checks(action: m.Action, task: Task) -> set[str]:
-    from attachplan.task import effect_conditions, iter_subformulas
 
     found: set[str] = set()
     for f in (action.precondition, *effect_conditions(action.effects)):
