@@ -753,19 +753,27 @@ CheckValue = Callable[[GCheck, GroundState], bool]
 """``value(check_literal, state) -> bool``: the truth of the check *atom* (polarity aside)."""
 
 
-def holds(f: GFormula, state: GroundState, value: CheckValue) -> bool:
-    """Truth of a ground NNF formula in ``state``; check atoms answered by ``value``.
+def evaluate(f: GFormula, atom: Callable[[GroundAtom], bool], check: Callable[[GCheck], bool]) -> bool:
+    """The one ground semantics: truth of a ground NNF formula, fluent atoms answered by ``atom``, check
+    atoms by ``check`` (polarity aside: ``check`` gives the atom's value, the literal's sign is applied here).
 
     Conjunctions and disjunctions short-circuit left to right, so a check is
-    only asked for when the formula's value still depends on it.
+    only asked for when the formula's value still depends on it.  The reference
+    backend (:func:`holds`, on states of atoms) and the lazy search (on states
+    of atom ids) both evaluate through it.
     """
     if isinstance(f, GLit):
-        return (f.atom in state) == f.positive
+        return atom(f.atom) == f.positive
     if isinstance(f, GCheck):
-        return value(f, state) == f.positive
+        return check(f) == f.positive
     if isinstance(f, GAnd):
-        return all(holds(g, state, value) for g in f.args)
-    return any(holds(g, state, value) for g in f.args)
+        return all(evaluate(g, atom, check) for g in f.args)
+    return any(evaluate(g, atom, check) for g in f.args)
+
+
+def holds(f: GFormula, state: GroundState, value: CheckValue) -> bool:
+    """Truth of a ground NNF formula in ``state`` (:func:`evaluate`); check atoms answered by ``value``."""
+    return evaluate(f, state.__contains__, lambda c: value(c, state))
 
 
 def applicable(op: GroundOperator, state: GroundState, value: CheckValue) -> bool:

@@ -59,7 +59,19 @@ import numpy as np
 
 from attachplan import model as m
 from attachplan.attachments import KnowledgeBase
-from attachplan.grounding import GTRUE, GAnd, GCheck, GEffect, GFormula, GLit, GOr, Grounding, GroundOperator, paused_gc
+from attachplan.grounding import (
+    GTRUE,
+    GCheck,
+    GEffect,
+    GFormula,
+    GLit,
+    GOr,
+    GroundAtom,
+    Grounding,
+    GroundOperator,
+    evaluate,
+    paused_gc,
+)
 from attachplan.levels import POLICY, Level, Reading, literal_value
 from attachplan.solving import Deadline, Progress, Status, quiet
 from attachplan.task import Task
@@ -587,18 +599,20 @@ class LazySearch:
         return self.kb.key(c.name, c.args, [atoms[i] for i in state & ids])
 
     def _holds(self, f: GFormula, state: IState) -> bool:
-        """Truth of a ground NNF formula in ``state``, checks by level, short-circuit left to right."""
-        if isinstance(f, GLit):
-            i = self._atom_id(f.atom)
-            return (i is not None and i in state) == f.positive
-        if isinstance(f, GCheck):
-            ok = self.check_value(f, state) == f.positive
-            if not ok:
+        """Truth of a ground NNF formula in ``state`` (:func:`attachplan.grounding.evaluate`), checks by level;
+        a check literal that fails marks the state's expansion as pruned."""
+
+        def atom(a: GroundAtom) -> bool:
+            i = self._atom_id(a)
+            return i is not None and i in state
+
+        def check(c: GCheck) -> bool:
+            value = self.check_value(c, state)
+            if value != c.positive:
                 self._pruned_now = True
-            return ok
-        if isinstance(f, GAnd):
-            return all(self._holds(g, state) for g in f.args)
-        return any(self._holds(g, state) for g in f.args)
+            return value
+
+        return evaluate(f, atom, check)
 
     # -- successors
     def _candidates(self, state: IState) -> Iterator[_Op]:
