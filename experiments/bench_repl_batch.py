@@ -67,11 +67,15 @@ def main() -> None:
     parser.add_argument("--timeout", type=float, default=60.0)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--instances", nargs="+", default=DEFAULT_INSTANCES)
+    parser.add_argument("--restart", action="store_true",
+                        help="repl rebuilds the solver after each call (the paper's variant), where a call is dear")
     args = parser.parse_args()
-    ways: dict[str, list[str]] = {f"repl N={n}": ["--mode", "repl", "--repl-batch", str(n)] for n in args.batches}
+    extra = ["--restart"] if args.restart else []
+    ways: dict[str, list[str]] = {f"repl N={n}": ["--mode", "repl", "--repl-batch", str(n), *extra]
+                                  for n in args.batches}
     ways["filt"] = ["--mode", "filt"]
-    print(f"{args.backend}, all plans, --timeout {args.timeout:g}, median of {args.repeats} "
-          "(shared 2-core machine)")
+    print(f"{args.backend}, all plans, --timeout {args.timeout:g}, median of {args.repeats}"
+          f"{', repl with --restart' if args.restart else ''} (shared 2-core machine)")
     print("| instance | way | status | all (s) | first (s) | candidates | learned | plans |")
     print("|---|---|---|---|---|---|---|---|")
     times: dict[str, dict[str, float]] = {}
