@@ -26,8 +26,16 @@ Step = Sequence[str]
 """A ground action as ``(name, arg, ...)``."""
 
 
+ParallelStep = Sequence[Step]
+"""The actions of one parallel (∀-step) step."""
+
+
 def as_plan(steps: Sequence[Step]) -> Plan:
     return Plan.sequential([PlanStep(s[0], tuple(s[1:])) for s in steps])
+
+
+def as_parallel_plan(steps: Sequence[ParallelStep]) -> Plan:
+    return Plan(tuple(tuple(PlanStep(a[0], tuple(a[1:])) for a in group) for group in steps), parallel=True)
 
 
 def write_plan(path: Path, steps: Sequence[Step]) -> None:
@@ -35,14 +43,30 @@ def write_plan(path: Path, steps: Sequence[Step]) -> None:
     path.write_text(format_plan(as_plan(steps), float(len(steps)), general=False))
 
 
+def write_parallel_plan(path: Path, steps: Sequence[ParallelStep]) -> None:
+    """Write a parallel plan in the ``STEP: (action)`` form ``attachplan solve --parallel`` prints."""
+    plan = as_parallel_plan(steps)
+    path.write_text(format_plan(plan, float(len(plan.actions)), general=False))
+
+
 def validate(domain: Path, problem: Path, steps: Sequence[Step]) -> str | None:
     """None if the plan is feasible with the real checks, else the first failure's message."""
+    return _validate(domain, problem, as_plan(steps))
+
+
+def validate_parallel(domain: Path, problem: Path, steps: Sequence[ParallelStep]) -> str | None:
+    """The same for a parallel plan (∀-step interference checked too)."""
+    return _validate(domain, problem, as_parallel_plan(steps))
+
+
+def _validate(domain: Path, problem: Path, plan: Plan) -> str | None:
     task = load_task(domain, problem)
-    report = validate_plan(task, as_plan(steps), KnowledgeBase(task, bind_checks(task)))
+    report = validate_plan(task, plan, KnowledgeBase(task, bind_checks(task)))
     return None if report.failure is None else report.failure.message
 
 
 _HEADER = re.compile(r"shortest plan (\d+) steps, (\d+) shortest plans?")
+_PARALLEL = re.compile(r"^; parallel .*?shortest plan (\d+) steps, (\d+) shortest plans?")
 
 
 def header_counts(problem_file: str | Path) -> tuple[int, int] | None:
@@ -57,6 +81,23 @@ def header_counts(problem_file: str | Path) -> tuple[int, int] | None:
     except OSError:
         return None
     found = _HEADER.search(head) if head.lstrip().startswith(";") else None
+    return (int(found.group(1)), int(found.group(2))) if found else None
+
+
+def parallel_counts(problem_file: str | Path) -> tuple[int, int] | None:
+    """(parallel H*, number of shortest parallel plans) from a generated instance's second line, or None.
+
+    A generator run with ``--parallel`` writes ``; parallel (--parallel, ∀-step): shortest plan H
+    steps, N shortest plans`` under the first line: the shortest plans of ``attachplan solve
+    --parallel`` (steps, not actions).
+    """
+    try:
+        with open(problem_file, encoding="utf-8") as fh:
+            fh.readline()
+            second = fh.readline()
+    except OSError:
+        return None
+    found = _PARALLEL.search(second)
     return (int(found.group(1)), int(found.group(2))) if found else None
 
 
