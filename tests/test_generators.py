@@ -161,10 +161,10 @@ def manipulation_scenarios(rods: int, count: int) -> list[manip.Scenario]:
     return found
 
 
-@pytest.mark.parametrize("rods,depth", [(1, 9), pytest.param(2, 7, marks=pytest.mark.slow)])
-def test_manipulation_astar_equals_breadth_first_search(rods: int, depth: int) -> None:
+def test_manipulation_astar_equals_breadth_first_search_with_one_rod() -> None:
     solved = 0
-    for sc in manipulation_scenarios(rods, 6):
+    depth = 9
+    for sc in manipulation_scenarios(1, 6):
         checks = manip.ScenarioChecks(manip.light_variant(), sc)
         bfs = manip.solve(sc, checks, depth, method="bfs")
         star = manip.solve(sc, checks, depth)
@@ -175,6 +175,19 @@ def test_manipulation_astar_equals_breadth_first_search(rods: int, depth: int) -
             par = manip.solve(sc, checks, depth, parallel=True)
             assert par is not None and (par.length, par.count) == (star.length, star.count)
     assert solved >= 1
+
+
+@pytest.mark.parametrize("lengths", [pytest.param((5, 7), marks=pytest.mark.slow), (14, 16)], ids=["short", "paper"])
+def test_manipulation_astar_equals_breadth_first_search_with_two_rods(lengths: tuple[int, int]) -> None:
+    """Two-rod scenarios drawn as the generator draws them (accepted by the breadth-first search)."""
+    rng = random.Random(3)
+    variant = manip.light_variant()
+    for _ in range(2):
+        sc, bfs = manip.make_scenario(rng, "t", 2, 12, lengths, variant, "bfs")
+        checks = manip.ScenarioChecks(variant, sc)
+        star = manip.solve(sc, checks, lengths[1])
+        assert star is not None and (star.length, star.count) == (bfs.length, bfs.count)
+        assert star.explored <= bfs.explored
 
 
 def test_manipulation_generator_equals_the_planners_plans_all(tmp_path: Path, run_cli: RunCli) -> None:
