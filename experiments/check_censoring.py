@@ -40,6 +40,7 @@ def spec_of(rec: Record) -> RunSpec:
         domain=rec["domain"], instance=rec["instance"], method=rec["method"], backend=rec["backend"],
         plan_mode=rec["plan_mode"], domain_file=rec["domain_file"], problem_file=rec["problem_file"],
         modes=tuple(sorted(rec.get("modes", {}).items())), peer=rec.get("peer"), compare_to=rec.get("compare_to"),
+        options=tuple(rec.get("options", ())),
     )
 
 

@@ -111,6 +111,10 @@ class DomainSpec:
     directory: Path
     instances: int | tuple[str, ...] | None = None
     """None: every instance; an int: the first N (sorted); a tuple: these stems."""
+    options: tuple[str, ...] = ()
+    """Extra ``attachplan solve`` options of every run (``("--parallel",)``: ∀-step plans)."""
+    backends: tuple[str, ...] | None = None
+    """The backends that can run these options (None: the profile's)."""
 
     @property
     def domain_file(self) -> Path:
@@ -162,6 +166,18 @@ def _domain(name: str, title: str, instances: int | tuple[str, ...] | None) -> D
     return DomainSpec(name, title, ROOT / "pddl" / name, instances)
 
 
+def _parallel(name: str, title: str, instances: int | tuple[str, ...] | None) -> DomainSpec:
+    """The instances of ``pddl/<name>`` solved for ∀-step parallel plans (``--parallel``: the asp backend only)."""
+    return DomainSpec(f"{name}-parallel", f"{title} (∀-step parallel)", ROOT / "pddl" / name, instances,
+                      options=("--parallel",), backends=("asp",))
+
+
+PAPER_LEGGED = ("p21", "p22", "p23", "p24", "p25")
+"""The paper-size legged instances (the CM crosses most of the grid: H* 17-26, parallel H* 12-20)."""
+PAPER_MANIPULATION = ("p11", "p12", "p13", "p14", "p15", "p16")
+"""The paper-size manipulation instances (two rods, H* 14-20, hundreds of shortest plans)."""
+
+
 PROFILES: dict[str, Profile] = {
     "quick": Profile(
         "quick",
@@ -196,6 +212,40 @@ PROFILES: dict[str, Profile] = {
                     "(domain, method, backend, plan mode, in order of H*) stops after 2 consecutive limits and "
                     "its harder runs are recorded as censored (65 min on 2 cores; --timeout 7200 "
                     "--censor-after 0: the paper's 2 h limit, every run run)",
+    ),
+    "paper": Profile(
+        "paper",
+        (
+            _domain("legged", "Legged Locomotion", None),
+            _parallel("legged", "Legged Locomotion", PAPER_LEGGED),
+            _domain("manipulation", "Robotic Manipulation", None),
+            _domain("legged-go1", "Legged Locomotion, Go1", None),
+            _domain("manipulation-panda", "Robotic Manipulation, two Pandas", None),
+        ),
+        timeout_s=7200.0,
+        memory_mb=8192,
+        peers=(),
+        censor_after=0,
+        description="the paper's protocol: every instance (the paper-size ones and the ∀-step parallel legged "
+                    "runs included), the light and the real-robot checks, every method, both backends, up to "
+                    "10000 plans; 2 h and 8 GB per run, every run run (--timeout lowers the limit; days on 2 cores)",
+    ),
+    "two-hours": Profile(
+        "two-hours",
+        (
+            _domain("legged", "Legged Locomotion", ("p01", "p08", "p14", "p20", "p21")),
+            _parallel("legged", "Legged Locomotion", ("p21", "p22")),
+            _domain("manipulation", "Robotic Manipulation", ("p01", "p05", "p07", "p11")),
+            _domain("legged-go1", "Legged Locomotion, Go1", ("p01", "p02")),
+            _domain("manipulation-panda", "Robotic Manipulation, two Pandas", ("p01", "p02")),
+        ),
+        timeout_s=45.0,
+        memory_mb=4096,
+        peers=(),
+        censor_after=2,
+        description="a slice of the paper profile that finishes within about two hours on 2 cores: 288 runs, "
+                    "45 s and 4 GB each (1.8 h if every run hit the limit), ladders censored after 2 "
+                    "consecutive limits; light and real-robot checks, paper-size and parallel instances",
     ),
     "smoke": Profile(
         "smoke",
@@ -233,6 +283,8 @@ class RunSpec:
     problem_file: str
     modes: tuple[tuple[str, str], ...] = ()
     """``(check, level)`` pairs passed as ``--mode check=level``."""
+    options: tuple[str, ...] = ()
+    """Further ``attachplan solve`` options (the domain's: ``--parallel``)."""
     peer: str | None = None
     compare_to: str | None = None
     """For a peer: the key suffix ``method/backend`` of the attachplan run it is compared with."""
@@ -289,16 +341,24 @@ def build_grid(
             notes.append(f"domain {dom.name}: no instances in {dom.directory}; skipped")
             continue
         kinds = check_kinds(dom.domain_file)
+        dom_backends = tuple(b for b in use_backends if dom.backends is None or b in dom.backends)
+        if len(dom_backends) < len(use_backends):
+            left = ", ".join(b for b in use_backends if b not in dom_backends)
+            notes.append(f"domain {dom.name}: {' '.join(dom.options)} is not for backend {left}; left out")
         for meth in methods_for(kinds):
             if methods and meth.slug not in methods:
                 continue
             modes = tuple(meth.modes(kinds).items())
             for inst in instances:
-                for backend in use_backends:
+                for backend in dom_backends:
                     for pm in use_modes:
                         runs.append(
-                            RunSpec(dom.name, inst.stem, meth.slug, backend, pm, str(dom.domain_file), str(inst), modes)
+                            RunSpec(dom.name, inst.stem, meth.slug, backend, pm, str(dom.domain_file), str(inst),
+                                    modes, options=dom.options)
                         )
+        if dom.options and use_peers:
+            notes.append(f"domain {dom.name}: the peers do not take {' '.join(dom.options)}; left out")
+            continue
         for peer_name in use_peers:
             peer = peer_registry.PEERS[peer_name]
             reason = peer.unsupported(dom.name, kinds)

@@ -83,7 +83,7 @@ def solve_command(spec: RunSpec, limits: Limits, stats_path: Path) -> list[str]:
         cmd += ["--plans", "all", "--max-plans", str(limits.max_plans)]
     else:
         cmd += ["--plans", "1"]
-    cmd += ["--timeout", f"{limits.timeout_s:g}", "--stats", str(stats_path)]
+    cmd += [*spec.options, "--timeout", f"{limits.timeout_s:g}", "--stats", str(stats_path)]
     return cmd
 
 
