@@ -25,6 +25,8 @@ ROOT = Path(__file__).resolve().parent.parent
 PDDL = ROOT / "pddl" / "legged"
 DOMAIN = PDDL / "domain.pddl"
 PROBLEMS = sorted(PDDL.glob("p[0-9][0-9].pddl"))
+PAPER_SIZE = {f"p{k}" for k in range(21, 26)}
+"""H* 17-26: past the slow tests' time (experiments/verify_instances.py checks them against the planner)."""
 sys.path.insert(0, str(ROOT / "domains"))
 
 import legged as lg  # noqa: E402
@@ -146,8 +148,8 @@ def test_lifting_two_legs_breaks_the_always_constraint(p01: tuple) -> None:
 # ---------------------------------------------------------------- instances
 
 
-def test_twenty_instances() -> None:
-    assert len(PROBLEMS) == 20
+def test_twenty_instances_and_five_paper_size_ones() -> None:
+    assert len(PROBLEMS) == 25 and PAPER_SIZE <= {p.stem for p in PROBLEMS}
 
 
 @pytest.mark.parametrize("problem", PROBLEMS, ids=lambda p: p.stem)
@@ -211,7 +213,7 @@ def test_p01_all_plans_at_int_match_the_exact_count() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("problem", PROBLEMS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("problem", [p for p in PROBLEMS if p.stem not in PAPER_SIZE], ids=lambda p: p.stem)
 @pytest.mark.parametrize("modes", [["int"], ["reachable=pre", "balanced=int"]], ids=["int", "pre"])
 def test_instance_solved(problem: Path, modes: list[str]) -> None:
     length, _ = header_counts(problem)

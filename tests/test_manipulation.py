@@ -19,6 +19,8 @@ ROOT = Path(__file__).resolve().parent.parent
 PDDL = ROOT / "pddl" / "manipulation"
 DOMAIN = PDDL / "domain.pddl"
 PROBLEMS = sorted(PDDL.glob("p[0-9][0-9].pddl"))
+PAPER_SIZE = {f"p{k}" for k in range(11, 17)}
+"""Two rods, H* 15-20: past the slow tests' time (experiments/verify_instances.py checks them)."""
 sys.path.insert(0, str(ROOT / "domains"))
 
 import manipulation as mp  # noqa: E402
@@ -140,8 +142,8 @@ def test_batches_agree_with_single_calls(last: tuple) -> None:
 # ---------------------------------------------------------------- instances
 
 
-def test_ten_instances() -> None:
-    assert len(PROBLEMS) == 10
+def test_ten_instances_and_six_paper_size_ones() -> None:
+    assert len(PROBLEMS) == 16 and PAPER_SIZE <= {p.stem for p in PROBLEMS}
 
 
 @pytest.mark.parametrize("problem", PROBLEMS, ids=lambda p: p.stem)
@@ -194,7 +196,7 @@ def test_p01_all_plans_at_int_match_the_exact_count() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("problem", PROBLEMS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("problem", [p for p in PROBLEMS if p.stem not in PAPER_SIZE], ids=lambda p: p.stem)
 @pytest.mark.parametrize("modes", [["int"], ["pre"]], ids=["int", "pre"])
 def test_instance_solved(problem: Path, modes: list[str]) -> None:
     length, _ = header_counts(problem)
