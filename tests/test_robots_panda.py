@@ -21,6 +21,8 @@ ROOT = Path(__file__).resolve().parent.parent
 PDDL = ROOT / "pddl" / "manipulation-panda"
 DOMAIN = PDDL / "domain.pddl"
 PROBLEMS = sorted(PDDL.glob("p[0-9][0-9].pddl"))
+PAPER_SIZE = {"p05", "p06", "p07"}
+"""Two rods, H* 14-15: past the slow tests' time (experiments/verify_instances.py checks them)."""
 sys.path.insert(0, str(ROOT / "domains"))
 
 if not robots_installed():
@@ -133,8 +135,8 @@ def test_batch_agrees_with_single_calls() -> None:
 # ---------------------------------------------------------------- instances
 
 
-def test_four_instances() -> None:
-    assert [p.stem for p in PROBLEMS] == ["p01", "p02", "p03", "p04"]
+def test_four_instances_and_three_paper_size_ones() -> None:
+    assert [p.stem for p in PROBLEMS] == ["p01", "p02", "p03", "p04", *sorted(PAPER_SIZE)]
 
 
 @pytest.mark.parametrize("problem", PROBLEMS, ids=lambda p: p.stem)
@@ -165,7 +167,7 @@ def test_p01_int_on_asp(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("problem", PROBLEMS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("problem", [p for p in PROBLEMS if p.stem not in PAPER_SIZE], ids=lambda p: p.stem)
 @pytest.mark.parametrize("mode", ["int", "pre"])
 def test_instance_solved_on_asp(problem: Path, mode: str, tmp_path: Path) -> None:
     plans = solve_all(DOMAIN, problem, [mode], "asp", tmp_path)
