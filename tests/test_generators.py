@@ -90,7 +90,8 @@ def legged_scenarios(checks: legged.Checks, count: int, distance: int, obstacles
     return found
 
 
-@pytest.mark.parametrize("parallel", [False, pytest.param(True, marks=pytest.mark.slow)], ids=["sequential", "parallel"])
+@pytest.mark.parametrize("parallel", [False, pytest.param(True, marks=pytest.mark.slow)],
+                         ids=["sequential", "parallel"])
 def test_legged_astar_equals_breadth_first_search(legged_checks: legged.Checks, parallel: bool) -> None:
     solved = 0
     for sc in legged_scenarios(legged_checks, 10, 2, 8):
