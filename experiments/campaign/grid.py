@@ -204,13 +204,14 @@ PROFILES: dict[str, Profile] = {
     ),
     "full": Profile(
         "full",
-        (_domain("legged", "Legged Locomotion", None), _domain("manipulation", "Robotic Manipulation", None)),
+        (_domain("legged", "Legged Locomotion", 20), _domain("manipulation", "Robotic Manipulation", 10)),
         timeout_s=60.0,
         memory_mb=8192,
         censor_after=2,
-        description="every instance, every method, both backends, every peer; 60 s and 8 GB per run; a ladder "
-                    "(domain, method, backend, plan mode, in order of H*) stops after 2 consecutive limits and "
-                    "its harder runs are recorded as censored (65 min on 2 cores; --timeout 7200 "
+        description="the paper's 20 legged and 10 manipulation instances (p01-p20, p01-p10; the paper-size ones "
+                    "are the paper profile's), every method, both backends, every peer; 60 s and 8 GB per run; "
+                    "a ladder (domain, method, backend, plan mode, in order of H*) stops after 2 consecutive "
+                    "limits and its harder runs are recorded as censored (65 min on 2 cores; --timeout 7200 "
                     "--censor-after 0: the paper's 2 h limit, every run run)",
     ),
     "paper": Profile(
