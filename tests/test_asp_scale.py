@@ -58,7 +58,14 @@ def solve_validated(domain: Path, problem: Path, modes: list[str], strategy: Str
     return result
 
 
-@pytest.mark.parametrize("problem", ROBOTICS, ids=lambda p: f"{p.parent.name}-{p.stem}")
+def _by_size(problems: list[Path]) -> list[object]:
+    """The paper-size instances (H* > 14) are slow here: seconds of grounding each."""
+    return [pytest.param(p, id=f"{p.parent.name}-{p.stem}",
+                         marks=[pytest.mark.slow] if header_counts(p)[0] > 14 else [])
+            for p in problems]
+
+
+@pytest.mark.parametrize("problem", _by_size(ROBOTICS))
 def test_relaxed_bound_never_exceeds_the_proven_hstar(problem: Path) -> None:
     hstar, _ = header_counts(problem)
     task = load_task(problem.parent / "domain.pddl", problem)
