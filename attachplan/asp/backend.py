@@ -36,6 +36,7 @@ from attachplan.asp.compile import Program, compile_program, config_for, precomp
 from attachplan.asp.groups import Shortener, find_groups
 from attachplan.asp.propagator import CheckPropagator
 from attachplan.asp.strategy import DEFAULT, NAIVE, Strategy
+from attachplan.asp.symmetry import Symmetry, reason_off
 from attachplan.attachments import KnowledgeBase, State
 from attachplan.errors import UsageError
 from attachplan.semantics import Semantics, Simulation
@@ -84,6 +85,9 @@ class _Session:
             self.ctl.add("base", [], run.program.text())
         except RuntimeError as exc:
             raise UsageError(f"internal error: the compiled ASP program does not parse: {self.messages}") from exc
+        self.symmetry = Symmetry(run.task, run.program.names) if run.symmetric else None
+        if self.symmetry is not None:
+            self.ctl.add("base", [], self.symmetry.text())
         if run.propagator is not None:
             run.propagator.reset_program()
             self.ctl.register_observer(run.propagator)
@@ -121,6 +125,8 @@ class _Session:
                 self.ground_s += time.perf_counter() - started
             except RuntimeError as exc:
                 raise UsageError(f"internal error: grounding the ASP program failed: {self.messages}") from exc
+            if self.symmetry is not None:
+                self.symmetry.ground_step(self.ctl, t)
             self.horizon = t
             prop = self.run.propagator
             if prop is not None and self.run.strategy.eager_pure:
@@ -281,6 +287,9 @@ class _Run:
                 kb, self.program.names, int_checks, self.shortener.for_reads if self.shortener else None
             )
         self.oracle = lambda n, a, s: kb.holds(n, a, s)
+        self.symmetry_off = reason_off(task, options) if strategy.symmetry else "not in the strategy"
+        """Why the horizons are not proven empty under symmetry breaking (symmetry.py); None: they are."""
+        self.symmetric = self.symmetry_off is None
 
     # ---------------------------------------------------------------- the horizon loop
     def execute(self) -> SolveResult:
@@ -305,9 +314,11 @@ class _Run:
                     self.bound = h
                     if h > first:
                         self.progress(f"asp: relaxed lower bound on the plan length: {h}")
-                if self.post is Level.REPL:
+                if session.symmetry is not None and session.symmetry.on and not self._exists(session):
+                    pass  # proven empty: not even a plan in the canonical order
+                elif self.post is Level.REPL:
                     session = self._replan(session, h)
-                else:
+                elif not self.plans:
                     self._enumerate(session, h)
                 self._log_horizon(session, h, started)
                 self._report(h)
@@ -329,6 +340,25 @@ class _Run:
                 f" with {len(self.plans)} plans found" if self.plans else " before the first plan"
             )
         return self._finish(status, horizon, message)
+
+    def _exists(self, session: _Session) -> bool:
+        """Symmetry breaking on: whether the horizon has a plan; if so, switch it off for what follows.
+
+        With one plan wanted, the canonical plan found is returned as it is (a
+        plan of this, the shortest, length); otherwise the horizon's plans are
+        enumerated with every order allowed.
+        """
+        assert session.symmetry is not None
+        plan = None
+        for model in session.models(self.deadline):
+            plan = self._decode(model)
+            break  # the solve call ends with the generator, as in _replan
+        if plan is None:
+            return False
+        if self.options.plan_cap == 1:
+            self._consider(plan)
+        session.symmetry.switch_off(session.ctl)
+        return True
 
     def _log_horizon(self, session: _Session, h: int, started: float) -> None:
         seconds = time.perf_counter() - started

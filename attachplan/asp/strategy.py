@@ -26,6 +26,9 @@ class Strategy:
     earliest: bool = True
     """Add earliest-time constraints: an action cannot occur, a fluent cannot
     become true, before its relaxed level (bounds.py)."""
+    symmetry: bool = True
+    """Sequential plans: prove horizons empty with adjacent independent actions in a canonical order
+    (symmetry.py), switched off at the first satisfiable horizon."""
     clasp: tuple[str, ...] = ()
     """Extra clingo command-line options (configuration experiments)."""
     clingo_stats: bool = False
@@ -36,5 +39,5 @@ class Strategy:
 
 
 DEFAULT = Strategy()
-NAIVE = Strategy(eager_pure=False, lower_bound=False, earliest=False)
+NAIVE = Strategy(eager_pure=False, lower_bound=False, earliest=False, symmetry=False)
 """The linear loop from horizon 0 with lazily evaluated pure checks (before issue 16)."""
