@@ -1,4 +1,4 @@
-"""Issue 16: the asp backend's symmetry breaking for empty horizons keeps the answers.
+"""Issue 16: the asp backend's symmetry breaking for empty horizons and its invariants keep the answers.
 
 With adjacent independent actions in a canonical order while horizons are
 proven empty (attachplan/asp/symmetry.py), ``--plans all`` must still give
@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 from conftest import ipc_files, reference_plans, write
 
-from attachplan.asp import backend
-from attachplan.asp.strategy import DEFAULT, Strategy
+from attachplan.asp import backend, invariants
+from attachplan.asp.strategy import DEFAULT, NAIVE, Strategy
 from attachplan.asp.symmetry import independent, reason_off, touch
 from attachplan.attachments import KnowledgeBase, bind_checks
 from attachplan.checker import load_task
@@ -145,3 +145,31 @@ def test_off_where_it_would_be_unsound(switches: tuple[Path, Path, Path]) -> Non
     assert reason_off(when, SolveOptions(modes=parse_modes([], when))) is not None  # always constraints
     legged = load(DATA / "asp_legged" / "domain.pddl", DATA / "asp_legged" / "p03.pddl")
     assert reason_off(legged, SolveOptions(modes=parse_modes([], legged))) is not None  # state-dependent checks
+
+
+# ---------------------------------------------------------------- invariants (attachplan/asp/invariants.py)
+
+def test_invariants_are_the_provable_groups() -> None:
+    ferry = load(*ipc_files("ferry"))
+    assert [(g.predicate, g.fixed) for g in invariants.groups(ferry)] == [("at-ferry", ())]
+    assert invariants.groups(load(*ipc_files("blocks"))) == []  # only multi-predicate invariants there
+
+
+@pytest.mark.parametrize("domain", ["gripper", "tpp", "satellite",
+                                    pytest.param("rovers", marks=pytest.mark.slow),
+                                    pytest.param("hiking-opt14-strips", marks=pytest.mark.slow)])
+def test_invariant_constraints_remove_no_plan(domain: str) -> None:
+    """The same H* and plans with and without the groups' constraints (each domain has groups)."""
+    task = load(*ipc_files(domain))
+    assert invariants.groups(task)
+    with_, without = (solve_all(task, OFF.with_(invariants=v)) for v in (True, False))
+    assert with_.status is Status.SOLVED and with_.horizon == without.horizon
+    assert {p.actions for p in with_.plans} == {p.actions for p in without.plans} != set()
+
+
+@pytest.mark.parametrize("problem", [pytest.param(DATA / "asp_legged" / "p03.pddl", marks=pytest.mark.slow),
+                                     DATA / "asp_when" / "p01.pddl"])
+def test_invariants_and_symmetry_with_checks_keep_the_plans(problem: Path) -> None:
+    task = load(problem.parent / "domain.pddl", problem)
+    plans = {s: {p.actions for p in solve_all(task, s).plans} for s in (DEFAULT, NAIVE)}
+    assert plans[DEFAULT] == plans[NAIVE] and plans[DEFAULT]

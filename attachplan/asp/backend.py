@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import clingo
 
 from attachplan import model as m
+from attachplan.asp import invariants
 from attachplan.asp.compile import Program, compile_program, config_for, precompute
 from attachplan.asp.groups import Shortener, find_groups
 from attachplan.asp.propagator import CheckPropagator
@@ -88,6 +89,8 @@ class _Session:
         self.symmetry = Symmetry(run.task, run.program.names) if run.symmetric else None
         if self.symmetry is not None:
             self.ctl.add("base", [], self.symmetry.text())
+        if run.strategy.invariants:
+            self.ctl.add("base", [], invariants.text(run.task, run.program.names))
         if run.propagator is not None:
             run.propagator.reset_program()
             self.ctl.register_observer(run.propagator)

@@ -120,27 +120,32 @@ def _mentions(effects: tuple[m.Effect, ...], preds: set[str]) -> bool:
     return False
 
 
+def find_group(task: Task, p: str) -> Group | None:
+    """The strongest provable group of the fluent predicate ``p`` (fewest fixed positions), or None."""
+    arity = len(task.info.predicates[p].params)
+    if arity == 0:
+        return None
+    candidates = [()] + [c for c in itertools.combinations(range(arity), arity - 1) if c]
+    guards = [None] + sorted(task.fluent_predicates - {p})
+    return next(
+        (
+            grp
+            for fixed in candidates
+            for guard in guards
+            if guard is None or len(task.info.predicates[guard].params) == len(fixed)
+            for grp in (Group(p, tuple(fixed), guard),)
+            if _holds_for(task, grp)
+        ),
+        None,
+    )
+
+
 def find_groups(task: Task) -> dict[str, Group]:
     """For each fluent predicate read by a state-dependent check, its strongest provable group."""
     reads = {r for d in task.checks.values() for r in (d.reads or ())}
     out: dict[str, Group] = {}
     for p in sorted(reads):
-        arity = len(task.info.predicates[p].params)
-        if arity == 0:
-            continue
-        candidates = [()] + [c for c in itertools.combinations(range(arity), arity - 1) if c]
-        guards = [None] + sorted(task.fluent_predicates - {p})
-        found = next(
-            (
-                grp
-                for fixed in candidates
-                for guard in guards
-                if guard is None or len(task.info.predicates[guard].params) == len(fixed)
-                for grp in (Group(p, tuple(fixed), guard),)
-                if _holds_for(task, grp)
-            ),
-            None,
-        )
+        found = find_group(task, p)
         if found is not None:
             out[p] = found
     return out

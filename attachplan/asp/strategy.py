@@ -29,6 +29,8 @@ class Strategy:
     symmetry: bool = True
     """Sequential plans: prove horizons empty with adjacent independent actions in a canonical order
     (symmetry.py), switched off at the first satisfiable horizon."""
+    invariants: bool = True
+    """Add the at-most-one groups that groups.py proves as constraints on every state (invariants.py)."""
     clasp: tuple[str, ...] = ()
     """Extra clingo command-line options (configuration experiments)."""
     clingo_stats: bool = False
@@ -39,5 +41,6 @@ class Strategy:
 
 
 DEFAULT = Strategy()
-NAIVE = Strategy(eager_pure=False, lower_bound=False, earliest=False, symmetry=False)
+NAIVE = Strategy(eager_pure=False, lower_bound=False, earliest=False, symmetry=False,
+                 invariants=False)
 """The linear loop from horizon 0 with lazily evaluated pure checks (before issue 16)."""
