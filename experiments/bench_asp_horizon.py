@@ -11,14 +11,19 @@ Variants (attachplan.asp.strategy):
   eager-pure  + pure int instances evaluated in one batch per grounded step and fixed in the program,
               unneeded pure atoms assumed false per solve call
   bound       naive + horizons below the relaxed (grounding) level of the goal skipped without solving
+  symmetry    bound + horizons proven empty with independent adjacent actions in a canonical order (symmetry.py)
+  invariants  bound + the provable at-most-one groups as constraints on every state (invariants.py)
   default     every ingredient (what ``attachplan solve`` runs)
   pre/int     default with pure checks at pre (the target's reference: asp INT within 2x of it)
 
 Instances: legged (pddl/legged) at INT with all plans, and first problems of
-a few IPC domains ($ATTACHPLAN_IPC, else the vendored tests/data/ipc) with one plan.
+a few IPC domains ($ATTACHPLAN_IPC, else the vendored tests/data/ipc) with one plan;
+``DOMAIN@H`` solves only horizon H (``--horizon H``: for an H below H*, the time of one proof that
+it is empty).
 
     python -m experiments.bench_asp_horizon [--repeats 3] [--timeout 60] [--legged p08,p11,p14]
-        [--ipc miconic,driverlog,tpp] [--variants naive,eager-pure,default,pre/int] [--ipc-variants naive,bound]
+        [--ipc miconic,driverlog,tpp,transport-opt11-strips@14] [--variants naive,eager-pure,default,pre/int]
+        [--ipc-variants naive,bound,symmetry,invariants,default]
 """
 
 from __future__ import annotations
@@ -36,10 +41,10 @@ from experiments.instances import ipc_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 LOCK = "/tmp/attachplan-bench.lock"
-VARIANTS = ("naive", "eager-pure", "bound", "default", "pre/int")
+VARIANTS = ("naive", "eager-pure", "bound", "symmetry", "invariants", "default", "pre/int")
 
 
-def one(domain: str, problem: str, variant: str, plans: str, timeout: float) -> None:
+def one(domain: str, problem: str, variant: str, plans: str, timeout: float, horizon: int | None = None) -> None:
     """Child process: one timed solve; prints a JSON line."""
     sys.path.insert(0, str(ROOT))
     from attachplan.asp.backend import solve_with
@@ -54,6 +59,8 @@ def one(domain: str, problem: str, variant: str, plans: str, timeout: float) -> 
         "naive": NAIVE,
         "eager-pure": NAIVE.with_(eager_pure=True),
         "bound": NAIVE.with_(lower_bound=True),
+        "symmetry": NAIVE.with_(lower_bound=True, symmetry=True),
+        "invariants": NAIVE.with_(lower_bound=True, invariants=True),
         "default": DEFAULT,
         "pre/int": DEFAULT,
     }[variant]
@@ -61,7 +68,7 @@ def one(domain: str, problem: str, variant: str, plans: str, timeout: float) -> 
     if variant == "pre/int":
         specs += [f"{c}=pre" for c, d in task.checks.items() if not d.state_dependent]
     options = SolveOptions(modes=parse_modes(specs, task), plans=None if plans == "all" else int(plans),
-                           timeout=timeout)
+                           timeout=timeout, horizon=horizon)
     start = time.perf_counter()
     r = solve_with(task, kb, options, quiet, Deadline(timeout), strategy)
     seconds = time.perf_counter() - start
@@ -72,9 +79,10 @@ def one(domain: str, problem: str, variant: str, plans: str, timeout: float) -> 
     }))
 
 
-def run(domain: Path, problem: Path, variant: str, plans: str, timeout: float) -> dict[str, object]:
+def run(domain: Path, problem: Path, variant: str, plans: str, timeout: float,
+        horizon: int | None = None) -> dict[str, object]:
     cmd = [sys.executable, "-m", "experiments.bench_asp_horizon", "--one", str(domain), str(problem), variant, plans,
-           "--timeout", str(timeout)]
+           "--timeout", str(timeout)] + ([] if horizon is None else ["--horizon", str(horizon)])
     with open(LOCK, "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         try:
@@ -97,29 +105,34 @@ def main() -> int:
     ap.add_argument("--variants", default="naive,eager-pure,default,pre/int")
     ap.add_argument("--ipc-variants", default="naive,bound")
     ap.add_argument("--one", nargs=4, metavar=("DOMAIN", "PROBLEM", "VARIANT", "PLANS"))
+    ap.add_argument("--horizon", type=int, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.one:
-        one(*args.one, timeout=args.timeout)
+        one(*args.one, timeout=args.timeout, horizon=args.horizon)
         return 0
     ipc = ipc_dir()
-    cases: list[tuple[str, Path, Path, str, list[str]]] = []
+    cases: list[tuple[str, Path, Path, str, list[str], int | None]] = []
     variants = args.variants.split(",")
     for p in filter(None, args.legged.split(",")):
-        cases.append((f"legged-{p}", ROOT / "pddl/legged/domain.pddl", ROOT / f"pddl/legged/{p}.pddl", "all", variants))
-    for d in filter(None, args.ipc.split(",")):
+        cases.append((f"legged-{p}", ROOT / "pddl/legged/domain.pddl", ROOT / f"pddl/legged/{p}.pddl", "all", variants,
+                      None))
+    for spec in filter(None, args.ipc.split(",")):
+        d, _, h = spec.partition("@")
         if (ipc / d / "p01.pddl").is_file():
             # no checks: eager-pure and pre/int are the same program as naive and default
             vs = args.ipc_variants.split(",")
-            cases.append((f"{d}-p01", ipc / d / "domain.pddl", ipc / d / "p01.pddl", "1", vs))
+            name = f"{d}-p01" + (f" H={h}" if h else "")
+            cases.append((name, ipc / d / "domain.pddl", ipc / d / "p01.pddl", "1", vs, int(h) if h else None))
     print(f"asp horizon benchmark: medians of {args.repeats} runs, limit {args.timeout:.0f} s per run "
           "(solve only, parsing excluded); shared 2-core machine")
     print("| instance | variant | status | time (s) | UNSAT share | bound | H | plans | distinct checks |")
     print("|---|---|---|---|---|---|---|---|---|")
-    for name, domain, problem, plans, vs in cases:
+    for name, domain, problem, plans, vs, horizon in cases:
         base: float | None = None
         for v in vs:
-            runs = [run(domain, problem, v, plans, args.timeout) for _ in range(args.repeats)]
-            ok = [r for r in runs if r["status"] == "solved"]
+            runs = [run(domain, problem, v, plans, args.timeout, horizon) for _ in range(args.repeats)]
+            # a fixed horizon below H*: proven empty ("unsolvable") is the answer
+            ok = [r for r in runs if r["status"] == "solved" or (horizon is not None and r["status"] == "unsolvable")]
             statuses = sorted({str(r["status"]) for r in runs})
             if len(ok) < len(runs):
                 t = f">{args.timeout:.0f}" if any(r["status"] == "limit" for r in runs) else "?"
@@ -132,7 +145,7 @@ def main() -> int:
             if v == "naive":
                 base = med
             ratio = f" ({base / med:.1f}x)" if base and v != "naive" else ""
-            print(f"| {name} | {v} | solved | {med:.2f}{ratio} | {100 * share:.0f} % | {r0['bound']} | "
+            print(f"| {name} | {v} | {r0['status']} | {med:.2f}{ratio} | {100 * share:.0f} % | {r0['bound']} | "
                   f"{r0['horizon']} | {r0['plans']} | {dist:.0f} |", flush=True)
     return 0
 

@@ -8,6 +8,10 @@ interleave), with a wall-clock limit that counts parsing too. Prints one row
 per problem and the number solved per strategy.
 
     python -m experiments.ipc_coverage [--timeout 60] [--strategies naive,default]
+
+Strategies: naive, bound, symmetry, invariants (each: bound + that ingredient), default,
+no-symmetry, no-invariants (default without it), before (default without both: the default before
+symmetry breaking and invariants).
 """
 
 from __future__ import annotations
@@ -39,6 +43,17 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
     sys.path.insert(0, str(ROOT))
     from attachplan.asp.backend import solve_with
     from attachplan.asp.strategy import DEFAULT, NAIVE
+
+    strategies = {
+        "naive": NAIVE,
+        "bound": NAIVE.with_(lower_bound=True),
+        "symmetry": NAIVE.with_(lower_bound=True, symmetry=True),
+        "invariants": NAIVE.with_(lower_bound=True, invariants=True),
+        "default": DEFAULT,
+        "no-symmetry": DEFAULT.with_(symmetry=False),
+        "no-invariants": DEFAULT.with_(invariants=False),
+        "before": DEFAULT.with_(symmetry=False, invariants=False),
+    }
     from attachplan.attachments import KnowledgeBase, bind_checks
     from attachplan.checker import load_task
     from attachplan.solving import Deadline, SolveOptions, parse_modes, quiet
@@ -47,7 +62,7 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
     task = load_task(domain, problem)
     kb = KnowledgeBase(task, bind_checks(task))
     options = SolveOptions(modes=parse_modes([], task), plans=1, timeout=timeout)
-    r = solve_with(task, kb, options, quiet, deadline, NAIVE if strategy == "naive" else DEFAULT)
+    r = solve_with(task, kb, options, quiet, deadline, strategies[strategy])
     print(json.dumps({"status": str(r.status), "horizon": r.horizon, "seconds": round(deadline.elapsed(), 2),
                       "bound": r.extra.get("relaxed_bound"), "unsat_s": r.extra.get("time_unsat_s")}))
 
