@@ -342,6 +342,8 @@ class _Run:
             message = reason + (
                 f" with {len(self.plans)} plans found" if self.plans else " before the first plan"
             )
+        if session.symmetry is not None:
+            self.result.extra["symmetry_clauses"] = session.symmetry.clauses
         return self._finish(status, horizon, message)
 
     def _exists(self, session: _Session) -> bool:

@@ -26,9 +26,10 @@ class Strategy:
     earliest: bool = True
     """Add earliest-time constraints: an action cannot occur, a fluent cannot
     become true, before its relaxed level (bounds.py)."""
-    symmetry: bool = True
+    symmetry: bool = False
     """Sequential plans: prove horizons empty with adjacent independent actions in a canonical order
-    (symmetry.py), switched off at the first satisfiable horizon."""
+    (symmetry.py), switched off at the first satisfiable horizon.  Off by default: measured, it adds
+    10^5-10^6 clauses and no fewer conflicts (docs/asp-scaling.md §4)."""
     invariants: bool = True
     """Add the at-most-one groups that groups.py proves as constraints on every state (invariants.py)."""
     clasp: tuple[str, ...] = ()
