@@ -8,7 +8,9 @@ machine's load (clasp is deterministic single-threaded), so this table stays
 meaningful on a shared machine where timings do not; the seconds column is
 indicative only (no benchmark lock is taken).
 
-    python -m experiments.effort_asp [--variants bound,symmetry,invariants,default] ferry@14 blocks@22 ...
+    python -m experiments.effort_asp [--variants bound,symmetry,invariants,default,jumpy,handy] ferry@14 blocks@22 ...
+
+jumpy and handy are the default strategy with that clasp configuration.
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ VARIANTS: dict[str, Strategy] = {
     "symmetry": NAIVE.with_(lower_bound=True, symmetry=True),
     "invariants": NAIVE.with_(lower_bound=True, invariants=True),
     "default": DEFAULT,
+    "jumpy": DEFAULT.with_(clasp=("--configuration=jumpy",)),
+    "handy": DEFAULT.with_(clasp=("--configuration=handy",)),
 }
 
 

@@ -23,6 +23,7 @@ FAST = {
     "briefcaseworld": 1,
     "depot": 10,
     "driverlog": 7,
+    "ferry": 18,  # < 1 s since the invariants (asp/invariants.py); timed out at 60 s before
     "gripper": 11,
     "hiking-opt14-strips": 11,
     "miconic": 4,
@@ -35,7 +36,7 @@ FAST = {
     "visitall-opt11-strips": 3,
     "zenotravel": 1,
 }
-SLOW = ["blocks", "ferry", "fridge", "tyreworld", "logistics00", "barman-opt14-strips", "termes-opt18",
+SLOW = ["blocks", "fridge", "tyreworld", "logistics00", "barman-opt14-strips", "termes-opt18",
         "floortile-opt11-strips", "elevators-opt11-strips", "childsnack-opt14-strips", "transport-opt11-strips"]
 
 
