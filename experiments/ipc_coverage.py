@@ -7,7 +7,7 @@ under the shared benchmark lock (taken per problem, so other benchmarks
 interleave), with a wall-clock limit that counts parsing too. Prints one row
 per problem and the number solved per strategy.
 
-    python -m experiments.ipc_coverage [--timeout 60] [--strategies naive,default]
+    python -m experiments.ipc_coverage [--timeout 60] [--strategies naive,default] [--domains ferry,blocks]
 
 Strategies: naive, bound, symmetry, invariants (each: bound + that ingredient), default,
 no-symmetry, no-invariants (default without it), before (default without both: the default before
@@ -88,6 +88,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--timeout", type=float, default=60.0)
     ap.add_argument("--strategies", default="naive,default")
+    ap.add_argument("--domains", default="", help="comma-separated domain names (default: every domain)")
     ap.add_argument("--one", nargs=3, metavar=("DOMAIN", "PROBLEM", "STRATEGY"))
     args = ap.parse_args()
     if args.one:
@@ -96,6 +97,9 @@ def main() -> int:
     strategies = args.strategies.split(",")
     solved = {s: 0 for s in strategies}
     problems = first_problems()
+    if args.domains:
+        wanted = args.domains.split(",")
+        problems = sorted((p for p in problems if p[0] in wanted), key=lambda p: wanted.index(p[0]))
     print(f"IPC first problems from {ipc_dir()}: {len(problems)}; limit {args.timeout:.0f} s each (parse included)")
     print("| domain | " + " | ".join(strategies) + " |")
     print("|---|" + "---|" * len(strategies))
