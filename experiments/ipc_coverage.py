@@ -11,7 +11,7 @@ per problem and the number solved per strategy.
 
 Strategies: naive, bound, symmetry, invariants (each: bound + that ingredient), default,
 no-symmetry, no-invariants (default without it), before (default without both: the default before
-symmetry breaking and invariants).
+symmetry breaking and invariants), jumpy (default with clasp's jumpy configuration).
 """
 
 from __future__ import annotations
@@ -53,6 +53,7 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
         "no-symmetry": DEFAULT.with_(symmetry=False),
         "no-invariants": DEFAULT.with_(invariants=False),
         "before": DEFAULT.with_(symmetry=False, invariants=False),
+        "jumpy": DEFAULT.with_(clasp=("--configuration=jumpy",)),
     }
     from attachplan.attachments import KnowledgeBase, bind_checks
     from attachplan.checker import load_task
