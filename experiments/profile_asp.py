@@ -47,7 +47,8 @@ def main() -> int:
         horizon=args.horizon,
         timeout=args.timeout,
     )
-    strategy = (NAIVE if args.strategy == "naive" else DEFAULT).with_(clingo_stats=True, clasp=tuple(args.clasp))
+    base = NAIVE if args.strategy == "naive" else DEFAULT
+    strategy = base.with_(clingo_stats=True, clasp=tuple(args.clasp) or base.clasp)
     start = time.perf_counter()
     result = solve_with(task, kb, options, quiet, Deadline(args.timeout), strategy)
     total = time.perf_counter() - start

@@ -32,8 +32,9 @@ class Strategy:
     10^5-10^6 clauses and no fewer conflicts (docs/asp-scaling.md §4)."""
     invariants: bool = True
     """Add the at-most-one groups that groups.py proves as constraints on every state (invariants.py)."""
-    clasp: tuple[str, ...] = ()
-    """Extra clingo command-line options (configuration experiments)."""
+    clasp: tuple[str, ...] = ("--configuration=jumpy",)
+    """Extra clingo command-line options.  Default: clasp's ``jumpy`` configuration, measured to need
+    fewer conflicts in every emptiness proof tried (docs/asp-scaling.md §4); the naive loop has none."""
     clingo_stats: bool = False
     """Run clingo with ``--stats`` and keep its per-horizon figures in ``extra``."""
 
@@ -43,5 +44,5 @@ class Strategy:
 
 DEFAULT = Strategy()
 NAIVE = Strategy(eager_pure=False, lower_bound=False, earliest=False, symmetry=False,
-                 invariants=False)
+                 invariants=False, clasp=())
 """The linear loop from horizon 0 with lazily evaluated pure checks (before issue 16)."""
