@@ -8,10 +8,9 @@ machine's load (clasp is deterministic single-threaded), so this table stays
 meaningful on a shared machine where timings do not; the seconds column is
 indicative only (no benchmark lock is taken).
 
-    python -m experiments.effort_asp [--variants bound,symmetry,invariants,default,no-jumpy,handy] ferry@14 ...
+    python -m experiments.effort_asp [--variants bound,symmetry,invariants,default,jumpy,handy] ferry@14 ...
 
-no-jumpy is the default strategy with clasp's default configuration, handy with ``handy``
-(the default strategy uses ``jumpy``).
+jumpy and handy are the default strategy with that clasp configuration.
 """
 
 from __future__ import annotations
@@ -36,7 +35,7 @@ VARIANTS: dict[str, Strategy] = {
     "symmetry": NAIVE.with_(lower_bound=True, symmetry=True),
     "invariants": NAIVE.with_(lower_bound=True, invariants=True),
     "default": DEFAULT,
-    "no-jumpy": DEFAULT.with_(clasp=()),
+    "jumpy": DEFAULT.with_(clasp=("--configuration=jumpy",)),
     "handy": DEFAULT.with_(clasp=("--configuration=handy",)),
 }
 

@@ -10,8 +10,8 @@ per problem and the number solved per strategy.
     python -m experiments.ipc_coverage [--timeout 60] [--strategies naive,default] [--domains ferry,blocks]
 
 Strategies: naive, bound, symmetry, invariants (each: bound + that ingredient), default,
-no-symmetry, no-invariants, no-jumpy (default without it: no-jumpy runs clasp's default
-configuration), before (the default before invariants and jumpy).
+no-symmetry, no-invariants (default without it), before (the default before symmetry breaking
+and invariants), jumpy (default with clasp's jumpy configuration).
 """
 
 from __future__ import annotations
@@ -52,8 +52,8 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
         "default": DEFAULT,
         "no-symmetry": DEFAULT.with_(symmetry=False),
         "no-invariants": DEFAULT.with_(invariants=False),
-        "before": DEFAULT.with_(symmetry=False, invariants=False, clasp=()),
-        "no-jumpy": DEFAULT.with_(clasp=()),
+        "before": DEFAULT.with_(symmetry=False, invariants=False),
+        "jumpy": DEFAULT.with_(clasp=("--configuration=jumpy",)),
     }
     from attachplan.attachments import KnowledgeBase, bind_checks
     from attachplan.checker import load_task

@@ -32,9 +32,10 @@ class Strategy:
     10^5-10^6 clauses and no fewer conflicts (docs/asp-scaling.md §4)."""
     invariants: bool = True
     """Add the at-most-one groups that groups.py proves as constraints on every state (invariants.py)."""
-    clasp: tuple[str, ...] = ("--configuration=jumpy",)
-    """Extra clingo command-line options.  Default: clasp's ``jumpy`` configuration, measured to need
-    fewer conflicts in every emptiness proof tried (docs/asp-scaling.md §4); the naive loop has none."""
+    clasp: tuple[str, ...] = ()
+    """Extra clingo command-line options (configuration experiments).  ``--configuration=jumpy`` needs
+    fewer conflicts in every emptiness proof measured but enumerates all plans at H* ~13x slower on
+    legged p01, so it is not the default (docs/asp-scaling.md §4)."""
     clingo_stats: bool = False
     """Run clingo with ``--stats`` and keep its per-horizon figures in ``extra``."""
 
@@ -44,5 +45,5 @@ class Strategy:
 
 DEFAULT = Strategy()
 NAIVE = Strategy(eager_pure=False, lower_bound=False, earliest=False, symmetry=False,
-                 invariants=False, clasp=())
+                 invariants=False)
 """The linear loop from horizon 0 with lazily evaluated pure checks (before issue 16)."""
