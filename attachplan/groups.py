@@ -44,11 +44,11 @@ class Group:
         return tuple(atom[1 + i] for i in self.fixed)
 
 
-def _conjuncts(f: m.Formula) -> list[m.Formula]:
+def conjuncts(f: m.Formula) -> list[m.Formula]:
     if isinstance(f, m.And):
         out: list[m.Formula] = []
         for g in f.args:
-            out += _conjuncts(g)
+            out += conjuncts(g)
         return out
     return [f]
 
@@ -78,11 +78,11 @@ def _action_keeps(action: m.Action, group: Group) -> bool:
     """The induction step for one action (see the module docstring)."""
     p, g = group.predicate, group.guard
     watched = {p} if g is None else {p, g}
-    if any(isinstance(e, (m.When, m.ForallEffect)) and _mentions(e.effects, watched) for e in action.effects):
+    if any(isinstance(e, (m.When, m.ForallEffect)) and mentions(e.effects, watched) for e in action.effects):
         return False
     top = [e for e in action.effects if isinstance(e, m.Literal) and e.atom.pred == p]
     adds = [e.atom for e in top if e.positive]
-    conj = _conjuncts(action.precondition)
+    conj = conjuncts(action.precondition)
     required = {c for c in conj if isinstance(c, m.Atom)}
     forbidden = {c.arg for c in conj if isinstance(c, m.Not) and isinstance(c.arg, m.Atom)}
     deleted = {e.atom for e in action.effects if isinstance(e, m.Literal) and not e.positive}
@@ -111,13 +111,33 @@ def _action_keeps(action: m.Action, group: Group) -> bool:
     return True
 
 
-def _mentions(effects: tuple[m.Effect, ...], preds: set[str]) -> bool:
+def mentions(effects: tuple[m.Effect, ...], preds: set[str]) -> bool:
     for e in effects:
         if isinstance(e, m.Literal) and e.atom.pred in preds:
             return True
-        if isinstance(e, (m.When, m.ForallEffect)) and _mentions(e.effects, preds):
+        if isinstance(e, (m.When, m.ForallEffect)) and mentions(e.effects, preds):
             return True
     return False
+
+
+def find_group(task: Task, p: str) -> Group | None:
+    """The strongest provable group of the fluent predicate ``p`` (fewest fixed positions), or None."""
+    arity = len(task.info.predicates[p].params)
+    if arity == 0:
+        return None
+    candidates = [()] + [c for c in itertools.combinations(range(arity), arity - 1) if c]
+    guards = [None] + sorted(task.fluent_predicates - {p})
+    return next(
+        (
+            grp
+            for fixed in candidates
+            for guard in guards
+            if guard is None or len(task.info.predicates[guard].params) == len(fixed)
+            for grp in (Group(p, tuple(fixed), guard),)
+            if _holds_for(task, grp)
+        ),
+        None,
+    )
 
 
 def find_groups(task: Task) -> dict[str, Group]:
@@ -125,22 +145,7 @@ def find_groups(task: Task) -> dict[str, Group]:
     reads = {r for d in task.checks.values() for r in (d.reads or ())}
     out: dict[str, Group] = {}
     for p in sorted(reads):
-        arity = len(task.info.predicates[p].params)
-        if arity == 0:
-            continue
-        candidates = [()] + [c for c in itertools.combinations(range(arity), arity - 1) if c]
-        guards = [None] + sorted(task.fluent_predicates - {p})
-        found = next(
-            (
-                grp
-                for fixed in candidates
-                for guard in guards
-                if guard is None or len(task.info.predicates[guard].params) == len(fixed)
-                for grp in (Group(p, tuple(fixed), guard),)
-                if _holds_for(task, grp)
-            ),
-            None,
-        )
+        found = find_group(task, p)
         if found is not None:
             out[p] = found
     return out

@@ -33,11 +33,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from attachplan.asp.groups import Shortener, find_groups
-
 from attachplan.attachments import KnowledgeBase, bind_checks
 from attachplan.checker import load_task
 from attachplan.grounding import ground
+from attachplan.groups import Shortener, find_groups
 from attachplan.solving import Deadline, SolveOptions, load_backend, parse_modes, quiet
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -7,7 +7,11 @@ under the shared benchmark lock (taken per problem, so other benchmarks
 interleave), with a wall-clock limit that counts parsing too. Prints one row
 per problem and the number solved per strategy.
 
-    python -m experiments.ipc_coverage [--timeout 60] [--strategies naive,default]
+    python -m experiments.ipc_coverage [--timeout 60] [--strategies naive,default] [--domains ferry,blocks]
+
+Strategies: naive, bound, symmetry, invariants (each: bound + that ingredient), default,
+no-symmetry, no-invariants (default without it), before (the default before symmetry breaking
+and invariants), jumpy (default with clasp's jumpy configuration).
 """
 
 from __future__ import annotations
@@ -39,6 +43,18 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
     sys.path.insert(0, str(ROOT))
     from attachplan.asp.backend import solve_with
     from attachplan.asp.strategy import DEFAULT, NAIVE
+
+    strategies = {
+        "naive": NAIVE,
+        "bound": NAIVE.with_(lower_bound=True),
+        "symmetry": NAIVE.with_(lower_bound=True, symmetry=True),
+        "invariants": NAIVE.with_(lower_bound=True, invariants=True),
+        "default": DEFAULT,
+        "no-symmetry": DEFAULT.with_(symmetry=False),
+        "no-invariants": DEFAULT.with_(invariants=False),
+        "before": DEFAULT.with_(symmetry=False, invariants=False),
+        "jumpy": DEFAULT.with_(clasp=("--configuration=jumpy",)),
+    }
     from attachplan.attachments import KnowledgeBase, bind_checks
     from attachplan.checker import load_task
     from attachplan.solving import Deadline, SolveOptions, parse_modes, quiet
@@ -47,7 +63,7 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
     task = load_task(domain, problem)
     kb = KnowledgeBase(task, bind_checks(task))
     options = SolveOptions(modes=parse_modes([], task), plans=1, timeout=timeout)
-    r = solve_with(task, kb, options, quiet, deadline, NAIVE if strategy == "naive" else DEFAULT)
+    r = solve_with(task, kb, options, quiet, deadline, strategies[strategy])
     print(json.dumps({"status": str(r.status), "horizon": r.horizon, "seconds": round(deadline.elapsed(), 2),
                       "bound": r.extra.get("relaxed_bound"), "unsat_s": r.extra.get("time_unsat_s")}))
 
@@ -73,6 +89,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--timeout", type=float, default=60.0)
     ap.add_argument("--strategies", default="naive,default")
+    ap.add_argument("--domains", default="", help="comma-separated domain names (default: every domain)")
     ap.add_argument("--one", nargs=3, metavar=("DOMAIN", "PROBLEM", "STRATEGY"))
     args = ap.parse_args()
     if args.one:
@@ -81,6 +98,9 @@ def main() -> int:
     strategies = args.strategies.split(",")
     solved = {s: 0 for s in strategies}
     problems = first_problems()
+    if args.domains:
+        wanted = args.domains.split(",")
+        problems = sorted((p for p in problems if p[0] in wanted), key=lambda p: wanted.index(p[0]))
     print(f"IPC first problems from {ipc_dir()}: {len(problems)}; limit {args.timeout:.0f} s each (parse included)")
     print("| domain | " + " | ".join(strategies) + " |")
     print("|---|" + "---|" * len(strategies))

@@ -35,9 +35,11 @@ from collections.abc import Iterator, Sequence
 import clingo
 
 from attachplan import model as m
+from attachplan.asp import invariants
 from attachplan.asp.compile import Program, compile_program, config_for, precompute
 from attachplan.asp.propagator import CheckPropagator
 from attachplan.asp.strategy import DEFAULT, NAIVE, Strategy
+from attachplan.asp.symmetry import Symmetry, reason_off
 from attachplan.attachments import KnowledgeBase
 from attachplan.driver import Candidate, CandidateLimit, Lesson, PostDriver
 from attachplan.errors import UsageError
@@ -66,6 +68,11 @@ class _Session:
             self.ctl.add("base", [], run.program.text())
         except RuntimeError as exc:
             raise UsageError(f"internal error: the compiled ASP program does not parse: {self.messages}") from exc
+        self.symmetry = Symmetry(run.task, run.program.names) if run.symmetric else None
+        if self.symmetry is not None:
+            self.ctl.add("base", [], self.symmetry.text())
+        if run.strategy.invariants:
+            self.ctl.add("base", [], invariants.text(run.task, run.program.names))
         if run.propagator is not None:
             run.propagator.reset_program()
             self.ctl.register_observer(run.propagator)
@@ -103,6 +110,8 @@ class _Session:
                 self.ground_s += time.perf_counter() - started
             except RuntimeError as exc:
                 raise UsageError(f"internal error: grounding the ASP program failed: {self.messages}") from exc
+            if self.symmetry is not None:
+                self.symmetry.ground_step(self.ctl, t)
             self.horizon = t
             prop = self.run.propagator
             if prop is not None and self.run.strategy.eager_pure:
@@ -260,6 +269,9 @@ class _Run:
             self.propagator = CheckPropagator(
                 kb, self.program.names, int_checks, self.shortener.for_reads if self.shortener else None
             )
+        self.symmetry_off = reason_off(task, options) if strategy.symmetry else "not in the strategy"
+        """Why the horizons are not proven empty under symmetry breaking (symmetry.py); None: they are."""
+        self.symmetric = self.symmetry_off is None
 
     # ---------------------------------------------------------------- the horizon loop
     def execute(self) -> SolveResult:
@@ -284,9 +296,12 @@ class _Run:
                     self.bound = h
                     if h > first:
                         self.progress(f"asp: relaxed lower bound on the plan length: {h}")
-                source = _Source(self, session)
-                self.driver.round(source)
-                session = source.session
+                if session.symmetry is not None and session.symmetry.on and not self._exists(session):
+                    pass  # proven empty: not even a plan in the canonical order
+                elif not self.plans:  # (with one plan wanted, _exists may have found it)
+                    source = _Source(self, session)
+                    self.driver.round(source)
+                    session = source.session
                 self._log_horizon(session, h, started)
                 self._report(h)
                 if self.plans:
@@ -306,7 +321,28 @@ class _Run:
             message = reason + (
                 f" with {len(self.plans)} plans found" if self.plans else " before the first plan"
             )
+        if session.symmetry is not None:
+            self.result.extra["symmetry_clauses"] = session.symmetry.clauses
         return self._finish(status, horizon, message)
+
+    def _exists(self, session: _Session) -> bool:
+        """Symmetry breaking on: whether the horizon has a plan; if so, switch it off for what follows.
+
+        With one plan wanted, the canonical plan found is returned as it is (a
+        plan of this, the shortest, length); otherwise the horizon's plans are
+        enumerated with every order allowed.
+        """
+        assert session.symmetry is not None
+        plan = None
+        for model in session.models(self.deadline):
+            plan = self.decode(model)
+            break  # the solve call ends with the generator
+        if plan is None:
+            return False
+        if self.options.plan_cap == 1:
+            self.driver.consider(plan)
+        session.symmetry.switch_off(session.ctl)
+        return True
 
     def _log_horizon(self, session: _Session, h: int, started: float) -> None:
         seconds = time.perf_counter() - started

@@ -26,8 +26,16 @@ class Strategy:
     earliest: bool = True
     """Add earliest-time constraints: an action cannot occur, a fluent cannot
     become true, before its relaxed level (bounds.py)."""
+    symmetry: bool = False
+    """Sequential plans: prove horizons empty with adjacent independent actions in a canonical order
+    (symmetry.py), switched off at the first satisfiable horizon.  Off by default: measured, it adds
+    10^5-10^6 clauses and no fewer conflicts (docs/asp-scaling.md §4)."""
+    invariants: bool = True
+    """Add the at-most-one groups that groups.py proves as constraints on every state (invariants.py)."""
     clasp: tuple[str, ...] = ()
-    """Extra clingo command-line options (configuration experiments)."""
+    """Extra clingo command-line options (configuration experiments).  ``--configuration=jumpy`` needs
+    fewer conflicts in every emptiness proof measured but enumerates all plans at H* ~13x slower on
+    legged p01, so it is not the default (docs/asp-scaling.md §4)."""
     clingo_stats: bool = False
     """Run clingo with ``--stats`` and keep its per-horizon figures in ``extra``."""
 
@@ -36,5 +44,6 @@ class Strategy:
 
 
 DEFAULT = Strategy()
-NAIVE = Strategy(eager_pure=False, lower_bound=False, earliest=False)
+NAIVE = Strategy(eager_pure=False, lower_bound=False, earliest=False, symmetry=False,
+                 invariants=False)
 """The linear loop from horizon 0 with lazily evaluated pure checks (before issue 16)."""
