@@ -10,9 +10,17 @@ Variants (attachplan.asp.strategy):
   naive       the linear loop from horizon 0, pure int checks lazily in the propagator (before issue 16)
   eager-pure  + pure int instances evaluated in one batch per grounded step and fixed in the program,
               unneeded pure atoms assumed false per solve call
+  probe       naive + pure int instances decided before each step is grounded (a probe part lists
+              them, one batch, the true ones become facts: gringo grounds the step as at pre)
   bound       naive + horizons below the relaxed (grounding) level of the goal skipped without solving
+  eager       every ingredient but the probe (the default before it: pure int checks eager)
   default     every ingredient (what ``attachplan solve`` runs)
   pre/int     default with pure checks at pre (the target's reference: asp INT within 2x of it)
+
+A variant may end in ``+t2`` (``--threads 2``: clingo's parallel solving,
+compete mode) or ``+split2`` (two threads, ``--parallel-mode=2,split``), e.g.
+``default+t2``. At the end, a summary gives each variant's median time over
+the pre/int one's per instance (the INT target: at most 2x).
 
 Instances: legged (pddl/legged) at INT with all plans, and first problems of
 a few IPC domains ($ATTACHPLAN_IPC, else the vendored tests/data/ipc) with one plan.
@@ -36,32 +44,40 @@ from experiments.instances import ipc_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 LOCK = "/tmp/attachplan-bench.lock"
-VARIANTS = ("naive", "eager-pure", "bound", "default", "pre/int")
+VARIANTS = ("naive", "eager-pure", "probe", "bound", "eager", "default", "pre/int")
 
 
 def one(domain: str, problem: str, variant: str, plans: str, timeout: float) -> None:
     """Child process: one timed solve; prints a JSON line."""
     sys.path.insert(0, str(ROOT))
     from attachplan.asp.backend import solve_with
-    from attachplan.asp.strategy import DEFAULT, NAIVE
+    from attachplan.asp.strategy import DEFAULT, EAGER, NAIVE
     from attachplan.attachments import KnowledgeBase, bind_checks
     from attachplan.checker import load_task
     from attachplan.solving import Deadline, SolveOptions, parse_modes, quiet
 
     task = load_task(domain, problem)
     kb = KnowledgeBase(task, bind_checks(task))
+    variant, _, suffix = variant.partition("+")
+    threads = 2 if suffix == "t2" else 1
     strategy = {
         "naive": NAIVE,
         "eager-pure": NAIVE.with_(eager_pure=True),
+        "probe": NAIVE.with_(probe_pure=True),
         "bound": NAIVE.with_(lower_bound=True),
+        "eager": EAGER,
         "default": DEFAULT,
         "pre/int": DEFAULT,
     }[variant]
+    if suffix == "split2":  # threads=1 for attachplan: the propagator reads clingo's thread count itself
+        strategy = strategy.with_(clasp=("--parallel-mode=2,split",))
+    elif suffix not in ("", "t2"):
+        raise SystemExit(f"unknown variant suffix: +{suffix}")
     specs = ["int"]
     if variant == "pre/int":
         specs += [f"{c}=pre" for c, d in task.checks.items() if not d.state_dependent]
     options = SolveOptions(modes=parse_modes(specs, task), plans=None if plans == "all" else int(plans),
-                           timeout=timeout)
+                           timeout=timeout, threads=threads)
     start = time.perf_counter()
     r = solve_with(task, kb, options, quiet, Deadline(timeout), strategy)
     seconds = time.perf_counter() - start
@@ -94,7 +110,7 @@ def main() -> int:
     ap.add_argument("--timeout", type=float, default=60.0)
     ap.add_argument("--legged", default="p08,p11,p14")
     ap.add_argument("--ipc", default="miconic,driverlog,tpp")
-    ap.add_argument("--variants", default="naive,eager-pure,default,pre/int")
+    ap.add_argument("--variants", default="naive,eager,default,pre/int")
     ap.add_argument("--ipc-variants", default="naive,bound")
     ap.add_argument("--one", nargs=4, metavar=("DOMAIN", "PROBLEM", "VARIANT", "PLANS"))
     args = ap.parse_args()
@@ -115,8 +131,10 @@ def main() -> int:
           "(solve only, parsing excluded); shared 2-core machine")
     print("| instance | variant | status | time (s) | UNSAT share | bound | H | plans | distinct checks |")
     print("|---|---|---|---|---|---|---|---|---|")
+    medians: dict[str, dict[str, float]] = {}
     for name, domain, problem, plans, vs in cases:
         base: float | None = None
+        medians[name] = {}
         for v in vs:
             runs = [run(domain, problem, v, plans, args.timeout) for _ in range(args.repeats)]
             ok = [r for r in runs if r["status"] == "solved"]
@@ -129,12 +147,28 @@ def main() -> int:
             share = statistics.median(float(r["unsat_s"]) / max(float(r["seconds"]), 1e-9) for r in ok)  # type: ignore[arg-type]
             dist = statistics.median(int(r["distinct"]) for r in ok)  # type: ignore[call-overload]
             r0 = ok[0]
+            medians[name][v] = med
             if v == "naive":
                 base = med
             ratio = f" ({base / med:.1f}x)" if base and v != "naive" else ""
             print(f"| {name} | {v} | solved | {med:.2f}{ratio} | {100 * share:.0f} % | {r0['bound']} | "
                   f"{r0['horizon']} | {r0['plans']} | {dist:.0f} |", flush=True)
+    summary(medians, variants)
     return 0
+
+
+def summary(medians: dict[str, dict[str, float]], variants: list[str]) -> None:
+    """Each variant's median over the pre/int median, per instance that ran pre/int."""
+    others = [v for v in variants if v != "pre/int"]
+    rows = [(name, m) for name, m in medians.items() if "pre/int" in m]
+    if not rows or not others:
+        return
+    print("\nINT over PRE/INT (median time / median pre/int time; the target is <= 2):")
+    print("| instance | pre/int (s) | " + " | ".join(others) + " |")
+    print("|---|---|" + "---|" * len(others))
+    for name, m in rows:
+        cells = [f"{m[v] / m['pre/int']:.2f}" if v in m else "-" for v in others]
+        print(f"| {name} | {m['pre/int']:.2f} | " + " | ".join(cells) + " |", flush=True)
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from attachplan.asp.backend import solve_with  # noqa: E402
-from attachplan.asp.strategy import DEFAULT, NAIVE  # noqa: E402
+from attachplan.asp.strategy import DEFAULT, EAGER, NAIVE  # noqa: E402
 from attachplan.attachments import KnowledgeBase, bind_checks  # noqa: E402
 from attachplan.checker import load_task  # noqa: E402
 from attachplan.solving import Deadline, SolveOptions, parse_modes, quiet  # noqa: E402
@@ -36,7 +36,8 @@ def main() -> int:
     ap.add_argument("--timeout", type=float, default=120.0)
     ap.add_argument("--horizon", type=int, default=None)
     ap.add_argument("--clasp", action="append", default=[], help="an extra clingo option (repeatable)")
-    ap.add_argument("--strategy", choices=("naive", "default"), default="default")
+    ap.add_argument("--strategy", choices=("naive", "default", "eager"), default="default",
+                    help="naive | default | eager (the default without the probe: pure int checks eager)")
     args = ap.parse_args()
     task = load_task(args.domain, args.problem)
     kb = KnowledgeBase(task, bind_checks(task))
@@ -47,7 +48,8 @@ def main() -> int:
         horizon=args.horizon,
         timeout=args.timeout,
     )
-    strategy = (NAIVE if args.strategy == "naive" else DEFAULT).with_(clingo_stats=True, clasp=tuple(args.clasp))
+    base = {"naive": NAIVE, "default": DEFAULT, "eager": EAGER}[args.strategy]
+    strategy = base.with_(clingo_stats=True, clasp=tuple(args.clasp))
     start = time.perf_counter()
     result = solve_with(task, kb, options, quiet, Deadline(args.timeout), strategy)
     total = time.perf_counter() - start
@@ -55,14 +57,16 @@ def main() -> int:
           f"strategy={args.strategy}: {result.status} H={result.horizon} plans={len(result.plans)} "
           f"total={total:.2f}s precompute={result.time_precompute_s or 0:.2f}s")
     print(f"checks: {kb.stats_dict()}")
-    print(" h   time_s  ground_s  choices  conflicts restarts  solve_s  prop_init_s prop_s(calls) check_s(calls)")
+    print(" h   time_s  ground_s  choices  conflicts restarts  solve_s  prop_init_s prop_s(calls) check_s(calls)"
+          "     vars  constraints  probe_s")
     for e in result.extra.get("horizons", []):
         c = e.get("clingo", {})
         p = e.get("propagator", {})
         print(f"{e['h']:2d} {e['time_s']:8.2f} {e['ground_total_s']:8.2f} {c.get('choices', 0):9.0f} "
               f"{c.get('conflicts', 0):9.0f} {c.get('restarts', 0):7.0f} {c.get('solve_s', 0):8.2f} "
               f"{p.get('init_s', 0):10.2f} {p.get('propagate_s', 0):7.2f}({p.get('propagate_calls', 0):.0f}) "
-              f"{p.get('check_s', 0):6.2f}({p.get('check_calls', 0):.0f})")
+              f"{p.get('check_s', 0):6.2f}({p.get('check_calls', 0):.0f}) {c.get('vars', 0):8.0f} "
+              f"{c.get('constraints', 0):11.0f} {e.get('probe', {}).get('seconds', 0):8.2f}")
     print(f"time on UNSAT horizons: {result.extra.get('time_unsat_s')} s")
     return 0
 

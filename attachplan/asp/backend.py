@@ -34,6 +34,7 @@ import clingo
 from attachplan import model as m
 from attachplan.asp.compile import Program, compile_program, config_for, precompute
 from attachplan.asp.groups import Shortener, find_groups
+from attachplan.asp.probe import PureProbe, probe_checks
 from attachplan.asp.propagator import CheckPropagator
 from attachplan.asp.strategy import DEFAULT, NAIVE, Strategy
 from attachplan.attachments import KnowledgeBase, State
@@ -88,6 +89,10 @@ class _Session:
             run.propagator.reset_program()
             self.ctl.register_observer(run.propagator)
             self.ctl.register_propagator(run.propagator)
+        self.probe: PureProbe | None = None
+        if run.program.probed:
+            self.probe = PureProbe(run.kb, run.program.names)
+            self.ctl.register_observer(self.probe)
         self.ctl.configuration.solve.models = 0  # type: ignore[union-attr]
         self.ctl.configuration.solve.project = "auto"  # type: ignore[union-attr]
         self.horizon = -1
@@ -110,23 +115,33 @@ class _Session:
         while self.horizon < horizon:
             t = self.horizon + 1
             n = clingo.Number(t)
-            parts: list[tuple[str, list[clingo.Symbol]]]
-            if t == 0:
-                parts = [("base", []), ("state", [n]), ("check", [n])]
+            first = ("base", []) if t == 0 else ("step", [n])
+            rest: list[tuple[str, list[clingo.Symbol]]] = [("state", [n]), ("check", [n])]
+            if self.probe is None:
+                self._ground([first, *rest])
             else:
-                parts = [("step", [n]), ("state", [n]), ("check", [n])]
-            started = time.perf_counter()
-            try:
-                self.ctl.ground(parts)
-                self.ground_s += time.perf_counter() - started
-            except RuntimeError as exc:
-                raise UsageError(f"internal error: grounding the ASP program failed: {self.messages}") from exc
+                # pure int instances are decided before the rules that rely on them are grounded
+                if t > 0:
+                    self._ground([("pstep", [n])])
+                    self.probe.decide(self.ctl, t, "p")
+                self._ground([first])
+                self._ground([("pstate", [n])])
+                self.probe.decide(self.ctl, t, "s")
+                self._ground(rest)
             self.horizon = t
             prop = self.run.propagator
             if prop is not None and self.run.strategy.eager_pure:
                 prop.resolve_pure(self.ctl)
             self._index_reads(t)
             self.run.apply_learned_step(self, t)
+
+    def _ground(self, parts: list[tuple[str, list[clingo.Symbol]]]) -> None:
+        started = time.perf_counter()
+        try:
+            self.ctl.ground(parts)
+        except RuntimeError as exc:
+            raise UsageError(f"internal error: grounding the ASP program failed: {self.messages}") from exc
+        self.ground_s += time.perf_counter() - started
 
     def _index_reads(self, t: int) -> None:
         preds = self.run.program.read_predicates
@@ -271,10 +286,11 @@ class _Run:
         if options.levels(Level.PRE):
             self.result.time_precompute_s = time.perf_counter() - pre_start
             progress(f"asp: precomputed {sum(len(v) for v in pre_true.values())} true pre instances")
-        self.program: Program = compile_program(task, config_for(task, options, pre_true))
+        probed = probe_checks(task, options, strategy.probe_pure)
+        self.program: Program = compile_program(task, config_for(task, options, pre_true, probed))
         groups = find_groups(task)
         self.shortener = Shortener(groups) if groups else None
-        int_checks = frozenset(options.levels(Level.INT))
+        int_checks = frozenset(options.levels(Level.INT)) - probed
         self.propagator: CheckPropagator | None = None
         if int_checks:
             self.propagator = CheckPropagator(
@@ -344,6 +360,8 @@ class _Run:
             entry["clingo"] = clingo_figures(session.ctl)
             if self.propagator is not None:
                 entry["propagator"] = self.propagator.timing()
+            if session.probe is not None:
+                entry["probe"] = session.probe.figures()
         self.horizon_log.append(entry)
 
     def _report(self, h: int) -> None:

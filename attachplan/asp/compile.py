@@ -37,6 +37,12 @@ from attachplan.solving import Level, SolveOptions
 from attachplan.task import Task
 
 PARTS = ("base", "state", "step", "check")
+PROBE_PARTS = ("pstep", "pstate")
+"""Probe parts (only with :attr:`CompileConfig.probe_checks`): ``pstep(t)`` lists the pure
+instances step t can rely on, grounded before ``step(t)``; ``pstate(t)`` those of ``state(t)``
+and ``check(t)``, grounded after ``step(t)`` (attachplan/asp/probe.py)."""
+PROBE_KIND = {"step": "p", "state": "s", "check": "s"}
+"""Site part -> the kind argument of its ``pneed(X,t,K)`` atoms and ``probe_on(t,K)`` external."""
 
 
 def encoding_text() -> str:
@@ -53,6 +59,11 @@ class CompileConfig:
     """Checks integrated at ``pre`` -> their instances evaluated true."""
     need_checks: frozenset[str] = frozenset()
     """Checks (``int``) for which ``need`` atoms are generated."""
+    probe_checks: frozenset[str] = frozenset()
+    """Pure ``int`` checks decided before grounding (attachplan/asp/probe.py): no choice over
+    ``chk(X)`` and no ``need`` atoms; instead the probe parts list, per step, the instances the
+    step can rely on (``pneed(X,t,K)``), and the true ones are added as facts ``chk(X)`` before
+    the step is grounded, so gringo drops the rules of the false ones, as at ``pre``."""
 
 
 @dataclass
@@ -63,6 +74,8 @@ class Program:
     facts: list[clingo.Symbol]
     rules: dict[str, list[str]]
     read_predicates: frozenset[str] = frozenset()
+    probed: frozenset[str] = frozenset()
+    """The checks decided by the probe parts (:attr:`CompileConfig.probe_checks`)."""
 
     def text(self) -> str:
         """The whole program as ASP text (fixed part, facts, generated rules)."""
@@ -72,6 +85,11 @@ class Program:
             out.append(f"\n% ---- generated: {part}")
             out.append(f"#program {part}." if part == "base" else f"#program {part}(t).")
             out += self.rules[part]
+        for part in PROBE_PARTS:
+            if self.rules.get(part):
+                out.append(f"\n% ---- generated: {part} (instances step t can rely on; probe_on(t,K) is released)")
+                out.append(f"#program {part}(t).")
+                out += self.rules[part]
         return "\n".join(out) + "\n"
 
 
@@ -94,6 +112,8 @@ class _Site:
     action_term: str = ""
     """``a(P)`` for action preconditions and conditions; '' for goal and constraints."""
     action_params: frozenset[str] = frozenset()
+    pre_ctx: tuple[tuple[str, ...], tuple[_Var, ...]] = ((), ())
+    """Action sites: the check-free top-level conjuncts of the precondition (for probe rules)."""
 
 
 class Compiler:
@@ -103,7 +123,7 @@ class Compiler:
         self.task = task
         self.config = config
         self.names = NameMap()
-        self.rules: dict[str, list[str]] = {p: [] for p in PARTS}
+        self.rules: dict[str, list[str]] = {p: [] for p in PARTS + PROBE_PARTS}
         self._seen: set[tuple[str, str]] = set()
         self._aux = 0
         self._vars = 0
@@ -283,6 +303,9 @@ class Compiler:
             return
         term = self.atom_term(a.pred, a.args, scope)
         vars_ = [scope[t.name] for t in a.args if isinstance(t, m.Var)]
+        if a.pred in self.config.probe_checks:
+            self.probe_occurrence(term, vars_, site)
+            return
         sd = self.task.checks[a.pred].state_dependent
         # the instance exists where the static part of its context holds (a smaller choice domain)
         static_ctx = [(lits, vs) for lits, vs in self._ctx if all(_is_static_literal(x) for x in lits)]
@@ -304,6 +327,23 @@ class Compiler:
         body += [self.guard(v) for v in _unique(local)] + context
         self.emit(site.part, rule(f"need({term},{site.time},{site.kind})", body))
 
+    def probe_occurrence(self, term: str, vars_: list[_Var], site: _Site) -> None:
+        """A probe rule: the instance ``term`` may be relied on at ``site`` (decided before grounding).
+
+        Its body is the need rule's context and the precondition's check-free
+        conjuncts, without the action occurrence (not grounded yet when the
+        probe is): a superset of where a need atom could be grounded, over
+        atoms of states already grounded.
+        """
+        kind = PROBE_KIND[site.part]
+        part = "pstep" if kind == "p" else "pstate"
+        context = [lit for lits, _ in self._ctx for lit in lits] + list(site.pre_ctx[0])
+        all_vars = vars_ + [v for _, vs in self._ctx for v in vs] + list(site.pre_ctx[1])
+        self.emit(part, f"#external probe_on(t,{kind}).")
+        body = [f"probe_on(t,{kind})"] + [self.guard(v) for v in _unique(all_vars)] + context
+        body.append(f"not decided({term})")  # decided(X): a fact once X is evaluated (at an earlier step)
+        self.emit(part, rule(f"pneed({term},t,{kind})", body))
+
     def fluent_occurrence(self, a: m.Atom, scope: Scope, site: _Site) -> None:
         """For parallel plans: the action at ``site`` reads this fluent atom."""
         if not (self.config.parallel and site.action_term):
@@ -324,8 +364,10 @@ class Compiler:
         reads = self.parallel_reads()
         if self.config.need_checks:
             self.emit("base", "#show need/3.")
+        if self.config.probe_checks:
+            self.emit("base", "#show pneed/3.")  # the probe's observer hears of them as they are grounded
         facts += self.either_facts()
-        return Program(self.names, facts, self.rules, reads)
+        return Program(self.names, facts, self.rules, reads, self.config.probe_checks)
 
     def facts(self) -> list[clingo.Symbol]:
         t, n = self.task, self.names
@@ -357,10 +399,27 @@ class Compiler:
         scope, params = self.bind({}, action.params)
         name = self.names.asp(action.name)
         aterm = name if not params else f"{name}({','.join(v.asp for v in params)})"
-        site = _Site("step", "t-1", "p", aterm, frozenset(v.asp for v in params))
+        pre_ctx = self.precondition_context(action, scope)
+        site = _Site("step", "t-1", "p", aterm, frozenset(v.asp for v in params), pre_ctx)
         guards = [self.guard(v) for v in params]
         self.emit("step", rule(f"poss({aterm},t)", guards + self.body(action.precondition, scope, site)))
         self.effects(action.effects, scope, site, [f"occurs({aterm},t)"])
+
+    def precondition_context(self, action: m.Action, scope: Scope) -> tuple[tuple[str, ...], tuple[_Var, ...]]:
+        """The check-free top-level conjuncts of a precondition in state t-1 (only for probe rules)."""
+        if not self.config.probe_checks:
+            return (), ()
+        pre = action.precondition
+        conjuncts = pre.args if isinstance(pre, m.And) else (pre,)
+        lits: list[str] = []
+        vs: list[_Var] = []
+        self._time = "t-1"
+        for c in conjuncts:
+            sub = self.simple(c, scope, True)
+            if sub is not None:
+                lits += sub[0]
+                vs += sub[1]
+        return tuple(lits), tuple(vs)
 
     def effects(self, effects: tuple[m.Effect, ...], scope: Scope, site: _Site, cond: list[str]) -> None:
         for e in effects:
@@ -468,11 +527,18 @@ def precompute(task: Task, kb: KnowledgeBase, options: SolveOptions) -> dict[str
     return service.precompute(task, kb, options.levels(Level.PRE), options.pre_scope).true
 
 
-def config_for(task: Task, options: SolveOptions, pre_true: Mapping[str, frozenset[tuple[str, ...]]]) -> CompileConfig:
+def config_for(
+    task: Task,
+    options: SolveOptions,
+    pre_true: Mapping[str, frozenset[tuple[str, ...]]],
+    probe_checks: frozenset[str] = frozenset(),
+) -> CompileConfig:
+    """The configuration for ``options``; ``probe_checks``: pure int checks decided before grounding."""
     return CompileConfig(
         parallel=options.parallel,
         pre_true=dict(pre_true),
-        need_checks=frozenset(options.levels(Level.INT)),
+        need_checks=frozenset(options.levels(Level.INT)) - probe_checks,
+        probe_checks=probe_checks,
     )
 
 

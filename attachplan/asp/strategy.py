@@ -20,6 +20,11 @@ class Strategy:
     """int, pure checks: evaluate, in one batch per grounded step, every pure
     instance the newly grounded program can rely on, and fix its atom by a
     program-level constraint (instead of one lazy clause per need in search)."""
+    probe_pure: bool = True
+    """int, pure checks: decide them before grounding (attachplan/asp/probe.py): per step, a
+    probe part lists the instances the step can rely on, they are evaluated in one batch and
+    the true ones added as facts, so gringo grounds the step as at ``pre`` (overrides
+    ``eager_pure`` for those checks)."""
     lower_bound: bool = True
     """Start the horizon loop at the relaxed plan-length bound (bounds.py)
     instead of 0; the horizons below are proven empty without being solved."""
@@ -36,5 +41,7 @@ class Strategy:
 
 
 DEFAULT = Strategy()
-NAIVE = Strategy(eager_pure=False, lower_bound=False, earliest=False)
+EAGER = DEFAULT.with_(probe_pure=False)
+"""The default before the probe: pure int instances evaluated after each grounding call (docs/asp-scaling.md §2)."""
+NAIVE = Strategy(eager_pure=False, probe_pure=False, lower_bound=False, earliest=False)
 """The linear loop from horizon 0 with lazily evaluated pure checks (before issue 16)."""
