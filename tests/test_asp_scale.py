@@ -14,12 +14,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from conftest import header_counts
+from conftest import header_counts, reference_plans
 from test_asp import FEAT, FEAT_P1, HOP, run
 
 from attachplan.asp import backend
 from attachplan.asp.backend import relaxed_bound, solve_with
-from attachplan.asp.strategy import DEFAULT, NAIVE, Strategy
+from attachplan.asp.strategy import DEFAULT, EAGER, NAIVE, Strategy
 from attachplan.attachments import KnowledgeBase, bind_checks
 from attachplan.checker import load_task
 from attachplan.semantics import Semantics
@@ -41,7 +41,9 @@ VENDORED = [
 STRATEGIES = {
     "naive": NAIVE,
     "eager-pure": NAIVE.with_(eager_pure=True),
+    "probe": NAIVE.with_(probe_pure=True),
     "bound": NAIVE.with_(lower_bound=True),
+    "eager": EAGER,
     "default": DEFAULT,
 }
 
@@ -161,3 +163,56 @@ def test_threads_with_lazy_pure_checks_on_feat(strategy: Strategy) -> None:
     one = solve_validated(FEAT, FEAT_P1, ["int"], strategy)
     two = solve_validated(FEAT, FEAT_P1, ["int"], strategy, threads=2)
     assert set(one.plans) == set(two.plans) and one.plans
+
+
+# ---------------------------------------------------------------- the probe (pure int checks decided before grounding)
+PROBE_CASES = [
+    pytest.param(LEGGED, "p01", ["int"], False),
+    pytest.param(LEGGED, "p03", ["reachable=int", "balanced=repl"], False),
+    pytest.param(MANIP, "p01", ["int"], False),
+    pytest.param(LEGGED, "p02", ["int"], True, marks=pytest.mark.slow),
+    pytest.param(MANIP, "p02", ["int"], False, marks=pytest.mark.slow),
+]
+
+
+@pytest.mark.parametrize("directory,problem,modes,parallel", PROBE_CASES)
+def test_probe_on_and_off_give_the_reference_plans(directory: Path, problem: str, modes: list[str],
+                                                   parallel: bool) -> None:
+    path = directory / f"{problem}.pddl"
+    found = {}
+    for name, strategy in (("probe", DEFAULT), ("eager", EAGER), ("lazy", NAIVE)):
+        assert strategy.probe_pure is (name == "probe")
+        r = solve_validated(directory / "domain.pddl", path, modes, strategy, parallel=parallel)
+        assert r.status is Status.SOLVED
+        found[name] = (r.horizon, frozenset(p.actions for p in r.plans) if not parallel else frozenset(r.plans))
+    assert len(set(found.values())) == 1, found
+    if not parallel:  # the reference backend plans sequentially
+        hstar, _ = header_counts(path)
+        task = load_task(directory / "domain.pddl", path)
+        assert found["probe"] == (hstar, frozenset(reference_plans(task, None, hstar)[1]))
+
+
+def test_probe_evaluates_each_instance_once_and_counts_honestly() -> None:
+    task = load_task(LEGGED / "domain.pddl", LEGGED / "p03.pddl")
+    kb = KnowledgeBase(task, bind_checks(task))
+    result = solve_with(task, kb, SolveOptions(modes=parse_modes(["int"], task), plans=None), lambda _: None,
+                        Deadline(None), DEFAULT)
+    assert result.status is Status.SOLVED
+    probe = result.extra["horizons"][-1]["probe"]
+    st = kb.stats["reachable"]
+    # every reachable instance K evaluated was decided by the probe, once (one batch call per probe part)
+    assert st.distinct == probe["decided"] == len([k for k in kb.results if k[0] == "reachable"]) > 0
+    assert probe["true"] == st.distinct - st.false
+    assert st.calls >= st.distinct  # plus the re-simulation of each returned plan (cache hits)
+
+
+def test_probe_grounds_the_program_as_small_as_pre() -> None:
+    """The point of the probe: gringo never grounds the rules of false pure instances."""
+    stats = DEFAULT.with_(clingo_stats=True)
+    figures = {}
+    for name, modes, strategy in (("probe", ["int"], stats), ("eager", ["int"], EAGER.with_(clingo_stats=True)),
+                                  ("pre", ["reachable=pre", "balanced=int"], stats)):
+        r = solve_validated(LEGGED / "domain.pddl", LEGGED / "p06.pddl", modes, strategy)
+        figures[name] = r.extra["horizons"][-1]["clingo"]["vars"]
+    assert figures["probe"] < figures["eager"] / 2
+    assert figures["probe"] <= 1.1 * figures["pre"]

@@ -360,8 +360,8 @@ class _Run:
             entry["clingo"] = clingo_figures(session.ctl)
             if self.propagator is not None:
                 entry["propagator"] = self.propagator.timing()
-            if session.probe is not None:
-                entry["probe"] = session.probe.figures()
+        if session.probe is not None:
+            entry["probe"] = session.probe.figures()
         self.horizon_log.append(entry)
 
     def _report(self, h: int) -> None:
