@@ -146,7 +146,7 @@ def _clause_sizes(monkeypatch: pytest.MonkeyPatch) -> list[tuple[bool, int]]:
     return seen
 
 
-@pytest.mark.parametrize("refutations, size", [(True, 3), (False, 5)])
+@pytest.mark.parametrize("refutations, size", [(True, 3), (False, 4)])
 def test_int_clause_of_a_refuted_state_names_only_its_atoms(
     monkeypatch: pytest.MonkeyPatch, refutations: bool, size: int
 ) -> None:
@@ -154,7 +154,8 @@ def test_int_clause_of_a_refuted_state_names_only_its_atoms(
     result, _ = solve(lamps(), "asp", ["int"], refutations, horizon=4)
     assert len(result.plans) == 40
     false = {n for value, n in seen if not value}
-    # two refuted atoms + chks, against all four on-atoms of the step + chks
+    # two refuted atoms + chks, against every on-atom the step can have + chks: three, since the int probe
+    # decides wired(l3, *) false before grounding, so (on l3) never enters the ground program
     assert false == {size}
 
 
