@@ -405,6 +405,15 @@ def draw_rods(ax: Any, world: World, state: State, goals: dict[str, tuple[str, s
         ax.plot([p[0] for p in pts], [p[1] for p in pts], color=colours.get(rod, "k"), linewidth=3)
 
 
+def draw_carried(ax: Any, world: World, e1: list[str], e2: list[str], held: list[str],
+                 colours: dict[str, str]) -> None:
+    """The carried rod between the two grasped cells, dashed (shared with manipulation_panda)."""
+    if e1 and e2:
+        (x1, y1), (x2, y2) = cell_xy(world, e1[0]), cell_xy(world, e2[0])
+        colour = colours.get(held[0], "k") if held else "k"
+        ax.plot([x1, x2], [y1, y2], color=colour, linewidth=3, linestyle="--")
+
+
 def render(world: World, states: list[State], plan: Any, out: Path) -> None:
     """Top view per state: obstacles (darker = taller; hatched if taller than
     the rod's underside), resting rods, the carried rod and both arms."""
@@ -438,10 +447,7 @@ def render(world: World, states: list[State], plan: Any, out: Path) -> None:
                 line = _arm_polyline(world, i, cell_list[0])
                 if line is not None:
                     ax.plot([p[0] for p in line[1:4]], [p[1] for p in line[1:4]], "-o", color="0.3", markersize=2)
-        if e1 and e2:
-            (x1, y1), (x2, y2) = cell_xy(world, e1[0]), cell_xy(world, e2[0])
-            colour = rod_colour.get(held[0], "k") if held else "k"
-            ax.plot([x1, x2], [y1, y2], color=colour, linewidth=3, linestyle="--")
+        draw_carried(ax, world, e1, e2, held, rod_colour)
         ax.set_title(title, fontsize=6)
 
     draw_frames(states, labels, draw, out)

@@ -479,10 +479,7 @@ def render(world: World, states: list[State], plan: Any, out: Path) -> None:
             for hull, top in sorted(links, key=lambda item: item[1]):
                 shade = min(1.0, max(0.25, top / 8.0))
                 ax.fill(hull[:, 0], hull[:, 1], color=colour, alpha=0.15 + 0.5 * shade, linewidth=0.3)
-        if e1 and e2:
-            (x1, y1), (x2, y2) = cell_xy(world, e1[0]), cell_xy(world, e2[0])
-            colour = rod_colour.get(held[0], "k") if held else "k"
-            ax.plot([x1, x2], [y1, y2], color=colour, linewidth=3, linestyle="--")
+        light.draw_carried(ax, world, e1, e2, held, rod_colour)
         ax.set_title(title, fontsize=6)
 
     draw_frames(states, labels, draw, out)
