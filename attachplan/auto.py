@@ -1,30 +1,37 @@
 """``--mode auto``: choose each check's level by measuring it (docs/levels.md#the-auto-rule).
 
-For a pure check the number of instances the grounded problem can need is
-known before planning (:func:`attachplan.precompute.instances`); a few of them
-are evaluated one by one, and — when the check has a ``.batch`` form —
-batches of doubling size through it for up to 0.2 s, whose last batch
-gives the cost per instance once the form's shared work is warm.  If the estimated
-precomputation (instances × cost) fits the budget (``--auto-budget``,
-default :data:`DEFAULT_BUDGET_S` seconds, at most a quarter of ``--timeout``)
-the check goes to ``pre``, otherwise to ``int``, which evaluates only the
-instances the search reaches — on the robotics domains a small share, which
-is why the default budget is small.  A state-dependent check goes to ``int``: it
+A pure check can need at most the product of its argument types' sizes of
+instances (on the bundled domains the relaxed problem needs 97-100 % of
+them; counting those costs about as much as precomputing a light check, so
+auto does not count).  Precomputing costs :data:`PRE_OVERHEAD_S` per
+instance besides the check; if that alone exceeds the budget the check goes
+to ``int`` unmeasured.  Otherwise a few instances are evaluated one by one,
+and — when the check has a ``.batch`` form — batches of doubling size through
+it for about :data:`PROBE_S`, whose last batch gives the cost per instance
+once the form's shared work is warm.  If the estimated precomputation
+(instances × (cost + overhead)) fits the budget (``--auto-budget``, default
+:data:`DEFAULT_BUDGET_S` seconds, at most a quarter of ``--timeout``) the
+check goes to ``pre``, otherwise to ``int``, which evaluates only the
+instances the search reaches.  A state-dependent check goes to ``int``: it
 cannot be precomputed, and ``repl`` only pays when the check is rarely false
 on the candidates, which nothing measures before planning (the paper's
 legged runs and this project's report show ``int`` ahead there).
 
-The sampled values are not wasted: they are in K, where the run finds them.
+The sampled values are in K, where the run finds them.  Should the check
+fail on a sampled tuple (one the problem may never need), the samples are
+drawn from the instances the relaxed problem can need instead.
 """
 
 from __future__ import annotations
 
+import math
 import random
 import time
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, Protocol
 
 from attachplan.attachments import KnowledgeBase
+from attachplan.errors import AttachmentFailure
 from attachplan.levels import Level
 from attachplan.precompute import instances
 from attachplan.task import Task
@@ -32,12 +39,19 @@ from attachplan.task import Task
 DEFAULT_BUDGET_S = 0.5
 """Measured (experiments/bench_auto.py): on the robotics domains ``int`` beats ``pre`` unless precomputing
 is nearly free — the search touches a small share of the instances — so the default budget is small."""
+PRE_OVERHEAD_S = 30e-6
+"""Seconds per instance that precomputing costs besides the check itself: gringo finds the instance, clingo's
+API hands it to Python, K stores it, and a true one becomes a fact of the program (measured on the bundled
+domains' first problems: 20-40 µs; experiments/bench_auto.py).  This is what makes ``pre`` lose to the asp
+backend's ``int``, which evaluates only the instances the grounded steps reach, even for checks of a few µs."""
 SAMPLES = 3
 """Instances evaluated one by one to estimate a pure check's cost."""
 BATCH_SAMPLES = 50
-"""The first batch through a ``.batch`` form when estimating its cost per instance (then doubling)."""
-PROBE_S = 0.2
-"""Seconds spent at most on batches when estimating a ``.batch`` form's cost."""
+"""The first batch through a ``.batch`` form when estimating its cost per instance, at most (then doubling)."""
+PROBE_S = 0.1
+"""Seconds spent at most on batches when estimating a ``.batch`` form's cost (about; the first batch is sized
+from the one-by-one cost to take half of it).  Measuring has to cost little next to what it can save, which is
+at most the budget."""
 
 
 @dataclass(frozen=True)
@@ -78,35 +92,50 @@ class AutoChooser:
         decl = self.task.checks[check]
         if decl.state_dependent:
             return AutoChoice("int", "state-dependent: it cannot be precomputed, and int prunes earliest")
-        todo = instances(self.task, [check], "needed")[check]  # gringo's relaxed grounding: no Python grounding
-        n = len(todo)
+        domains = [self.task.objects_of(p.types) for p in decl.params]
+        size = math.prod(len(d) for d in domains)
+        try:
+            return self._estimate(check, _Product(domains, size), "at most ")
+        except AttachmentFailure:
+            # The check fails on an argument tuple of its types; the problem may never need that one, so the
+            # samples come from the instances the relaxed problem can need instead (counted by gringo).
+            needed = instances(self.task, [check], "needed")[check]
+            return self._estimate(check, _Listed(needed), "")
+
+    def _estimate(self, check: str, pool: _Pool, qualifier: str) -> AutoChoice:
+        n = len(pool)
         if n == 0:
             return AutoChoice("pre", "pure, and no instance can be needed", instances=0, estimate_s=0.0,
                               budget_s=self.budget_s)
-        order = list(todo)
-        self._rng.shuffle(order)
-        one = [self.kb.key(check, a) for a in order[:SAMPLES]]
+        floor = n * PRE_OVERHEAD_S
+        if floor > self.budget_s:
+            return AutoChoice("int", f"pure: {qualifier}{n} instance(s) can be needed, and precomputing costs "
+                              f"{PRE_OVERHEAD_S * 1e6:g} µs per instance besides the check, so at least "
+                              f"{floor:.2f} s, over the {self.budget_s:g} s budget", n, estimate_s=floor,
+                              budget_s=self.budget_s)
+        one = [self.kb.key(check, a) for a in pool.draw(SAMPLES, self._rng)]
         per_call = self._timed(lambda: [self.kb.evaluate(k) for k in one], check) / len(one)
         per_batch: float | None = None
         done = len(one)
-        cheap_anyway = (n - done) * per_call <= self.budget_s
+        cheap_anyway = (n - done) * (per_call + PRE_OVERHEAD_S) <= self.budget_s
         if self.kb.functions[check].batch_func is not None and done < n and not cheap_anyway:
             # A .batch form shares work between instances (inverse kinematics per cell, say), so its cost per
             # instance falls as more are done: batches of doubling size, until PROBE_S is spent, and the last
             # batch's cost per instance is the estimate for the rest.
-            size, spent = BATCH_SAMPLES, 0.0
+            size, spent = max(SAMPLES, min(BATCH_SAMPLES, int(PROBE_S / (2 * per_call)))), 0.0
             while done < n:
-                keys = [self.kb.key(check, a) for a in order[done:done + size]]
+                keys = [self.kb.key(check, a) for a in pool.draw(size, self._rng)]
                 took = self._timed(lambda keys=keys: self.kb.evaluate_many(keys), check)
                 per_batch, done, spent, size = took / len(keys), done + len(keys), spent + took, size * 2
-                if spent >= PROBE_S or (n - done) * per_batch <= self.budget_s:
+                if spent >= PROBE_S or (n - done) * (per_batch + PRE_OVERHEAD_S) <= self.budget_s:
                     break
         cost = per_batch if per_batch is not None else per_call
-        estimate = (n - done) * cost
+        estimate = (n - done) * (cost + PRE_OVERHEAD_S)
         level = "pre" if estimate <= self.budget_s else "int"
         how = "through .batch" if per_batch is not None else "one by one"
-        reason = (f"pure: {n} instance(s) can be needed, {cost * 1e3:.3f} ms each {how}, so about {estimate:.2f} s "
-                  f"to precompute {'within' if level == 'pre' else 'over'} the {self.budget_s:g} s budget")
+        reason = (f"pure: {qualifier}{n} instance(s) can be needed, {cost * 1e3:.3f} ms each {how} and "
+                  f"{PRE_OVERHEAD_S * 1e6:g} µs besides, so about {estimate:.2f} s to precompute "
+                  f"{'within' if level == 'pre' else 'over'} the {self.budget_s:g} s budget")
         return AutoChoice(level, reason, n, per_call, per_batch, estimate, self.budget_s)
 
     def _timed(self, run: Any, check: str) -> float:
@@ -115,3 +144,60 @@ class AutoChooser:
         run()
         measured = self.kb.stats[check].time_s - before
         return measured if measured > 0 else time.perf_counter() - start
+
+
+class _Pool(Protocol):
+    """Instances to sample from, each drawn at most once."""
+
+    def __len__(self) -> int: ...
+
+    def draw(self, k: int, rng: random.Random) -> list[tuple[str, ...]]:
+        """Up to ``k`` instances not drawn before."""
+        ...
+
+
+class _Product:
+    """The product of a check's argument types (its every instance), sampled without building it."""
+
+    def __init__(self, domains: list[tuple[str, ...]], size: int):
+        self.domains, self.size = domains, size
+        self.drawn: set[int] = set()
+
+    def __len__(self) -> int:
+        return self.size
+
+    def draw(self, k: int, rng: random.Random) -> list[tuple[str, ...]]:
+        picked: list[int] = []
+        while len(picked) < k and len(self.drawn) < self.size:
+            i = rng.randrange(self.size)
+            if i not in self.drawn:
+                self.drawn.add(i)
+                picked.append(i)
+        return [self._tuple(i) for i in picked]
+
+    def _tuple(self, index: int) -> tuple[str, ...]:
+        """The ``index``-th tuple of the product (mixed radix, the last argument fastest)."""
+        out: list[str] = []
+        for d in reversed(self.domains):
+            index, r = divmod(index, len(d))
+            out.append(d[r])
+        return tuple(reversed(out))
+
+
+class _Listed:
+    """Given instances (the relaxed problem's), in a random order."""
+
+    def __init__(self, items: list[tuple[str, ...]]):
+        self.items, self.next = items, 0
+        self.order: list[int] | None = None
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    def draw(self, k: int, rng: random.Random) -> list[tuple[str, ...]]:
+        if self.order is None:
+            self.order = list(range(len(self.items)))
+            rng.shuffle(self.order)
+        picked = self.order[self.next:self.next + k]
+        self.next += len(picked)
+        return [self.items[i] for i in picked]

@@ -375,9 +375,9 @@ class Compiler:
         out: list[clingo.Symbol] = [clingo.Function("mode", [mode])]
         for type_name in sorted(t.objects_of_type):
             for obj in t.objects_of_type[type_name]:
-                out.append(clingo.Function("type", [clingo.Function(n.asp(type_name)), clingo.Function(n.asp(obj))]))
+                out.append(clingo.Function("type", [n.const(type_name), n.const(obj)]))
         for obj in sorted(t.object_types):
-            out.append(clingo.Function("type", [clingo.Function(n.asp(m.OBJECT)), clingo.Function(n.asp(obj))]))
+            out.append(clingo.Function("type", [n.const(m.OBJECT), n.const(obj)]))
         for atom in sorted(t.fluent_init):
             out.append(clingo.Function("init", [n.term(atom[0], atom[1:])]))
         for atom in sorted(t.static_facts):
@@ -390,9 +390,9 @@ class Compiler:
     def either_facts(self) -> list[clingo.Symbol]:
         out: list[clingo.Symbol] = []
         for key in sorted(self._either):
-            term = clingo.Function("either", [clingo.Function(self.names.asp(x)) for x in key])
+            term = clingo.Function("either", [self.names.const(x) for x in key])
             for obj in self.task.objects_of(key):
-                out.append(clingo.Function("type", [term, clingo.Function(self.names.asp(obj))]))
+                out.append(clingo.Function("type", [term, self.names.const(obj)]))
         return out
 
     def action(self, action: m.Action) -> None:

@@ -38,6 +38,9 @@ class NameMap:
     def __init__(self) -> None:
         self._to_asp: dict[str, str] = {}
         self._to_pddl: dict[str, str] = {}
+        self._const: dict[str, clingo.Symbol] = {}
+        """PDDL name -> its constant symbol, built once: building a symbol is a call through clingo's C API,
+        and a program's facts use each object thousands of times."""
 
     def add(self, name: str) -> str:
         """Register ``name`` and return its identifier (UsageError on a clash)."""
@@ -63,9 +66,18 @@ class NameMap:
         """The PDDL name of an identifier (KeyError if unknown)."""
         return self._to_pddl[ident]
 
+    def const(self, name: str) -> clingo.Symbol:
+        """The constant symbol of a registered name (KeyError if unknown)."""
+        sym = self._const.get(name)
+        if sym is None:
+            sym = self._const[name] = clingo.Function(self._to_asp[name])
+        return sym
+
     def term(self, name: str, args: tuple[str, ...] | list[str]) -> clingo.Symbol:
         """The clingo symbol ``name(args)`` (a constant when there are no args)."""
-        return clingo.Function(self.asp(name), [clingo.Function(self.asp(a)) for a in args])
+        if not args:
+            return self.const(name)
+        return clingo.Function(self._to_asp[name], [self.const(a) for a in args])
 
     def decode(self, sym: clingo.Symbol) -> tuple[str, tuple[str, ...]]:
         """``name(args)`` symbol -> (PDDL name, PDDL argument names)."""
