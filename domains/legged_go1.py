@@ -42,7 +42,6 @@ cell (flat ground): one IK per distinct (leg, offset).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cache
@@ -51,7 +50,7 @@ from typing import Any
 
 import legged as light
 import numpy as np
-from robot_models import load_urdf, pin
+from robot_models import Stopping, descend, load_urdf, pin
 from shapely.geometry import MultiPoint, Point
 
 from attachplan import State, World, check
@@ -70,6 +69,7 @@ SEEDS = ((0.0, 0.8, -1.5), (0.0, 0.3, -1.0), (0.0, 1.3, -2.2))
 """(hip, thigh, knee) seeds, tried in this order."""
 LIFTED = (0.0, 1.2, -2.4)
 """A lifted leg's configuration (foot tucked up under its hip)."""
+_STOPPING: Stopping[None] = Stopping(IK_TOLERANCE, IK_MAX_ITERATIONS, IK_STALL)
 NEAR_BOX = 2
 """Every reachable foot is within this many cells of the CM cell in x and y."""
 BODY_ROTATION = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
@@ -151,30 +151,25 @@ def leg_ik(leg: str, cm: XY, foot: XY) -> LegIK:
     frame, idx = robot.foot[leg], robot.joints[leg]
     lo, hi = robot.lower[idx], robot.upper[idx]
     target = foot_target(cm, foot)
-    iterations, best_error = 0, math.inf
-    for seed in SEEDS:
-        q = pin.neutral(robot.model)
-        q[idx] = seed
-        best, stall = math.inf, 0
-        for _ in range(IK_MAX_ITERATIONS):
-            iterations += 1
-            pin.forwardKinematics(robot.model, data, q)
-            pin.updateFramePlacement(robot.model, data, frame)
-            err = data.oMf[frame].translation - target
-            norm = float(np.linalg.norm(err))
-            best_error = min(best_error, norm)
-            if norm < IK_TOLERANCE:
-                return LegIK(q[idx].copy(), norm, iterations)
-            if norm > best * 0.995:
-                stall += 1
-                if stall >= IK_STALL:
-                    break
-            else:
-                best, stall = norm, 0
-            jac = pin.computeFrameJacobian(robot.model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)[:3, idx]
-            step = -jac.T @ np.linalg.solve(jac @ jac.T + IK_DAMPING * np.eye(3), err)
-            q[idx] = np.clip(q[idx] + step, lo, hi)
-    return LegIK(None, best_error, iterations)
+
+    def residual(q: np.ndarray) -> tuple[np.ndarray, None]:
+        pin.forwardKinematics(robot.model, data, q)
+        pin.updateFramePlacement(robot.model, data, frame)
+        return data.oMf[frame].translation - target, None
+
+    def step(q: np.ndarray, err: np.ndarray, _: None, seed: np.ndarray) -> np.ndarray:
+        jac = pin.computeFrameJacobian(robot.model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)[:3, idx]
+        out = q.copy()
+        out[idx] = np.clip(q[idx] - jac.T @ np.linalg.solve(jac @ jac.T + IK_DAMPING * np.eye(3), err), lo, hi)
+        return out
+
+    seeds = []
+    for angles in SEEDS:
+        q0 = pin.neutral(robot.model)
+        q0[idx] = angles
+        seeds.append(q0)
+    found = descend(seeds, residual, step, _STOPPING)
+    return LegIK(None if found.q is None else found.q[idx].copy(), found.error, found.iterations)
 
 
 def configuration(legs: Mapping[str, np.ndarray]) -> np.ndarray:

@@ -65,7 +65,7 @@ from typing import Any
 
 import manipulation as light
 import numpy as np
-from robot_models import coal, load_urdf, pin
+from robot_models import Stopping, coal, descend, load_urdf, pin
 
 from attachplan import State, World, check
 
@@ -82,6 +82,7 @@ IK_MAX_ITERATIONS = 80
 IK_STALL = 10
 IK_DAMPING = 1e-6
 IK_NULL_GAIN = 0.2
+_STOPPING: Stopping[Any] = Stopping(IK_TOLERANCE, IK_MAX_ITERATIONS, IK_STALL)
 TCP_FRAME = "panda_hand_tcp"
 Z_CARRY = light.Z_CARRY
 payload_free = light.payload_free
@@ -196,33 +197,22 @@ def solve_ik(arm: int, xy: XY) -> IKResult:
     p = panda()
     data, _ = _workspace()
     target = grasp_target(arm, xy)
-    iterations = 0
-    best_error = math.inf
     eye6, eye7 = np.eye(6), np.eye(p.model.nq)
-    for seed in ik_seeds(target.translation):
-        q = seed.copy()
-        best, stall = math.inf, 0
-        for _ in range(IK_MAX_ITERATIONS):
-            iterations += 1
-            pin.forwardKinematics(p.model, data, q)
-            pin.updateFramePlacement(p.model, data, p.tcp)
-            delta = target.actInv(data.oMf[p.tcp])
-            err = pin.log6(delta).vector
-            norm = float(np.linalg.norm(err))
-            best_error = min(best_error, norm)
-            if norm < IK_TOLERANCE:
-                return IKResult(q, norm, iterations)
-            if norm > best * 0.995:
-                stall += 1
-                if stall >= IK_STALL:
-                    break
-            else:
-                best, stall = norm, 0
-            jac = pin.Jlog6(delta) @ pin.computeFrameJacobian(p.model, data, q, p.tcp, pin.LOCAL)
-            pinv = jac.T @ np.linalg.inv(jac @ jac.T + IK_DAMPING * eye6)
-            v = -pinv @ err + (eye7 - pinv @ jac) @ (IK_NULL_GAIN * (seed - q))
-            q = np.clip(pin.integrate(p.model, q, v), p.lower, p.upper)
-    return IKResult(None, best_error, iterations)
+
+    def residual(q: np.ndarray) -> tuple[np.ndarray, Any]:
+        pin.forwardKinematics(p.model, data, q)
+        pin.updateFramePlacement(p.model, data, p.tcp)
+        delta = target.actInv(data.oMf[p.tcp])
+        return pin.log6(delta).vector, delta
+
+    def step(q: np.ndarray, err: np.ndarray, delta: Any, seed: np.ndarray) -> np.ndarray:
+        jac = pin.Jlog6(delta) @ pin.computeFrameJacobian(p.model, data, q, p.tcp, pin.LOCAL)
+        pinv = jac.T @ np.linalg.inv(jac @ jac.T + IK_DAMPING * eye6)
+        v = -pinv @ err + (eye7 - pinv @ jac) @ (IK_NULL_GAIN * (seed - q))
+        return np.clip(pin.integrate(p.model, q, v), p.lower, p.upper)
+
+    found = descend(ik_seeds(target.translation), residual, step, _STOPPING)
+    return IKResult(found.q, found.error, found.iterations)
 
 
 def tcp_world(arm: int, q: np.ndarray) -> Any:

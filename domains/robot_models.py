@@ -18,10 +18,15 @@ directory is found from the installed distribution's own file list
 from __future__ import annotations
 
 import importlib.metadata
+import math
 import sysconfig
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
-from typing import Any
+from typing import Any, Generic, TypeVar
+
+import numpy as np
 
 INSTALL_HINT = 'pip install "attachplan[robots]"'
 """What to run when the real-robot packages are missing (in every ImportError)."""
@@ -37,7 +42,8 @@ try:
 except ImportError as exc:  # pin is not installed (or broken)
     raise ImportError(f"{MISSING} ({exc})") from exc
 
-__all__ = ["INSTALL_HINT", "MISSING", "coal", "load_urdf", "pin", "robots_dir", "share_dir", "urdf_path"]
+__all__ = ["INSTALL_HINT", "MISSING", "Descent", "coal", "descend", "load_urdf", "pin", "robots_dir", "share_dir",
+           "urdf_path"]
 
 _ROBOTS = Path("cmeel.prefix") / "share" / "example-robot-data" / "robots"
 
@@ -84,3 +90,61 @@ def load_urdf(relative: str) -> tuple[Any, Any]:
     model = pin.buildModelFromUrdf(str(urdf))
     collision = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.COLLISION, package_dirs=[str(share_dir())])
     return model, collision
+
+
+Ctx = TypeVar("Ctx")
+
+
+@dataclass(frozen=True)
+class Descent:
+    """The outcome of :func:`descend`."""
+
+    q: np.ndarray | None
+    """The configuration that met the tolerance, or None if no seed converged."""
+    error: float
+    """The smallest residual norm seen over all seeds."""
+    iterations: int
+    """Steps over all seeds tried."""
+
+
+@dataclass(frozen=True)
+class Stopping(Generic[Ctx]):
+    """When :func:`descend` accepts a configuration and when it gives up on a seed."""
+
+    tolerance: float
+    """Residual norm (metres, or the SE(3) log's norm) below which the configuration is accepted."""
+    max_iterations: int
+    """Steps per seed at most."""
+    stall: int
+    """Consecutive steps that improve the best residual by less than 0.5 % before the seed is given up."""
+
+
+def descend(seeds: Iterable[np.ndarray], residual: Callable[[np.ndarray], tuple[np.ndarray, Ctx]],
+            step: Callable[[np.ndarray, np.ndarray, Ctx, np.ndarray], np.ndarray], stopping: Stopping[Ctx]) -> Descent:
+    """Inverse kinematics by iterated steps from each seed in turn (deterministic: the seeds' order).
+
+    ``residual(q)`` runs the forward kinematics and gives the error vector
+    with whatever the step needs again (a placement, say); ``step(q, error,
+    that, seed)`` gives the next configuration (a damped least-squares step
+    clipped to the joint limits, for both robots).  The first configuration
+    whose residual norm is below the tolerance is returned.
+    """
+    iterations, best_error = 0, math.inf
+    for seed in seeds:
+        q = seed.copy()
+        best, stalled = math.inf, 0
+        for _ in range(stopping.max_iterations):
+            iterations += 1
+            err, ctx = residual(q)
+            norm = float(np.linalg.norm(err))
+            best_error = min(best_error, norm)
+            if norm < stopping.tolerance:
+                return Descent(q, norm, iterations)
+            if norm > best * 0.995:
+                stalled += 1
+                if stalled >= stopping.stall:
+                    break
+            else:
+                best, stalled = norm, 0
+            q = step(q, err, ctx, seed)
+    return Descent(None, best_error, iterations)
