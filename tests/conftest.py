@@ -133,6 +133,20 @@ def header_counts(problem: Path) -> tuple[int, int]:
     return counts
 
 
+def committed_plan_failure(domain: Path, problem: Path) -> tuple[int, Any]:
+    """(steps, failure) of a robotics instance's committed plan (``pNN.plan``) simulated with the real checks
+    (failure None: the plan is feasible)."""
+    from attachplan import KnowledgeBase, load_task
+    from attachplan.attachments import bind_checks
+    from attachplan.plans import read_plan
+    from attachplan.semantics import Semantics
+
+    task = load_task(domain, problem)
+    kb = KnowledgeBase(task, bind_checks(task))
+    plan = read_plan(problem.with_suffix(".plan"))
+    return len(plan.steps), Semantics(task).simulate(plan, lambda n, a, s: kb.holds(n, a, s)).failure
+
+
 def reference_plans(
     task: Any, horizon: int | None, max_horizon: int = 12
 ) -> tuple[int | None, set[tuple[Any, ...]]]:

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import header_counts
+from conftest import committed_plan_failure, header_counts
 
 from attachplan import KnowledgeBase, load_task
 from attachplan.attachments import bind_checks
@@ -154,15 +154,10 @@ def test_twenty_instances_and_five_paper_size_ones() -> None:
 
 @pytest.mark.parametrize("problem", PROBLEMS, ids=lambda p: p.stem)
 def test_instance_parses_binds_and_its_plan_is_feasible(problem: Path) -> None:
-    task = load_task(DOMAIN, problem)
-    functions = bind_checks(task)
-    assert set(functions) == {"reachable", "balanced"}
-    kb = KnowledgeBase(task, functions)
-    plan = read_plan(problem.with_suffix(".plan"))
+    assert set(bind_checks(load_task(DOMAIN, problem))) == {"reachable", "balanced"}
+    steps, failure = committed_plan_failure(DOMAIN, problem)
     length, count = header_counts(problem)
-    assert len(plan.steps) == length and count >= 1
-    sim = Semantics(task).simulate(plan, lambda n, a, s: kb.holds(n, a, s))
-    assert sim.failure is None, sim.failure
+    assert steps == length and count >= 1 and failure is None, failure
 
 
 def test_reachable_matters_in_the_reference_plans() -> None:

@@ -8,11 +8,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import header_counts
+from conftest import committed_plan_failure, header_counts
 
 from attachplan import KnowledgeBase, load_task
 from attachplan.attachments import bind_checks
-from attachplan.plans import read_plan
 from attachplan.semantics import Semantics
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -148,15 +147,10 @@ def test_ten_instances_and_six_paper_size_ones() -> None:
 
 @pytest.mark.parametrize("problem", PROBLEMS, ids=lambda p: p.stem)
 def test_instance_parses_binds_and_its_plan_is_feasible(problem: Path) -> None:
-    task = load_task(DOMAIN, problem)
-    functions = bind_checks(task)
-    assert set(functions) == {"arms-clear", "payload-free"}
-    kb = KnowledgeBase(task, functions)
-    plan = read_plan(problem.with_suffix(".plan"))
+    assert set(bind_checks(load_task(DOMAIN, problem))) == {"arms-clear", "payload-free"}
+    steps, failure = committed_plan_failure(DOMAIN, problem)
     length, count = header_counts(problem)
-    assert len(plan.steps) == length <= 20 and count >= 1
-    sim = Semantics(task).simulate(plan, lambda n, a, s: kb.holds(n, a, s))
-    assert sim.failure is None, sim.failure
+    assert steps == length <= 20 and count >= 1 and failure is None, failure
 
 
 def test_swapped_grasp_fails_arms_clear() -> None:

@@ -9,13 +9,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import header_counts
+from conftest import committed_plan_failure, header_counts
 from test_robots_common import HINT, cli, robots_installed, solve_all
 
 from attachplan import KnowledgeBase, State, load_task
 from attachplan.attachments import bind_checks
-from attachplan.plans import read_plan
-from attachplan.semantics import Semantics
 
 ROOT = Path(__file__).resolve().parent.parent
 PDDL = ROOT / "pddl" / "legged-go1"
@@ -193,12 +191,8 @@ def test_four_instances() -> None:
 
 @pytest.mark.parametrize("problem", PROBLEMS, ids=lambda p: p.stem)
 def test_instance_plan_is_feasible(problem: Path) -> None:
-    task = load_task(DOMAIN, problem)
-    kb = KnowledgeBase(task, bind_checks(task))
-    plan = read_plan(problem.with_suffix(".plan"))
-    assert len(plan.steps) == header_counts(problem)[0]
-    sim = Semantics(task).simulate(plan, lambda n, a, s: kb.holds(n, a, s))
-    assert sim.failure is None, sim.failure
+    steps, failure = committed_plan_failure(DOMAIN, problem)
+    assert steps == header_counts(problem)[0] and failure is None, failure
 
 
 def test_two_legs_lifted_is_an_infeasible_plan(tmp_path: Path) -> None:

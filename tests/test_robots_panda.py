@@ -9,13 +9,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import header_counts
+from conftest import committed_plan_failure, header_counts
 from test_robots_common import HINT, cli, robots_installed, solve_all
 
 from attachplan import KnowledgeBase, load_task
 from attachplan.attachments import bind_checks
 from attachplan.plans import read_plan
-from attachplan.semantics import Semantics
 
 ROOT = Path(__file__).resolve().parent.parent
 PDDL = ROOT / "pddl" / "manipulation-panda"
@@ -141,13 +140,8 @@ def test_four_instances_and_three_paper_size_ones() -> None:
 
 @pytest.mark.parametrize("problem", PROBLEMS, ids=lambda p: p.stem)
 def test_instance_plan_is_feasible(problem: Path) -> None:
-    task = load_task(DOMAIN, problem)
-    kb = KnowledgeBase(task, bind_checks(task))
-    plan = read_plan(problem.with_suffix(".plan"))
-    length, _ = header_counts(problem)
-    assert len(plan.steps) == length
-    sim = Semantics(task).simulate(plan, lambda n, a, s: kb.holds(n, a, s))
-    assert sim.failure is None, sim.failure
+    steps, failure = committed_plan_failure(DOMAIN, problem)
+    assert steps == header_counts(problem)[0] and failure is None, failure
 
 
 def test_crossed_grasp_is_an_infeasible_plan(tmp_path: Path) -> None:
