@@ -9,7 +9,7 @@ to ``int`` unmeasured.  Otherwise a few instances are evaluated one by one,
 and — when the check has a ``.batch`` form — batches of doubling size through
 it for about :data:`PROBE_S`, whose last batch gives the cost per instance
 once the form's shared work is warm.  If the estimated precomputation
-(instances × (cost + overhead)) fits the budget (``--auto-budget``, default
+(the samples' time + the rest × cost + instances × overhead) fits the budget (``--auto-budget``, default
 :data:`DEFAULT_BUDGET_S` seconds, at most a quarter of ``--timeout``) the
 check goes to ``pre``, otherwise to ``int``, which evaluates only the
 instances the search reaches.  A state-dependent check goes to ``int``: it
@@ -51,7 +51,7 @@ BATCH_SAMPLES = 50
 PROBE_S = 0.1
 """Seconds spent at most on batches when estimating a ``.batch`` form's cost (about; the first batch is sized
 from the one-by-one cost to take half of it).  Measuring has to cost little next to what it can save, which is
-at most the budget."""
+at most the budget; and it stops as soon as the samples and the overhead alone exceed the budget."""
 
 
 @dataclass(frozen=True)
@@ -107,36 +107,46 @@ class AutoChooser:
         if n == 0:
             return AutoChoice("pre", "pure, and no instance can be needed", instances=0, estimate_s=0.0,
                               budget_s=self.budget_s)
-        floor = n * PRE_OVERHEAD_S
-        if floor > self.budget_s:
+        overhead = n * PRE_OVERHEAD_S
+        if overhead > self.budget_s:
             return AutoChoice("int", f"pure: {qualifier}{n} instance(s) can be needed, and precomputing costs "
                               f"{PRE_OVERHEAD_S * 1e6:g} µs per instance besides the check, so at least "
-                              f"{floor:.2f} s, over the {self.budget_s:g} s budget", n, estimate_s=floor,
+                              f"{overhead:.2f} s, over the {self.budget_s:g} s budget", n, estimate_s=overhead,
                               budget_s=self.budget_s)
         one = [self.kb.key(check, a) for a in pool.draw(SAMPLES, self._rng)]
-        per_call = self._timed(lambda: [self.kb.evaluate(k) for k in one], check) / len(one)
+        spent = self._timed(lambda: [self.kb.evaluate(k) for k in one], check)
+        per_call = spent / len(one)
         per_batch: float | None = None
         done = len(one)
-        cheap_anyway = (n - done) * (per_call + PRE_OVERHEAD_S) <= self.budget_s
-        if self.kb.functions[check].batch_func is not None and done < n and not cheap_anyway:
+
+        def estimate(cost: float) -> float:
+            # the samples are part of the precomputation (their values are in K), so they count
+            return spent + overhead + (n - done) * cost
+
+        if (self.kb.functions[check].batch_func is not None and done < n and estimate(per_call) > self.budget_s
+                and spent + overhead < self.budget_s):
             # A .batch form shares work between instances (inverse kinematics per cell, say), so its cost per
             # instance falls as more are done: batches of doubling size, until PROBE_S is spent, and the last
-            # batch's cost per instance is the estimate for the rest.
-            size, spent = max(SAMPLES, min(BATCH_SAMPLES, int(PROBE_S / (2 * per_call)))), 0.0
-            while done < n:
+            # batch's cost per instance is the estimate for the rest.  Once the samples alone and the overhead
+            # exceed the budget, so does the precomputation: no need to measure further.
+            size = max(SAMPLES, min(BATCH_SAMPLES, int(PROBE_S / (2 * per_call))))
+            probed = 0.0
+            while done < n and spent + overhead < self.budget_s and probed < PROBE_S:
                 keys = [self.kb.key(check, a) for a in pool.draw(size, self._rng)]
                 took = self._timed(lambda keys=keys: self.kb.evaluate_many(keys), check)
-                per_batch, done, spent, size = took / len(keys), done + len(keys), spent + took, size * 2
-                if spent >= PROBE_S or (n - done) * (per_batch + PRE_OVERHEAD_S) <= self.budget_s:
+                per_batch, done, spent, probed, size = took / len(keys), done + len(keys), spent + took, \
+                    probed + took, size * 2
+                if estimate(per_batch) <= self.budget_s:
                     break
         cost = per_batch if per_batch is not None else per_call
-        estimate = (n - done) * (cost + PRE_OVERHEAD_S)
-        level = "pre" if estimate <= self.budget_s else "int"
+        total = estimate(cost)
+        level = "pre" if total <= self.budget_s else "int"
         how = "through .batch" if per_batch is not None else "one by one"
         reason = (f"pure: {qualifier}{n} instance(s) can be needed, {cost * 1e3:.3f} ms each {how} and "
-                  f"{PRE_OVERHEAD_S * 1e6:g} µs besides, so about {estimate:.2f} s to precompute "
-                  f"{'within' if level == 'pre' else 'over'} the {self.budget_s:g} s budget")
-        return AutoChoice(level, reason, n, per_call, per_batch, estimate, self.budget_s)
+                  f"{PRE_OVERHEAD_S * 1e6:g} µs besides, so about {total:.2f} s to precompute "
+                  f"({spent:.2f} s of samples included) {'within' if level == 'pre' else 'over'} "
+                  f"the {self.budget_s:g} s budget")
+        return AutoChoice(level, reason, n, per_call, per_batch, total, self.budget_s)
 
     def _timed(self, run: Any, check: str) -> float:
         before = self.kb.stats[check].time_s
