@@ -31,6 +31,9 @@ from attachplan.solving import Deadline
 GRACE = 2.0
 """Seconds after a stop request until RunStopped is raised even inside native code."""
 
+RETRY_S = 0.1
+"""Seconds until a forced stop is tried again when it found clingo's own code running (:func:`_in_clingo`)."""
+
 SIGNALS = tuple(s for s in (getattr(signal, "SIGINT", None), getattr(signal, "SIGTERM", None)) if s is not None)
 _WAKE = getattr(signal, "SIGALRM", None)
 """The signal the timers send the main thread (POSIX)."""
@@ -45,6 +48,11 @@ class RunStopped(BaseException):
         self.reason = str(reason)
         self.signum = signum if signum is not None else getattr(reason, "signum", None)
         """The signal that stopped the run; None for the time limit."""
+
+
+def _in_clingo(frame: FrameType | None) -> bool:
+    """Whether the innermost Python frame is clingo's own module code (its callback wrappers)."""
+    return frame is not None and str(frame.f_globals.get("__name__", "")).split(".")[0] == "clingo"
 
 
 def _describe(signum: int) -> str:
@@ -87,6 +95,15 @@ def guard(deadline: Deadline, grace: float = GRACE) -> Iterator[None]:
         if signum != _WAKE:
             requested(_describe(signum), signum)
         if deadline.stopped is not None and (deadline.shielded == 0 or forced.is_set()):
+            if deadline.shielded and _in_clingo(frame):
+                # clingo's own callback code is running (a solve event, at the end of a solve call, say): an
+                # exception there ends the process ("going to terminate"), so try again in a moment, when the
+                # main thread runs attachplan's code (a propagator callback carries an exception out cleanly)
+                retry = threading.Timer(RETRY_S, wake_main)
+                retry.daemon = True
+                timers.append(retry)
+                retry.start()
+                return
             raise RunStopped(deadline.stopped, deadline.signal)
 
     def on_time_limit() -> None:

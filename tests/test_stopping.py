@@ -165,3 +165,25 @@ def test_dash_and_dev_streams_still_work(run_cli: RunCli) -> None:
     assert result.code == 0 and '"status": "solved"' in result.out
     result = run_cli("solve", HOP / "domain.pddl", SOLVABLE, "--stats", "/dev/stderr", "-q")
     assert result.code == 0 and '"status": "solved"' in result.err
+
+
+def test_a_forced_stop_waits_while_clingo_runs_its_own_callback_code() -> None:
+    """clingo ends the process when an exception leaves its solve-event callbacks ("going to terminate":
+    legged p21 --parallel at filt, found by the campaign), so a forced stop must recognise clingo's frames
+    and wait for attachplan's own code, which clingo's propagator and context callbacks carry it out of."""
+    import clingo
+
+    from attachplan.stopping import _in_clingo
+
+    seen: list[tuple[bool, bool]] = []
+
+    class Context:
+        def probe(self) -> clingo.Symbol:
+            here = sys._getframe(0)
+            seen.append((_in_clingo(here), _in_clingo(here.f_back)))
+            return clingo.Number(1)
+
+    ctl = clingo.Control()
+    ctl.add("base", [], "p(@probe()).")
+    ctl.ground([("base", [])], context=Context())
+    assert seen == [(False, True)]  # our frame is not clingo's; its caller, clingo's wrapper, is
