@@ -4,7 +4,8 @@ Per instance and variant, ``--repeats`` runs (each in a child process, so no
 cache or grounding is shared between runs; task parsing is not timed) under
 the shared benchmark lock; the table shows medians of the solve time, the
 share of it spent on horizons without a feasible plan (UNSAT), the relaxed
-lower bound, H*, plans and distinct check evaluations.
+lower bound (and after a slash the goal-distance one, with ``distance``), H*,
+plans and distinct check evaluations.
 
 Variants (attachplan.asp.strategy):
   naive       the linear loop from horizon 0, pure int checks lazily in the propagator (before issue 16)
@@ -18,6 +19,7 @@ Variants (attachplan.asp.strategy):
   eager       every ingredient but the probe (the default before it: pure int checks eager)
   default     every ingredient (what ``attachplan solve`` runs)
   pre/int     default with pure checks at pre (the target's reference: asp INT within 2x of it)
+  distance    default + the goal-distance constraints (distance.py; no-distance: default without them)
 
 A variant may end in ``+t2`` (``--threads 2``: clingo's parallel solving,
 compete mode) or ``+split2`` (two threads, ``--parallel-mode=2,split``), e.g.
@@ -49,7 +51,8 @@ from experiments.instances import ipc_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 LOCK = "/tmp/attachplan-bench.lock"
-VARIANTS = ("naive", "eager-pure", "probe", "bound", "symmetry", "invariants", "eager", "default", "pre/int")
+VARIANTS = ("naive", "eager-pure", "probe", "bound", "symmetry", "invariants", "eager", "default", "pre/int",
+            "distance", "no-distance")
 
 
 def one(domain: str, problem: str, variant: str, plans: str, timeout: float, horizon: int | None = None) -> None:
@@ -75,6 +78,8 @@ def one(domain: str, problem: str, variant: str, plans: str, timeout: float, hor
         "eager": EAGER,
         "default": DEFAULT,
         "pre/int": DEFAULT,
+        "distance": DEFAULT.with_(distance=True),
+        "no-distance": DEFAULT.with_(distance=False),
     }[variant]
     if suffix == "split2":  # threads=1 for attachplan: the propagator reads clingo's thread count itself
         strategy = strategy.with_(clasp=("--parallel-mode=2,split",))
@@ -90,7 +95,8 @@ def one(domain: str, problem: str, variant: str, plans: str, timeout: float, hor
     seconds = time.perf_counter() - start
     print(json.dumps({
         "status": str(r.status), "seconds": seconds, "unsat_s": r.extra.get("time_unsat_s", 0.0),
-        "bound": r.extra.get("relaxed_bound"), "horizon": r.horizon, "plans": len(r.plans),
+        "bound": r.extra.get("relaxed_bound"), "dbound": r.extra.get("distance_bound"), "horizon": r.horizon,
+        "plans": len(r.plans),
         "distinct": sum(st.distinct for st in kb.stats.values()),
     }))
 
@@ -160,11 +166,12 @@ def main() -> int:
             share = statistics.median(float(r["unsat_s"]) / max(float(r["seconds"]), 1e-9) for r in ok)  # type: ignore[arg-type]
             dist = statistics.median(int(r["distinct"]) for r in ok)  # type: ignore[call-overload]
             r0 = ok[0]
+            bound = f"{r0['bound']}" + (f"/{r0['dbound']}" if r0.get("dbound") is not None else "")
             medians[name][v] = med
             if v == "naive":
                 base = med
             ratio = f" ({base / med:.1f}x)" if base and v != "naive" else ""
-            print(f"| {name} | {v} | {r0['status']} | {med:.2f}{ratio} | {100 * share:.0f} % | {r0['bound']} | "
+            print(f"| {name} | {v} | {r0['status']} | {med:.2f}{ratio} | {100 * share:.0f} % | {bound} | "
                   f"{r0['horizon']} | {r0['plans']} | {dist:.0f} |", flush=True)
     summary(medians, variants)
     return 0

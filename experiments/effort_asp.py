@@ -10,7 +10,8 @@ indicative only (no benchmark lock is taken).
 
     python -m experiments.effort_asp [--variants bound,symmetry,invariants,default,jumpy,handy] ferry@14 ...
 
-jumpy and handy are the default strategy with that clasp configuration.
+jumpy and handy are the default strategy with that clasp configuration; distance / no-distance the
+default with / without the goal-distance constraints (attachplan/asp/distance.py).
 """
 
 from __future__ import annotations
@@ -35,6 +36,11 @@ VARIANTS: dict[str, Strategy] = {
     "symmetry": NAIVE.with_(lower_bound=True, symmetry=True),
     "invariants": NAIVE.with_(lower_bound=True, invariants=True),
     "default": DEFAULT,
+    "distance": DEFAULT.with_(distance=True),
+    "no-distance": DEFAULT.with_(distance=False),
+    "distance-latest": DEFAULT.with_(distance=True, distance_parts="latest"),
+    "distance-sum": DEFAULT.with_(distance=True, distance_parts="sum"),
+    "distance-bound": DEFAULT.with_(distance=True, distance_parts=""),
     "jumpy": DEFAULT.with_(clasp=("--configuration=jumpy",)),
     "handy": DEFAULT.with_(clasp=("--configuration=handy",)),
 }

@@ -11,7 +11,9 @@ per problem and the number solved per strategy.
 
 Strategies: naive, bound, symmetry, invariants (each: bound + that ingredient), default,
 no-symmetry, no-invariants (default without it), before (the default before symmetry breaking
-and invariants), jumpy (default with clasp's jumpy configuration).
+and invariants), jumpy (default with clasp's jumpy configuration), distance / no-distance (default
+with / without the goal-distance constraints, attachplan/asp/distance.py), distance-bound (only its
+bound at t = 0, no per-state constraints).
 """
 
 from __future__ import annotations
@@ -54,6 +56,9 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
         "no-invariants": DEFAULT.with_(invariants=False),
         "before": DEFAULT.with_(symmetry=False, invariants=False),
         "jumpy": DEFAULT.with_(clasp=("--configuration=jumpy",)),
+        "distance": DEFAULT.with_(distance=True),
+        "no-distance": DEFAULT.with_(distance=False),
+        "distance-bound": DEFAULT.with_(distance=True, distance_parts=""),
     }
     from attachplan.attachments import KnowledgeBase, bind_checks
     from attachplan.checker import load_task
@@ -65,7 +70,8 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
     options = SolveOptions(modes=parse_modes([], task), plans=1, timeout=timeout)
     r = solve_with(task, kb, options, quiet, deadline, strategies[strategy])
     print(json.dumps({"status": str(r.status), "horizon": r.horizon, "seconds": round(deadline.elapsed(), 2),
-                      "bound": r.extra.get("relaxed_bound"), "unsat_s": r.extra.get("time_unsat_s")}))
+                      "bound": r.extra.get("relaxed_bound"),
+                      "dbound": r.extra.get("distance_bound"), "unsat_s": r.extra.get("time_unsat_s")}))
 
 
 def run(domain: Path, problem: Path, strategy: str, timeout: float) -> dict[str, object]:
@@ -110,7 +116,8 @@ def main() -> int:
             r = run(domain, problem, s, args.timeout)
             if r.get("status") == "solved":
                 solved[s] += 1
-                cells.append(f"H={r['horizon']} {r['seconds']} s (bound {r.get('bound')})")
+                cells.append(f"H={r['horizon']} {r['seconds']} s (bound {r.get('bound')}"
+                             + (f"/{r['dbound']}" if r.get("dbound") is not None else "") + ")")
             else:
                 cells.append(f"{r.get('status')} {r.get('seconds', '')}")
         print(f"| {name} | " + " | ".join(cells) + " |", flush=True)

@@ -37,6 +37,7 @@ import clingo
 from attachplan import model as m
 from attachplan.asp import invariants
 from attachplan.asp.compile import Program, compile_program, config_for, precompute
+from attachplan.asp.distance import GoalDistance
 from attachplan.asp.probe import PureProbe, probe_checks
 from attachplan.asp.propagator import CheckPropagator
 from attachplan.asp.strategy import DEFAULT, NAIVE, Strategy
@@ -74,6 +75,11 @@ class _Session:
             self.ctl.add("base", [], self.symmetry.text())
         if run.strategy.invariants:
             self.ctl.add("base", [], invariants.text(run.task, run.program.names))
+        parts = run.strategy.distance_parts.split(",")
+        self.distance = GoalDistance(run.task, run.program.names, run.options.parallel, "latest" in parts,
+                                     "sum" in parts) if run.strategy.distance else None
+        if self.distance is not None:
+            self.ctl.register_observer(self.distance)
         if run.propagator is not None:
             run.propagator.reset_program()
             self.ctl.register_observer(run.propagator)
@@ -98,6 +104,8 @@ class _Session:
         for t in range(horizon):
             self.ctl.release_external(clingo.Function("query", [clingo.Number(t)]))
         self.ctl.assign_external(clingo.Function("query", [clingo.Number(horizon)]), True)
+        if self.distance is not None:
+            self.distance.constrain(self.ctl, horizon)
 
     def ground_to(self, horizon: int) -> None:
         """Ground the steps up to ``horizon``."""
@@ -256,6 +264,8 @@ class _Run:
         self.strategy = strategy
         self.bound: int | None = None
         """The relaxed lower bound: the first horizon whose goal atom the grounder derived."""
+        self.distance_bound: int | None = None
+        """The first horizon the goal-distance bound does not refute (distance.py)."""
         self.unsat_s = 0.0
         """Seconds spent on horizons that had no feasible plan."""
         self.horizon_log: list[dict[str, object]] = []
@@ -312,6 +322,12 @@ class _Run:
                     self.bound = h
                     if h > first:
                         self.progress(f"asp: relaxed lower bound on the plan length: {h}")
+                if session.distance is not None and self.distance_bound is None:
+                    lb = session.distance.lower_bound(h)
+                    if lb > h:
+                        self.progress(f"asp: horizon {h} proven empty: the goal distance is at least {lb}")
+                        continue
+                    self.distance_bound = h
                 if session.symmetry is not None and session.symmetry.on and not self._exists(session):
                     pass  # proven empty: not even a plan in the canonical order
                 elif not self.plans:  # (with one plan wanted, _exists may have found it)
@@ -376,6 +392,8 @@ class _Run:
                 entry["propagator"] = self.propagator.timing()
         if session.probe is not None:
             entry["probe"] = session.probe.figures()
+        if session.distance is not None:
+            entry["distance"] = {**session.distance.figures(), "bound": session.distance.lower_bound(h)}
         self.horizon_log.append(entry)
 
     def _report(self, h: int) -> None:
@@ -398,6 +416,8 @@ class _Run:
             r.extra["propagator_clauses"] = self.propagator.clauses
         if self.bound is not None:
             r.extra["relaxed_bound"] = self.bound
+        if self.distance_bound is not None:
+            r.extra["distance_bound"] = self.distance_bound
         if self.horizon_log:
             r.extra["horizons"] = self.horizon_log
             r.extra["time_unsat_s"] = round(self.unsat_s, 4)

@@ -37,6 +37,14 @@ class Strategy:
     10^5-10^6 clauses and no fewer conflicts (docs/asp-scaling.md §4)."""
     invariants: bool = True
     """Add the at-most-one groups that groups.py proves as constraints on every state (invariants.py)."""
+    distance: bool = False
+    """Goal-distance constraints from the transition graphs of the proven groups (distance.py): at
+    horizon H a value whose distance to the goal exceeds the steps left cannot hold, and (sequential) the
+    distances of variables no action changes together add up; horizons below the initial state's bound
+    are refuted without solving."""
+    distance_parts: str = "latest,sum"
+    """Which per-state distance constraints ``distance`` adds: ``latest`` (one value too far), ``sum`` (the
+    additive one, sequential plans only); the bound at t = 0 is used either way."""
     clasp: tuple[str, ...] = ()
     """Extra clingo command-line options (configuration experiments).  ``--configuration=jumpy`` needs
     fewer conflicts in every emptiness proof measured but enumerates all plans at H* ~13x slower on
@@ -52,5 +60,5 @@ DEFAULT = Strategy()
 EAGER = DEFAULT.with_(probe_pure=False)
 """The default before the probe: pure int instances evaluated after each grounding call (docs/asp-scaling.md §2)."""
 NAIVE = Strategy(eager_pure=False, probe_pure=False, lower_bound=False, earliest=False, symmetry=False,
-                 invariants=False)
+                 invariants=False, distance=False)
 """The linear loop from horizon 0 with lazily evaluated pure checks (before issue 16)."""
