@@ -26,7 +26,7 @@ compete mode) or ``+split2`` (two threads, ``--parallel-mode=2,split``), e.g.
 ``default+t2``. At the end, a summary gives each variant's median time over
 the pre/int one's per instance (the INT target: at most 2x).
 
-Instances: legged (pddl/legged) at INT with all plans, and first problems of
+Instances: legged (pddl/legged) and manipulation (``--manipulation``) at INT with all plans, and first problems of
 a few IPC domains ($ATTACHPLAN_IPC, else the vendored tests/data/ipc) with one plan;
 ``DOMAIN@H`` solves only horizon H (``--horizon H``: for an H below H*, the time of one proof that
 it is empty).
@@ -123,6 +123,7 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--timeout", type=float, default=60.0)
     ap.add_argument("--legged", default="p08,p11,p14")
+    ap.add_argument("--manipulation", default="", help="manipulation problems (pddl/manipulation), all plans at INT")
     ap.add_argument("--ipc", default="miconic,driverlog,tpp")
     ap.add_argument("--variants", default="naive,eager,default,pre/int")
     ap.add_argument("--ipc-variants", default="naive,bound")
@@ -138,6 +139,9 @@ def main() -> int:
     for p in filter(None, args.legged.split(",")):
         cases.append((f"legged-{p}", ROOT / "pddl/legged/domain.pddl", ROOT / f"pddl/legged/{p}.pddl", "all", variants,
                       None))
+    for p in filter(None, args.manipulation.split(",")):
+        cases.append((f"manipulation-{p}", ROOT / "pddl/manipulation/domain.pddl", ROOT / f"pddl/manipulation/{p}.pddl",
+                      "all", variants, None))
     for spec in filter(None, args.ipc.split(",")):
         d, _, h = spec.partition("@")
         if (ipc / d / "p01.pddl").is_file():
