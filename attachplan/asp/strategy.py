@@ -41,7 +41,8 @@ class Strategy:
     """Goal-distance constraints from the transition graphs of the proven groups (distance.py): at
     horizon H a value whose distance to the goal exceeds the steps left cannot hold, and (sequential) the
     distances of variables no action changes together add up; horizons below the initial state's bound
-    are refuted without solving."""
+    are refuted without solving.  Off by default: sound, but measured it shortens the proofs only on
+    childsnack and moves no instance under its time limit (docs/asp-scaling.md §5)."""
     distance_parts: str = "latest,sum"
     """Which per-state distance constraints ``distance`` adds: ``latest`` (one value too far), ``sum`` (the
     additive one, sequential plans only); the bound at t = 0 is used either way."""
