@@ -41,8 +41,9 @@ class Strategy:
     """Goal-distance constraints from the transition graphs of the proven groups (distance.py): at
     horizon H a value whose distance to the goal exceeds the steps left cannot hold, and (sequential) the
     distances of variables no action changes together add up; horizons below the initial state's bound
-    are refuted without solving.  Off by default: sound, but measured it shortens the proofs only on
-    childsnack and moves no instance under its time limit (docs/asp-scaling.md §5)."""
+    are refuted without solving.  Off by default: sound; measured, it moves elevators p01 under 60 s
+    (IPC coverage 18/25 instead of 17/25) but costs 0.1-0.6 s on legged, where its bound is the relaxed
+    one, and shortens the proofs near H* nowhere else (docs/asp-scaling.md §5)."""
     distance_parts: str = "latest,sum"
     """Which per-state distance constraints ``distance`` adds: ``latest`` (one value too far), ``sum`` (the
     additive one, sequential plans only); the bound at t = 0 is used either way."""
