@@ -33,6 +33,8 @@ class Capabilities:
     """``--threads N``: parallel solving."""
     scales: bool
     """Fit for real problems (the experiments' grid); False for an exhaustive reference."""
+    satisficing_option: bool = False
+    """``--satisficing`` asks it for a first feasible plan of any length, found fast (docs/satisficing.md)."""
     repl_batch: int = 1
     """The default of ``--repl-batch``: repl candidates checked per solver call before learning (0: every
     candidate of the call; see :mod:`attachplan.driver`)."""
@@ -71,7 +73,7 @@ BACKENDS: dict[str, BackendInfo] = {
             "attachplan.asp.backend:solve",
             "clingo, incremental over the plan length",
             Capabilities(shortest=True, optimal_option=False, parallel=True, all_plans=True, engines=False,
-                         threads=True, scales=True),
+                         threads=True, scales=True, satisficing_option=True),
             Compiler("asp", "attachplan.asp.compile:compile_text", "the asp backend's compiler", "program.lp"),
         ),
         BackendInfo(

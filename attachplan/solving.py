@@ -96,6 +96,8 @@ class SolveOptions:
     """``needed`` (reachable instances) or ``all`` (the full cartesian product)."""
     restart: bool = False
     optimal: bool = False
+    satisficing: bool = False
+    """``--satisficing`` (asp): the first feasible plan of any length, not proven shortest (docs/satisficing.md)."""
     max_candidates: int | None = None
     """Stop (status limit) after checking this many candidate plans (filt/repl)."""
     threads: int = 1

@@ -11,7 +11,10 @@ per problem and the number solved per strategy.
 
 Strategies: naive, bound, symmetry, invariants (each: bound + that ingredient), default,
 no-symmetry, no-invariants (default without it), before (the default before symmetry breaking
-and invariants), jumpy (default with clasp's jumpy configuration).
+and invariants), jumpy (default with clasp's jumpy configuration); and the satisficing mode
+(``--satisficing``, docs/satisficing.md): satisficing (its default schedule), sat-interleaved
+(Rintanen's algorithm B), sat-sign (the sign heuristic), sat-keep (no redundant-action removal).
+A satisficing cell gives the plan's length L, and "shortest" when the schedule proved it.
 """
 
 from __future__ import annotations
@@ -42,6 +45,7 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
     """Child process: solve and print a JSON line (status, horizon, seconds, bound)."""
     sys.path.insert(0, str(ROOT))
     from attachplan.asp.backend import solve_with
+    from attachplan.asp.satisficing import Schedule
     from attachplan.asp.strategy import DEFAULT, NAIVE
 
     strategies = {
@@ -54,6 +58,10 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
         "no-invariants": DEFAULT.with_(invariants=False),
         "before": DEFAULT.with_(symmetry=False, invariants=False),
         "jumpy": DEFAULT.with_(clasp=("--configuration=jumpy",)),
+        "satisficing": DEFAULT,
+        "sat-interleaved": DEFAULT.with_(satisficing=Schedule(kind="interleaved")),
+        "sat-sign": DEFAULT.with_(satisficing=Schedule(heuristic="sign")),
+        "sat-keep": DEFAULT.with_(satisficing=Schedule(drop_redundant=False)),
     }
     from attachplan.attachments import KnowledgeBase, bind_checks
     from attachplan.checker import load_task
@@ -62,10 +70,15 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
     deadline = Deadline(timeout)
     task = load_task(domain, problem)
     kb = KnowledgeBase(task, bind_checks(task))
-    options = SolveOptions(modes=parse_modes([], task), plans=1, timeout=timeout)
+    sat = strategy == "satisficing" or strategy.startswith("sat-")
+    options = SolveOptions(modes=parse_modes([], task), plans=1, timeout=timeout, satisficing=sat)
     r = solve_with(task, kb, options, quiet, deadline, strategies[strategy])
-    print(json.dumps({"status": str(r.status), "horizon": r.horizon, "seconds": round(deadline.elapsed(), 2),
-                      "bound": r.extra.get("relaxed_bound"), "unsat_s": r.extra.get("time_unsat_s")}))
+    out = {"status": str(r.status), "horizon": r.horizon, "seconds": round(deadline.elapsed(), 2),
+           "bound": r.extra.get("relaxed_bound"), "unsat_s": r.extra.get("time_unsat_s")}
+    if sat:
+        figures = r.extra["satisficing"]
+        out.update(bound=figures["lower_bound"], shortest=figures["shortest"], found_at=figures["horizon"])
+    print(json.dumps(out))
 
 
 def run(domain: Path, problem: Path, strategy: str, timeout: float) -> dict[str, object]:
@@ -110,7 +123,12 @@ def main() -> int:
             r = run(domain, problem, s, args.timeout)
             if r.get("status") == "solved":
                 solved[s] += 1
-                cells.append(f"H={r['horizon']} {r['seconds']} s (bound {r.get('bound')})")
+                if "shortest" in r:
+                    proven = ", shortest" if r["shortest"] else ""
+                    cells.append(f"L={r['horizon']} {r['seconds']} s (at h {r.get('found_at')}, bound "
+                                 f"{r.get('bound')}{proven})")
+                else:
+                    cells.append(f"H={r['horizon']} {r['seconds']} s (bound {r.get('bound')})")
             else:
                 cells.append(f"{r.get('status')} {r.get('seconds', '')}")
         print(f"| {name} | " + " | ".join(cells) + " |", flush=True)

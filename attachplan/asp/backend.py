@@ -35,7 +35,7 @@ from collections.abc import Iterator, Sequence
 import clingo
 
 from attachplan import model as m
-from attachplan.asp import invariants
+from attachplan.asp import invariants, satisficing
 from attachplan.asp.compile import Program, compile_program, config_for, precompute
 from attachplan.asp.probe import PureProbe, probe_checks
 from attachplan.asp.propagator import CheckPropagator
@@ -55,6 +55,10 @@ class _Interrupted(Exception):
     """The deadline passed (or, with a message, another limit was reached)."""
 
 
+class _SliceOver(Exception):
+    """--satisficing: the budget of one horizon's slice ran out (the run goes on)."""
+
+
 class _Session:
     """One clingo control grounded up to a horizon, with the learned knowledge applied."""
 
@@ -62,6 +66,8 @@ class _Session:
         self.run = run
         self.messages: list[str] = []
         args = ["--warn=none", *run.strategy.clasp] + (["--stats"] if run.strategy.clingo_stats else [])
+        if run.options.satisficing:
+            args += satisficing.clasp_options(run.strategy.satisficing)
         if run.options.threads > 1:
             args.append(f"--parallel-mode={run.options.threads}")
         self.ctl = clingo.Control(args, logger=self._log)
@@ -74,6 +80,8 @@ class _Session:
             self.ctl.add("base", [], self.symmetry.text())
         if run.strategy.invariants:
             self.ctl.add("base", [], invariants.text(run.task, run.program.names))
+        if run.options.satisficing and satisficing.heuristic_text(run.strategy.satisficing.heuristic):
+            self.ctl.add("step", ["t"], satisficing.heuristic_text(run.strategy.satisficing.heuristic))
         if run.propagator is not None:
             run.propagator.reset_program()
             self.ctl.register_observer(run.propagator)
@@ -98,6 +106,12 @@ class _Session:
         for t in range(horizon):
             self.ctl.release_external(clingo.Function("query", [clingo.Number(t)]))
         self.ctl.assign_external(clingo.Function("query", [clingo.Number(horizon)]), True)
+
+    def select(self, horizon: int) -> None:
+        """--satisficing: ground up to ``horizon`` and query it, keeping the other horizons for later."""
+        self.ground_to(horizon)
+        for t in range(self.horizon + 1):
+            self.ctl.assign_external(clingo.Function("query", [clingo.Number(t)]), t == horizon)
 
     def ground_to(self, horizon: int) -> None:
         """Ground the steps up to ``horizon``."""
@@ -185,11 +199,20 @@ class _Session:
             b.add_rule([], body)
         return True
 
-    def models(self, deadline: Deadline) -> Iterator[clingo.Model]:
-        """The models of the current horizon; raises _Interrupted at the deadline."""
+    def models(self, deadline: Deadline, until: float | None = None) -> Iterator[clingo.Model]:
+        """The models of the current horizon; raises _Interrupted at the deadline.
+
+        ``until`` (``time.monotonic()``; --satisficing): the end of this horizon's slice, at which
+        _SliceOver is raised instead.
+        """
         remaining = deadline.remaining()
         if remaining is not None and remaining <= 0:
             raise _Interrupted
+        if until is not None:
+            left = until - time.monotonic()
+            if left <= 0:
+                raise _SliceOver
+            remaining = left if remaining is None else min(remaining, left)
         timer = threading.Timer(remaining, self.ctl.interrupt) if remaining is not None else None
         if timer is not None:
             timer.daemon = True
@@ -211,8 +234,10 @@ class _Session:
                 timer.cancel()
         if prop is not None and prop.error is not None:
             raise prop.error
-        if result.interrupted or deadline.expired():
+        if deadline.expired():
             raise _Interrupted
+        if result.interrupted:
+            raise _SliceOver if until is not None else _Interrupted
 
 
 class _Heartbeat:
@@ -276,7 +301,8 @@ class _Run:
             self.result.time_precompute_s = time.perf_counter() - pre_start
             progress(f"asp: precomputed {sum(len(v) for v in pre_true.values())} true pre instances")
         probed = probe_checks(task, options, strategy.probe_pure)
-        self.program: Program = compile_program(task, config_for(task, options, pre_true, probed))
+        config = config_for(task, options, pre_true, probed, idle_steps=options.satisficing)
+        self.program: Program = compile_program(task, config)
         groups = find_groups(task)
         self.shortener = Shortener(groups) if groups else None
         int_checks = frozenset(options.levels(Level.INT)) - probed
@@ -287,10 +313,14 @@ class _Run:
             )
         self.symmetry_off = reason_off(task, options) if strategy.symmetry else "not in the strategy"
         """Why the horizons are not proven empty under symmetry breaking (symmetry.py); None: they are."""
+        if options.satisficing:
+            self.symmetry_off = "--satisficing"
         self.symmetric = self.symmetry_off is None
 
     # ---------------------------------------------------------------- the horizon loop
     def execute(self) -> SolveResult:
+        if self.options.satisficing:
+            return self._satisficing()
         opts = self.options
         first = opts.horizon if opts.horizon is not None else 0
         last = opts.horizon if opts.horizon is not None else opts.max_horizon
@@ -340,6 +370,47 @@ class _Run:
         if session.symmetry is not None:
             self.result.extra["symmetry_clauses"] = session.symmetry.clauses
         return self._finish(status, horizon, message)
+
+    def _satisficing(self) -> SolveResult:
+        """--satisficing: the first feasible plan on one control over a schedule of horizons (satisficing.py)."""
+        opts = self.options
+        if opts.plans != 1 or opts.horizon is not None:
+            raise UsageError("--satisficing returns one plan of any length; --plans N/all and --horizon ask for "
+                             "plans of one length (drop --satisficing)")
+        schedule = self.strategy.satisficing
+        report = satisficing.Report(schedule.kind)
+        horizons = _Horizons(self)
+        status, message = Status.UNSOLVABLE, ""
+        try:
+            if satisficing.run(horizons, schedule, 0, opts.max_horizon, self.deadline, self.progress, report):
+                status = Status.SOLVED
+            else:
+                message = f"no feasible plan up to horizon {opts.max_horizon}"
+        except (_Interrupted, RunStopped, CandidateLimit) as stop:
+            status = Status.LIMIT
+            reason = stop.reason if isinstance(stop, RunStopped) else str(stop) or self.deadline.reason()
+            message = reason + " before the first plan"
+        plan = self.plans[0] if self.plans else None
+        if plan is not None:
+            report.found_length = len(plan)
+            if schedule.drop_redundant:
+                shorter = satisficing.drop_redundant(plan, self._feasible, self.deadline)
+                report.dropped = len(plan.actions) - len(shorter.actions)
+                if shorter != plan:
+                    self.plans[0] = shorter
+                    self.log.costs[0] = self._cost(shorter)
+                    plan = shorter
+        self.result.extra["satisficing"] = report.as_json(None if plan is None else len(plan))
+        self.result.extra["shortest"] = bool(self.result.extra["satisficing"]["shortest"])
+        horizon = len(plan) if plan is not None else (opts.max_horizon if status is Status.UNSOLVABLE else None)
+        return self._finish(status, horizon, message)
+
+    def _feasible(self, plan: m.Plan) -> bool:
+        return self.driver.sem.simulate(plan, self.driver.oracle).ok
+
+    def _cost(self, plan: m.Plan) -> float:
+        sim = self.driver.sem.simulate(plan, self.driver.oracle)
+        return sim.cost if self.task.uses_costs else float(len(plan.actions))
 
     def _exists(self, session: _Session) -> bool:
         """Symmetry breaking on: whether the horizon has a plan; if so, switch it off for what follows.
@@ -419,7 +490,10 @@ class _Run:
         """The paper's variant: a new control, grounded to ``h``, with everything learned so far."""
         self.restarts += 1
         session = _Session(self)
-        session.extend(h)
+        if self.options.satisficing:
+            session.select(h)
+        else:
+            session.extend(h)
         for plan in self.learned.blocked:
             self.block(session, plan)
         return session
@@ -481,8 +555,10 @@ class _Source:
     live = False
     complete_calls = True
 
-    def __init__(self, run: _Run, session: _Session):
+    def __init__(self, run: _Run, session: _Session, until: float | None = None):
         self.run, self.session = run, session
+        self.until = until
+        """--satisficing: the end of the slice (``time.monotonic()``); None: no slice."""
         self.stale = False
         """--restart: something was learned or blocked since the control was built."""
 
@@ -491,7 +567,7 @@ class _Source:
         if self.stale and run.options.restart:
             self.session = run.restart(self.session.horizon)
         self.stale = False
-        for model in self.session.models(run.deadline):
+        for model in self.session.models(run.deadline, self.until):
             yield Candidate(run.decode(model), functools.partial(self._assumed, model))
             if run.deadline.expired():
                 raise _Interrupted
@@ -511,6 +587,30 @@ class _Source:
         self.stale = True
         if not self.run.options.restart:
             self.run.block(self.session, plan)
+
+
+class _Horizons:
+    """--satisficing: the horizons of one control (:class:`satisficing.Horizons`), solved through the driver."""
+
+    def __init__(self, run: _Run):
+        self.run = run
+        self.session = _Session(run)
+
+    def reachable(self, h: int) -> bool:
+        self.session.ground_to(h)
+        return self.session.goal_possible(h)
+
+    def attempt(self, h: int, seconds: float | None) -> satisficing.Outcome:
+        run = self.run
+        self.session.select(h)
+        source = _Source(run, self.session, None if seconds is None else time.monotonic() + seconds)
+        try:
+            run.driver.round(source)
+        except _SliceOver:
+            return satisficing.Outcome.PLAN if run.plans else satisficing.Outcome.OPEN
+        finally:
+            self.session = source.session
+        return satisficing.Outcome.PLAN if run.plans else satisficing.Outcome.EMPTY
 
 
 def clingo_figures(ctl: clingo.Control) -> dict[str, float]:

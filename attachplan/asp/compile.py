@@ -65,6 +65,9 @@ class CompileConfig:
     ``chk(X)`` and no ``need`` atoms; instead the probe parts list, per step, the instances the
     step can rely on (``pneed(X,t,K)``), and the true ones are added as facts ``chk(X)`` before
     the step is grounded, so gringo drops the rules of the false ones, as at ``pre``."""
+    idle_steps: bool = False
+    """A step may have no action (the fact ``mode(idle)``): the satisficing mode's monotone horizons
+    (attachplan/asp/satisficing.py)."""
 
 
 @dataclass
@@ -373,6 +376,8 @@ class Compiler:
         t, n = self.task, self.names
         mode = clingo.Function("par" if self.config.parallel else "seq")
         out: list[clingo.Symbol] = [clingo.Function("mode", [mode])]
+        if self.config.idle_steps:
+            out.append(clingo.Function("mode", [clingo.Function("idle")]))
         for type_name in sorted(t.objects_of_type):
             for obj in t.objects_of_type[type_name]:
                 out.append(clingo.Function("type", [clingo.Function(n.asp(type_name)), clingo.Function(n.asp(obj))]))
@@ -531,10 +536,12 @@ def config_for(
     options: SolveOptions,
     pre_true: Mapping[str, frozenset[tuple[str, ...]]],
     probe_checks: frozenset[str] = frozenset(),
+    idle_steps: bool = False,
 ) -> CompileConfig:
     """The configuration for ``options``; ``probe_checks``: pure int checks decided before grounding."""
     return CompileConfig(
         parallel=options.parallel,
+        idle_steps=idle_steps,
         pre_true=dict(pre_true),
         need_checks=frozenset(options.levels(Level.INT)) - probe_checks,
         probe_checks=probe_checks,

@@ -1,7 +1,7 @@
 % attachplan: the fixed part of the plan encoding.
 %
 % The generated part (attachplan/asp/compile.py) adds, per task:
-%   base:     type(K,O)  init(F)  static(F)  mode(seq|par)  cdom(X)  cdoms(X)  chk(X) (pre facts)
+%   base:     type(K,O)  init(F)  static(F)  mode(seq|par)  mode(idle)  cdom(X)  cdoms(X)  chk(X) (pre facts)
 %   state(t): always constraints at state t, need(X,t,a)
 %   step(t):  poss(A,t) (preconditions in state t-1), add(F,t), del(F,t) (sequential) or
 %             addby(F,A,t), delby(F,A,t) (parallel),
@@ -24,8 +24,11 @@ holds(F,0) :- init(F).
 
 #program step(t).
 { occurs(A,t) } :- poss(A,t).
-:- mode(seq), #count{ A : occurs(A,t) } != 1.
-:- mode(par), #count{ A : occurs(A,t) } = 0.
+:- mode(seq), not mode(idle), #count{ A : occurs(A,t) } != 1.
+:- mode(par), not mode(idle), #count{ A : occurs(A,t) } = 0.
+% mode(idle) (the satisficing mode, attachplan/asp/satisficing.py): a step may be empty, and then the
+% frame axioms keep the state, so a plan of length h is also a plan at every larger horizon.
+:- mode(seq), mode(idle), #count{ A : occurs(A,t) } > 1.
 add(F,t) :- addby(F,A,t).
 del(F,t) :- delby(F,A,t).
 holds(F,t) :- add(F,t).

@@ -10,8 +10,10 @@ Every strategy returns the same plans; only the work done differs.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
+
+from attachplan.asp.satisficing import Schedule
 
 
 @dataclass(frozen=True)
@@ -43,6 +45,9 @@ class Strategy:
     legged p01, so it is not the default (docs/asp-scaling.md §4)."""
     clingo_stats: bool = False
     """Run clingo with ``--stats`` and keep its per-horizon figures in ``extra``."""
+    satisficing: Schedule = field(default_factory=Schedule)
+    """``--satisficing``: the schedule of horizons, the solver heuristic and the plan's post-processing
+    (attachplan/asp/satisficing.py; docs/satisficing.md)."""
 
     def with_(self, **changes: Any) -> Strategy:
         return replace(self, **changes)

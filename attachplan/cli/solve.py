@@ -44,6 +44,8 @@ def _solve_options(args: argparse.Namespace, task: Any) -> Any:
     modes = parse_modes(args.mode, task)
     info = backend_info(args.backend)
     caps = info.capabilities
+    if args.satisficing:
+        _check_satisficing(args, info)
     if args.parallel and not caps.parallel:
         raise UsageError(f"--parallel: the {info.name} backend plans sequentially; parallel plans come from "
                          f"--backend {' or '.join(with_capability('parallel'))}")
@@ -77,10 +79,24 @@ def _solve_options(args: argparse.Namespace, task: Any) -> Any:
         pre_scope=args.pre_scope,
         restart=args.restart,
         optimal=args.optimal,
+        satisficing=args.satisficing,
         max_candidates=args.max_candidates,
         threads=args.threads,
         repl_batch=args.repl_batch,
     )
+
+
+def _check_satisficing(args: argparse.Namespace, info: Any) -> None:
+    """``--satisficing``: one plan of any length (docs/satisficing.md); refuse what asks for another."""
+    if args.optimal:
+        raise UsageError("--satisficing and --optimal contradict each other: choose a plan of any length or a "
+                         "shortest one")
+    if args.plans != 1 or args.horizon is not None:
+        raise UsageError("--satisficing returns one plan of any length; --plans N/all and --horizon ask for plans "
+                         "of one length (drop --satisficing)")
+    if not info.capabilities.satisficing_option and info.capabilities.shortest:
+        raise UsageError(f"--satisficing: the {info.name} backend only finds shortest plans; a satisficing first "
+                         f"plan comes from --backend {' or '.join(with_capability('satisficing_option'))}")
 
 
 def _known_first(kb: Any) -> Callable[[str, tuple[str, ...], frozenset[m.GroundAtom]], bool]:
@@ -352,6 +368,12 @@ def add_parser(sub: Any) -> None:
         help="search backend: use an optimal engine, so the first plan is a shortest/cheapest one "
         "(default: satisficing). The asp backend's plans are always shortest; it refuses --optimal on a "
         "task with action costs, whose cost it does not minimise",
+    )
+    s.add_argument(
+        "--satisficing", action="store_true",
+        help="asp: return the first feasible plan of any length, from several horizons of one solver "
+        "(docs/satisficing.md); the statistics say whether it is proven shortest (extra.shortest). The search "
+        "backend's first plan is satisficing already (default: shortest on asp)",
     )
     s.add_argument(
         "--threads", metavar="N", type=_positive_int, default=1,

@@ -1,0 +1,231 @@
+"""The asp backend's satisficing mode (``--satisficing``): the first feasible plan of any length.
+
+docs/satisficing.md is the user's description; this module holds the parts
+that do not need clingo's control: the schedule of horizons, the solver
+heuristic, and the post-processing of the plan found.
+
+- **Monotone horizons.** The program is compiled with idle steps
+  (``CompileConfig.idle_steps``: a step may have no action, and the frame
+  axioms then keep the state), so a plan of length L is a model of every
+  horizon h >= L.  A model of horizon h is decoded without its idle steps.
+  A horizon proven empty therefore proves that no feasible plan has at most
+  h steps: the schedule keeps that as a lower bound, and a plan whose length
+  equals it is reported as shortest after all.
+- **One control, several horizons** (Rintanen's algorithms, on the query
+  externals of the multi-shot encoding): :func:`run` asks a :class:`Horizons`
+  object to try horizon h for a number of seconds.  ``geometric``: horizons
+  b, ceil(b*g), ... (b the relaxed bound, g :attr:`Schedule.growth`), one
+  after the other, each with a budget that grows by the same factor; a
+  horizon whose budget runs out is left for the next, larger one (which has
+  every plan it has).  ``interleaved`` (Rintanen's algorithm B): the open
+  horizons of that sequence are tried round-robin, horizon i getting
+  budget * rate**i in a round, and the round's budget doubling.
+- **Post-processing** (:func:`drop_redundant`): an action whose removal
+  leaves a feasible plan (simulated with the real checks) is removed, one at
+  a time from the end, until none can be.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+from attachplan import model as m
+from attachplan.solving import Deadline, Progress
+
+
+class Outcome(enum.Enum):
+    PLAN = "plan"
+    """A feasible plan was found at this horizon."""
+    EMPTY = "empty"
+    """Proven: no feasible plan of at most h steps."""
+    OPEN = "open"
+    """The budget ran out first."""
+
+
+class Horizons(Protocol):
+    """What the backend offers the schedule: one multi-shot control, any horizon."""
+
+    def reachable(self, h: int) -> bool:
+        """Ground up to ``h``; whether the goal is relaxed-reachable in ``h`` steps."""
+        ...
+
+    def attempt(self, h: int, seconds: float | None) -> Outcome:
+        """Solve horizon ``h`` for at most ``seconds`` (None: until the run's deadline)."""
+        ...
+
+
+SCHEDULES = ("geometric", "interleaved")
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """How the horizons are visited (the strategy's ingredients; docs/satisficing.md has the measurements)."""
+
+    kind: str = "geometric"
+    growth: float = 1.5
+    """Horizon h is followed by max(h + 1, ceil(h * growth))."""
+    budget: float = 2.0
+    """Seconds of the first slice (geometric: it grows by ``growth`` per horizon; interleaved: doubles
+    per round)."""
+    rate: float = 0.8
+    """interleaved: the i-th open horizon gets budget * rate**i in a round."""
+    window: int = 4
+    """interleaved: open horizons tried in one round."""
+    heuristic: str = "none"
+    """Solver heuristic: a key of :data:`HEURISTICS`."""
+    drop_redundant: bool = True
+    """Remove actions the plan is feasible without (:func:`drop_redundant`)."""
+
+
+HEURISTICS: dict[str, str] = {
+    "none": "",
+    "sign": "#heuristic occurs(A,t) : poss(A,t). [1,false]\n",
+}
+"""clingo ``#heuristic`` statements per name (``step(t)`` part; needs ``--heuristic=Domain``).
+``sign``: decide action atoms first, to false (no action unless needed; Gebser et al., AAAI 2013)."""
+
+
+def heuristic_text(name: str) -> str:
+    return HEURISTICS[name]
+
+
+def clasp_options(schedule: Schedule) -> tuple[str, ...]:
+    return ("--heuristic=Domain",) if HEURISTICS[schedule.heuristic] else ()
+
+
+@dataclass
+class Report:
+    """What the schedule did: the figures of ``extra.satisficing`` (docs/statistics.md)."""
+
+    schedule: str
+    tries: list[dict[str, object]] = field(default_factory=list)
+    """Per solve call: horizon, budget (s), seconds, outcome."""
+    lower_bound: int = 0
+    """No feasible plan has fewer steps (the relaxed bound, or one more than the largest empty horizon)."""
+    horizon: int | None = None
+    """The horizon whose model gave the plan."""
+    found_length: int | None = None
+    """The plan's length before :func:`drop_redundant`."""
+    dropped: int = 0
+
+    def as_json(self, length: int | None) -> dict[str, object]:
+        return {
+            "schedule": self.schedule,
+            "horizon": self.horizon,
+            "lower_bound": self.lower_bound,
+            "found_length": self.found_length,
+            "dropped_actions": self.dropped,
+            "shortest": length is not None and length <= self.lower_bound,
+            "tries": self.tries,
+        }
+
+
+def sequence(first: int, last: int, growth: float) -> list[int]:
+    """The horizons of the schedule: ``first``, then ``max(h + 1, ceil(h * growth))``, up to ``last``."""
+    out = [first]
+    while out[-1] < last:
+        out.append(min(last, max(out[-1] + 1, math.ceil(out[-1] * growth))))
+    return out
+
+
+def run(target: Horizons, schedule: Schedule, first: int, last: int, deadline: Deadline,
+        progress: Progress, report: Report) -> bool:
+    """Visit horizons ``first``..``last`` by ``schedule`` until one gives a plan; whether one did.
+
+    Raises whatever ``target.attempt`` raises when the run's deadline passes.
+    """
+    h0 = first
+    while h0 <= last and not target.reachable(h0):
+        h0 += 1  # below the relaxed bound: proven empty without solving
+    report.lower_bound = h0
+    if h0 > last:
+        return False
+    horizons = sequence(h0, last, schedule.growth)
+    progress(f"asp: satisficing, relaxed lower bound {h0}; horizons {', '.join(map(str, horizons))}")
+    if schedule.kind == "interleaved":
+        return _interleaved(target, schedule, horizons, deadline, progress, report)
+    return _geometric(target, schedule, horizons, deadline, progress, report)
+
+
+def _try(target: Horizons, h: int, budget: float | None, progress: Progress, report: Report) -> Outcome:
+    if not target.reachable(h):
+        outcome = Outcome.EMPTY
+        seconds = 0.0
+    else:
+        started = time.perf_counter()
+        outcome = target.attempt(h, budget)
+        seconds = time.perf_counter() - started
+    report.tries.append({"h": h, "budget_s": None if budget is None else round(budget, 3),
+                         "time_s": round(seconds, 4), "outcome": outcome.value})
+    if outcome is Outcome.EMPTY:
+        report.lower_bound = max(report.lower_bound, h + 1)
+    elif outcome is Outcome.PLAN:
+        report.horizon = h
+    progress(f"asp: satisficing horizon {h}: {outcome.value} ({seconds:.2f} s"
+             + ("" if budget is None else f" of {budget:.2f} s") + ")")
+    return outcome
+
+
+def _geometric(target: Horizons, schedule: Schedule, horizons: list[int], deadline: Deadline,
+               progress: Progress, report: Report) -> bool:
+    budget = schedule.budget
+    for i, h in enumerate(horizons):
+        last = i == len(horizons) - 1
+        outcome = _try(target, h, None if last else budget, progress, report)
+        if outcome is Outcome.PLAN:
+            return True
+        if outcome is Outcome.OPEN:
+            budget *= schedule.growth
+    return False
+
+
+def _interleaved(target: Horizons, schedule: Schedule, horizons: list[int], deadline: Deadline,
+                 progress: Progress, report: Report) -> bool:
+    open_ = list(horizons)
+    budget = schedule.budget
+    while open_:
+        window = open_[: schedule.window]
+        for i, h in enumerate(window):
+            if h not in open_:
+                continue
+            only = len(open_) == 1
+            outcome = _try(target, h, None if only else budget * schedule.rate ** i, progress, report)
+            if outcome is Outcome.PLAN:
+                return True
+            if outcome is Outcome.EMPTY:  # every smaller horizon is empty as well
+                open_ = [x for x in open_ if x > h]
+        budget *= 2
+    return False
+
+
+def drop_redundant(plan: m.Plan, feasible: Callable[[m.Plan], bool], deadline: Deadline) -> m.Plan:
+    """Remove single actions, from the last to the first, as long as the plan stays feasible.
+
+    ``feasible`` simulates a plan with the real checks; the result is feasible
+    (it is the input or a plan ``feasible`` accepted).  Stops early at the deadline.
+    """
+    groups = [list(g) for g in plan.steps]
+    t = len(groups) - 1
+    while t >= 0:
+        k = len(groups[t]) - 1
+        while k >= 0 and t < len(groups):
+            if deadline.expired():
+                return _plan(groups, plan.parallel)
+            trial = [list(g) for g in groups]
+            del trial[t][k]
+            if not trial[t]:
+                del trial[t]
+            if feasible(_plan(trial, plan.parallel)):
+                groups = trial
+            k -= 1
+        t -= 1
+    return _plan(groups, plan.parallel)
+
+
+def _plan(groups: list[list[m.PlanStep]], parallel: bool) -> m.Plan:
+    return m.Plan(tuple(tuple(g) for g in groups if g), parallel=parallel)
