@@ -152,6 +152,32 @@ def test_conditional_effects_and_always(modes: list[str]) -> None:
     assert_consistent(best, sat)
 
 
+def pure_hop(tmp_path: Path) -> Path:
+    """The hop domain without its state-dependent check and ``always``: plans may come from ∀-step horizons."""
+    text = HOP.read_text().replace('(:check (safe) :reads (at flag) :python "hopchecks:safe"))', ")")
+    text = text.replace("(:constraints (always (safe)))", "")
+    assert "safe" not in text
+    (tmp_path / "domain.pddl").write_text(text)
+    (tmp_path / "hopchecks.py").write_text((HOP.parent / "hopchecks.py").read_text())
+    return tmp_path / "domain.pddl"
+
+
+@pytest.mark.parametrize("modes", [["int"], ["pre"], ["filt"], ["repl"]])
+def test_serialised_forall_steps_with_pure_checks(tmp_path: Path, modes: list[str]) -> None:
+    domain = pure_hop(tmp_path)
+    best, sat = shortest_and_satisficing(domain, BYPASS, modes)
+    assert_consistent(best, sat)
+    assert sat.extra["satisficing"]["steps"] == "forall" and not sat.plans[0].parallel
+    none, _, _ = run(domain, HOP_P1, modes, plans=1, satisficing=True, max_horizon=6)
+    assert none.status is Status.UNSOLVABLE  # the broken bridge c1 -> c2 is the only way to c3
+    seq_only = DEFAULT.with_(satisficing=Schedule(forall=False))
+    task = load_task(domain, BYPASS)
+    kb = KnowledgeBase(task, bind_checks(task))
+    r = solve_with(task, kb, SolveOptions(modes=parse_modes(modes, task), satisficing=True), quiet,
+                   Deadline(None), seq_only)
+    assert r.extra["satisficing"]["steps"] == "sequential" and r.status is Status.SOLVED
+
+
 def test_parallel_and_threads() -> None:
     best, sat = shortest_and_satisficing(FEAT, FEAT_P1, ["int"], parallel=True)
     assert_consistent(best, sat)

@@ -27,6 +27,7 @@ its cost is the semantics' cost.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import threading
 import time
@@ -301,7 +302,11 @@ class _Run:
             self.result.time_precompute_s = time.perf_counter() - pre_start
             progress(f"asp: precomputed {sum(len(v) for v in pre_true.values())} true pre instances")
         probed = probe_checks(task, options, strategy.probe_pure)
-        config = config_for(task, options, pre_true, probed, idle_steps=options.satisficing)
+        self.forall = (options.satisficing and not options.parallel and strategy.satisficing.forall
+                       and satisficing.serialisable(task) is None)
+        """--satisficing: sequential plans from ∀-step horizons, serialised (satisficing.py)."""
+        encoded = dataclasses.replace(options, parallel=True) if self.forall else options
+        config = config_for(task, encoded, pre_true, probed, idle_steps=options.satisficing)
         self.program: Program = compile_program(task, config)
         groups = find_groups(task)
         self.shortener = Shortener(groups) if groups else None
@@ -378,7 +383,8 @@ class _Run:
             raise UsageError("--satisficing returns one plan of any length; --plans N/all and --horizon ask for "
                              "plans of one length (drop --satisficing)")
         schedule = self.strategy.satisficing
-        report = satisficing.Report(schedule.kind)
+        steps = "forall" if self.forall else "parallel" if opts.parallel else "sequential"
+        report = satisficing.Report(schedule.kind, steps)
         horizons = _Horizons(self)
         status, message = Status.UNSOLVABLE, ""
         try:
@@ -484,6 +490,8 @@ class _Run:
                 name, args = names.decode(a)
                 steps.setdefault(t.number, []).append(m.PlanStep(name, args))
         groups = tuple(tuple(sorted(steps[t], key=str)) for t in sorted(steps))
+        if self.forall:  # a ∀-step step's actions are independent: any order is a serialisation
+            return m.Plan.sequential([a for group in groups for a in group])
         return m.Plan(groups, parallel=self.options.parallel)
 
     def restart(self, h: int) -> _Session:

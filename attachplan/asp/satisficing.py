@@ -20,6 +20,15 @@ heuristic, and the post-processing of the plan found.
   every plan it has).  ``interleaved`` (Rintanen's algorithm B): the open
   horizons of that sequence are tried round-robin, horizon i getting
   budget * rate**i in a round, and the round's budget doubling.
+- **∀-step horizons for sequential plans** (:func:`serialisable`): where no
+  ``always`` constraint and no state-dependent check reads the states inside
+  a step, a sequential plan is asked for with the ∀-step parallel encoding
+  and its steps are serialised (the actions of a ∀-step step are
+  independent, so every order is applicable and reaches the same state;
+  the plan is simulated with the real checks all the same).  Horizons are
+  then counted in parallel steps, which are far fewer; a sequential plan of
+  L actions is a ∀-step plan of L steps, so an empty parallel horizon h
+  still proves that no plan has at most h actions.
 - **Post-processing** (:func:`drop_redundant`): an action whose removal
   leaves a feasible plan (simulated with the real checks) is removed, one at
   a time from the end, until none can be.
@@ -36,6 +45,7 @@ from typing import Protocol
 
 from attachplan import model as m
 from attachplan.solving import Deadline, Progress
+from attachplan.task import Task
 
 
 class Outcome(enum.Enum):
@@ -80,6 +90,8 @@ class Schedule:
     """Solver heuristic: a key of :data:`HEURISTICS`."""
     drop_redundant: bool = True
     """Remove actions the plan is feasible without (:func:`drop_redundant`)."""
+    forall: bool = True
+    """Sequential plans from ∀-step horizons, serialised, where :func:`serialisable` allows it."""
 
 
 HEURISTICS: dict[str, str] = {
@@ -98,11 +110,23 @@ def clasp_options(schedule: Schedule) -> tuple[str, ...]:
     return ("--heuristic=Domain",) if HEURISTICS[schedule.heuristic] else ()
 
 
+def serialisable(task: Task) -> str | None:
+    """Why a serialised ∀-step plan might not be feasible where the step's plan is; None if it always is."""
+    if task.domain.constraints:
+        return "an always constraint reads the states inside a step"
+    state = sorted(c for c, d in task.checks.items() if d.state_dependent)
+    if state:
+        return f"the state-dependent check {state[0]} reads the states inside a step"
+    return None
+
+
 @dataclass
 class Report:
     """What the schedule did: the figures of ``extra.satisficing`` (docs/statistics.md)."""
 
     schedule: str
+    steps: str = "sequential"
+    """How the horizons count: ``sequential``, ``forall`` (serialised ∀-step) or ``parallel`` (--parallel)."""
     tries: list[dict[str, object]] = field(default_factory=list)
     """Per solve call: horizon, budget (s), seconds, outcome."""
     lower_bound: int = 0
@@ -116,6 +140,7 @@ class Report:
     def as_json(self, length: int | None) -> dict[str, object]:
         return {
             "schedule": self.schedule,
+            "steps": self.steps,
             "horizon": self.horizon,
             "lower_bound": self.lower_bound,
             "found_length": self.found_length,
