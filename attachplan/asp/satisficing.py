@@ -178,13 +178,12 @@ def run(target: Horizons, schedule: Schedule, first: int, last: int, deadline: D
 
 
 def _try(target: Horizons, h: int, budget: float | None, progress: Progress, report: Report) -> Outcome:
-    if not target.reachable(h):
+    started = time.perf_counter()
+    if not target.reachable(h):  # grounds up to h (counted in the try's seconds)
         outcome = Outcome.EMPTY
-        seconds = 0.0
     else:
-        started = time.perf_counter()
         outcome = target.attempt(h, budget)
-        seconds = time.perf_counter() - started
+    seconds = time.perf_counter() - started
     report.tries.append({"h": h, "budget_s": None if budget is None else round(budget, 3),
                          "time_s": round(seconds, 4), "outcome": outcome.value})
     if outcome is Outcome.EMPTY:
@@ -196,10 +195,27 @@ def _try(target: Horizons, h: int, budget: float | None, progress: Progress, rep
     return outcome
 
 
+def _no_time_to_grow(deadline: Deadline, report: Report) -> bool:
+    """Whether the rest of the run is too short to ground and start a larger horizon.
+
+    A larger horizon costs at least the last try (grounding, then clasp's preparation of the new
+    program part, which does not answer an interrupt: termes p01 at horizon 100 took 30 s to stop).
+    Started too late, it would outlast the time limit; the last horizon gets the rest instead.
+    """
+    remaining = deadline.remaining()
+    if remaining is None or not report.tries:
+        return False
+    return remaining < 2 * float(report.tries[-1]["time_s"])  # type: ignore[arg-type]
+
+
 def _geometric(target: Horizons, schedule: Schedule, horizons: list[int], deadline: Deadline,
                progress: Progress, report: Report) -> bool:
     budget = schedule.budget
     for i, h in enumerate(horizons):
+        if i > 0 and report.tries[-1]["outcome"] == Outcome.OPEN.value and _no_time_to_grow(deadline, report):
+            # the rest of the run for the last horizon (None: until the deadline, or a proof either way)
+            if _try(target, horizons[i - 1], None, progress, report) is Outcome.PLAN:
+                return True
         last = i == len(horizons) - 1
         outcome = _try(target, h, None if last else budget, progress, report)
         if outcome is Outcome.PLAN:
@@ -213,12 +229,18 @@ def _interleaved(target: Horizons, schedule: Schedule, horizons: list[int], dead
                  progress: Progress, report: Report) -> bool:
     open_ = list(horizons)
     budget = schedule.budget
+    grounded = horizons[0]
     while open_:
-        window = open_[: schedule.window]
-        for i, h in enumerate(window):
+        candidates = open_
+        if _no_time_to_grow(deadline, report) and any(x <= grounded for x in open_):
+            candidates = [x for x in open_ if x <= grounded]  # the horizons grounded so far get the rest
+        for i, h in enumerate(candidates[: schedule.window]):
             if h not in open_:
                 continue
-            only = len(open_) == 1
+            if h > grounded and _no_time_to_grow(deadline, report) and any(x <= grounded for x in open_):
+                break
+            grounded = max(grounded, h)
+            only = len(candidates) == 1
             outcome = _try(target, h, None if only else budget * schedule.rate ** i, progress, report)
             if outcome is Outcome.PLAN:
                 return True
