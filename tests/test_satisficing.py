@@ -153,7 +153,8 @@ def test_conditional_effects_and_always(modes: list[str]) -> None:
 
 
 def pure_hop(tmp_path: Path) -> Path:
-    """The hop domain without its state-dependent check and ``always``: plans may come from ∀-step horizons."""
+    """The hop domain without its state-dependent check and ``always``: plans may come from ∀-step horizons
+    when its check is at pre."""
     text = HOP.read_text().replace('(:check (safe) :reads (at flag) :python "hopchecks:safe"))', ")")
     text = text.replace("(:constraints (always (safe)))", "")
     assert "safe" not in text
@@ -167,7 +168,9 @@ def test_serialised_forall_steps_with_pure_checks(tmp_path: Path, modes: list[st
     domain = pure_hop(tmp_path)
     best, sat = shortest_and_satisficing(domain, BYPASS, modes)
     assert_consistent(best, sat)
-    assert sat.extra["satisficing"]["steps"] == "forall" and not sat.plans[0].parallel
+    # serialised forall-step horizons only when every check is precomputed (satisficing.serialisable)
+    assert sat.extra["satisficing"]["steps"] == ("forall" if modes == ["pre"] else "sequential")
+    assert not sat.plans[0].parallel
     none, _, _ = run(domain, HOP_P1, modes, plans=1, satisficing=True, max_horizon=6)
     assert none.status is Status.UNSOLVABLE  # the broken bridge c1 -> c2 is the only way to c3
     seq_only = DEFAULT.with_(satisficing=Schedule(forall=False))

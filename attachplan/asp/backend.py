@@ -303,7 +303,8 @@ class _Run:
             progress(f"asp: precomputed {sum(len(v) for v in pre_true.values())} true pre instances")
         probed = probe_checks(task, options, strategy.probe_pure)
         self.forall = (options.satisficing and not options.parallel and strategy.satisficing.forall
-                       and satisficing.serialisable(task) is None)
+                       and satisficing.serialisable(task, sorted(set(task.checks) - set(options.levels(Level.PRE))))
+                       is None)
         """--satisficing: sequential plans from ∀-step horizons, serialised (satisficing.py)."""
         encoded = dataclasses.replace(options, parallel=True) if self.forall else options
         config = config_for(task, encoded, pre_true, probed, idle_steps=options.satisficing)

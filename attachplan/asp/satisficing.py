@@ -22,7 +22,7 @@ heuristic, and the post-processing of the plan found.
   budget * rate**i in a round, and the round's budget doubling.
 - **∀-step horizons for sequential plans** (:func:`serialisable`): where no
   ``always`` constraint and no state-dependent check reads the states inside
-  a step, a sequential plan is asked for with the ∀-step parallel encoding
+  a step, and every check is at ``pre``, a sequential plan is asked for with the ∀-step parallel encoding
   and its steps are serialised (the actions of a ∀-step step are
   independent, so every order is applicable and reaches the same state;
   the plan is simulated with the real checks all the same).  Horizons are
@@ -39,7 +39,7 @@ from __future__ import annotations
 import enum
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -110,8 +110,17 @@ def clasp_options(schedule: Schedule) -> tuple[str, ...]:
     return ("--heuristic=Domain",) if HEURISTICS[schedule.heuristic] else ()
 
 
-def serialisable(task: Task) -> str | None:
-    """Why a serialised ∀-step plan might not be feasible where the step's plan is; None if it always is."""
+def serialisable(task: Task, unprecomputed: Sequence[str]) -> str | None:
+    """Why sequential plans are not taken from ∀-step horizons; None if they are.
+
+    ``unprecomputed``: the checks not at ``pre``.  A serialised ∀-step plan is feasible where its
+    parallel plan is unless an ``always`` constraint or a state-dependent check reads the states
+    inside a step.  Checks at int/filt/repl are refused as well, for cost: measured on manipulation
+    p01 (pure checks at int), the ∀-step horizons took 572 s to reach horizon 8, against 0.9 s for
+    a plan of length H* with sequential horizons.
+    """
+    if unprecomputed:
+        return f"the check {sorted(unprecomputed)[0]} is not precomputed (pre)"
     if task.domain.constraints:
         return "an always constraint reads the states inside a step"
     state = sorted(c for c, d in task.checks.items() if d.state_dependent)
