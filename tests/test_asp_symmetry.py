@@ -175,29 +175,17 @@ def test_invariants_and_symmetry_with_checks_keep_the_plans(problem: Path) -> No
     assert plans[DEFAULT] == plans[NAIVE] and plans[DEFAULT]
 
 
-BLOCKS3 = """
-(define (problem b3) (:domain blocks)
-  (:objects a b c)
-  (:init (clear a) (on a b) (on b c) (ontable c) (handempty))
-  (:goal (and (on c b) (on b a))))
-"""
-FERRY2 = """
-(define (problem f2) (:domain ferry)
-  (:objects l0 l1 l2 c0 c1)
-  (:init (location l0) (location l1) (location l2) (car c0) (car c1)
-         (not-eq l0 l1) (not-eq l1 l0) (not-eq l0 l2) (not-eq l2 l0) (not-eq l1 l2) (not-eq l2 l1)
-         (empty-ferry) (at c0 l0) (at c1 l1) (at-ferry l2))
-  (:goal (and (at c0 l1) (at c1 l0))))
-"""
+SMALL = DATA / "ipc_small"
+"""Problems of the vendored blocks and ferry domains small enough for the reference backend."""
 
 
-@pytest.mark.parametrize(("domain", "text", "members"), [
-    ("blocks", BLOCKS3, {("handempty", "holding"), ("holding", "on", "ontable")}),
-    ("ferry", FERRY2, {("at", "on"), ("empty-ferry", "on")}),
+@pytest.mark.parametrize(("domain", "problem", "members"), [
+    ("blocks", SMALL / "blocks-3.pddl", {("handempty", "holding"), ("holding", "on", "ontable")}),
+    ("ferry", SMALL / "ferry-2.pddl", {("at", "on"), ("empty-ferry", "on")}),
 ])
 def test_multi_predicate_invariants_keep_hstar_and_every_plan(
-        tmp_path: Path, domain: str, text: str, members: set[tuple[str, ...]]) -> None:
-    task = load(ipc_files(domain)[0], write(tmp_path / "p.pddl", text))
+        domain: str, problem: Path, members: set[tuple[str, ...]]) -> None:
+    task = load(ipc_files(domain)[0], problem)
     assert {tuple(sorted(x.pred for x in g.members)) for g in invariants.multi_groups(task)} == members
     hstar, ref = reference_plans(task, None, 10)
     for strategy in (DEFAULT, DEFAULT.with_(invariants=False)):

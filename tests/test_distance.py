@@ -229,27 +229,15 @@ def test_same_plans_on_longer_ipc_instances(domain: str, parallel: bool) -> None
     same_plans(load_task(*ipc_files(domain)), parallel=parallel)
 
 
-BLOCKS3 = """
-(define (problem b3) (:domain blocks)
-  (:objects a b c)
-  (:init (clear a) (on a b) (on b c) (ontable c) (handempty))
-  (:goal (and (on c b) (on b a))))
-"""
-FERRY2 = """
-(define (problem f2) (:domain ferry)
-  (:objects l0 l1 l2 c0 c1)
-  (:init (location l0) (location l1) (location l2) (car c0) (car c1)
-         (not-eq l0 l1) (not-eq l1 l0) (not-eq l0 l2) (not-eq l2 l0) (not-eq l1 l2) (not-eq l2 l1)
-         (empty-ferry) (at c0 l0) (at c1 l1) (at-ferry l2))
-  (:goal (and (at c0 l1) (at c1 l0))))
-"""
+SMALL = DATA / "ipc_small"
+"""Problems of the vendored blocks and ferry domains small enough for the reference backend."""
 
 
-@pytest.mark.parametrize(("domain", "text", "bound"), [("blocks", BLOCKS3, 4), ("ferry", FERRY2, 4)])
-def test_multi_predicate_groups_add_up_and_keep_every_plan(tmp_path: Path, domain: str, text: str,
-                                                            bound: int) -> None:
+@pytest.mark.parametrize(("domain", "problem", "bound"),
+                         [("blocks", SMALL / "blocks-3.pddl", 4), ("ferry", SMALL / "ferry-2.pddl", 4)])
+def test_multi_predicate_groups_add_up_and_keep_every_plan(domain: str, problem: Path, bound: int) -> None:
     """blocks: b and c must each be taken and put down (2 + 2); ferry: each car boards and debarks (2 + 2)."""
-    task = load_task(ipc_files(domain)[0], write(tmp_path / "p.pddl", text))
+    task = load_task(ipc_files(domain)[0], problem)
     hstar, ref = reference_plans(task, None, 10)
     on = same_plans(task)
     assert on.horizon == hstar and {p.actions for p in on.plans} == ref != set()
