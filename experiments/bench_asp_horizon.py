@@ -39,18 +39,16 @@ it is empty).
 from __future__ import annotations
 
 import argparse
-import fcntl
 import json
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
 
+from experiments.benchlock import run_json
 from experiments.instances import ipc_dir
 
 ROOT = Path(__file__).resolve().parent.parent
-LOCK = "/tmp/attachplan-bench.lock"
 VARIANTS = ("naive", "eager-pure", "probe", "bound", "symmetry", "invariants", "eager", "default", "pre/int",
             "distance", "no-distance")
 
@@ -103,19 +101,9 @@ def one(domain: str, problem: str, variant: str, plans: str, timeout: float, hor
 
 def run(domain: Path, problem: Path, variant: str, plans: str, timeout: float,
         horizon: int | None = None) -> dict[str, object]:
-    cmd = [sys.executable, "-m", "experiments.bench_asp_horizon", "--one", str(domain), str(problem), variant, plans,
-           "--timeout", str(timeout)] + ([] if horizon is None else ["--horizon", str(horizon)])
-    with open(LOCK, "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout + 120, cwd=ROOT)
-        except subprocess.TimeoutExpired:
-            return {"status": "killed", "seconds": timeout}
-    lines = [x for x in proc.stdout.splitlines() if x.startswith("{")]
-    if proc.returncode != 0 or not lines:
-        return {"status": "error", "seconds": float("nan"), "message": proc.stderr.strip()[-300:]}
-    out: dict[str, object] = json.loads(lines[-1])
-    return out
+    args = ["--one", str(domain), str(problem), variant, plans, "--timeout", str(timeout)]
+    return run_json("experiments.bench_asp_horizon", args + ([] if horizon is None else ["--horizon", str(horizon)]),
+                    timeout + 120)
 
 
 def main() -> int:

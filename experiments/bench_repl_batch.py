@@ -20,18 +20,17 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import fcntl
 import json
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
+from experiments.benchlock import bench_lock
+
 ROOT = Path(__file__).resolve().parent.parent
-LOCK = "/tmp/attachplan-bench.lock"
 DEFAULT_INSTANCES = ["legged/p01", "legged/p03", "legged/p05", "manipulation/p01", "manipulation/p02"]
 
 
@@ -48,16 +47,6 @@ def run(instance: str, backend: str, extra: list[str], timeout: float) -> tuple[
         elapsed = time.perf_counter() - start
         data = json.loads(stats.read_text()) if stats.exists() else {"status": "error"}
     return elapsed, data
-
-
-@contextlib.contextmanager
-def bench_lock() -> Iterator[None]:
-    with open(LOCK, "a") as handle:
-        fcntl.flock(handle, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def main() -> None:

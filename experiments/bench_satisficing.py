@@ -12,16 +12,14 @@ the generator's shortest plan (``pNN.plan`` beside the problem).
 from __future__ import annotations
 
 import argparse
-import fcntl
 import json
 import statistics
-import subprocess
 import sys
-import time
 from pathlib import Path
 
+from experiments.benchlock import run_json
+
 ROOT = Path(__file__).resolve().parent.parent
-LOCK = "/tmp/attachplan-bench.lock"
 
 
 def h_star(problem: Path) -> int | None:
@@ -62,20 +60,9 @@ def one(domain: str, problem: str, variant: str, timeout: float, modes: list[str
 
 
 def run(domain: Path, problem: Path, variant: str, timeout: float, modes: list[str]) -> dict[str, object]:
-    cmd = [sys.executable, "-m", "experiments.bench_satisficing", "--one", str(domain), str(problem), variant,
-           "--timeout", str(timeout), "--modes", ",".join(modes)]
-    with open(LOCK, "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        start = time.perf_counter()
-        try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout + 60, cwd=ROOT)
-        except subprocess.TimeoutExpired:
-            return {"status": "killed", "seconds": round(time.perf_counter() - start, 1)}
-    lines = [x for x in proc.stdout.splitlines() if x.startswith("{")]
-    if proc.returncode != 0 or not lines:
-        return {"status": "error", "message": (proc.stderr.strip().splitlines() or [""])[-1]}
-    result: dict[str, object] = json.loads(lines[-1])
-    return result
+    return run_json("experiments.bench_satisficing", ["--one", str(domain), str(problem), variant,
+                                                      "--timeout", str(timeout), "--modes", ",".join(modes)],
+                    timeout + 60)
 
 
 def main() -> int:

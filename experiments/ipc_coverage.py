@@ -22,17 +22,14 @@ A satisficing cell gives the plan's length L, and "shortest" when the schedule p
 from __future__ import annotations
 
 import argparse
-import fcntl
 import json
-import subprocess
 import sys
-import time
 from pathlib import Path
 
+from experiments.benchlock import run_json
 from experiments.instances import ipc_dir
 
 ROOT = Path(__file__).resolve().parent.parent
-LOCK = "/tmp/attachplan-bench.lock"
 
 
 def first_problems() -> list[tuple[str, Path, Path]]:
@@ -88,20 +85,8 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
 
 
 def run(domain: Path, problem: Path, strategy: str, timeout: float) -> dict[str, object]:
-    cmd = [sys.executable, "-m", "experiments.ipc_coverage", "--one", str(domain), str(problem), strategy,
-           "--timeout", str(timeout)]
-    with open(LOCK, "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        start = time.perf_counter()
-        try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout + 60, cwd=ROOT)
-        except subprocess.TimeoutExpired:
-            return {"status": "killed", "seconds": round(time.perf_counter() - start, 1)}
-    lines = [x for x in proc.stdout.splitlines() if x.startswith("{")]
-    if proc.returncode != 0 or not lines:
-        return {"status": "error", "message": proc.stderr.strip().splitlines()[-1:] or [""]}
-    result: dict[str, object] = json.loads(lines[-1])
-    return result
+    return run_json("experiments.ipc_coverage", ["--one", str(domain), str(problem), strategy,
+                                                 "--timeout", str(timeout)], timeout + 60)
 
 
 def main() -> int:
