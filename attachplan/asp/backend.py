@@ -327,10 +327,9 @@ class _Run:
             self.propagator = CheckPropagator(
                 kb, self.program.names, int_checks, self.shortener.for_reads if self.shortener else None
             )
-        self.symmetry_off = reason_off(task, options) if strategy.symmetry else "not in the strategy"
+        self.symmetry_off = ("--satisficing" if options.satisficing else
+                             reason_off(task, options) if strategy.symmetry else "not in the strategy")
         """Why the horizons are not proven empty under symmetry breaking (symmetry.py); None: they are."""
-        if options.satisficing:
-            self.symmetry_off = "--satisficing"
         self.symmetric = self.symmetry_off is None
 
     # ---------------------------------------------------------------- the horizon loop
