@@ -1,7 +1,5 @@
 """``python -m attachplan``: the command line."""
 
-import sys
+from attachplan.cli import run
 
-from attachplan.cli import main
-
-sys.exit(main())
+run()

@@ -314,6 +314,9 @@ class Deadline:
         """The signal that stopped the run, if one did."""
         self.shielded = 0
         """How many :meth:`interrupting` scopes are open (inside them, no exception may be raised)."""
+        self.returned = False
+        """The backend has returned its result (:meth:`backend_returned`): the time limit no longer stops the
+        run, so that what it found is written whole; a signal still does."""
         self._callbacks: list[Callable[[], None]] = []
         self._lock = threading.Lock()
 
@@ -333,6 +336,10 @@ class Deadline:
     def reason(self) -> str:
         """Why the run stops: the stop request's reason, else the time limit."""
         return self.stopped or f"time limit of {self.seconds:g} s reached"
+
+    def backend_returned(self) -> None:
+        """The result is in: from now on only a signal raises :class:`~attachplan.stopping.RunStopped`."""
+        self.returned = True
 
     def stop(self, reason: str, signum: int | None = None) -> None:
         """Ask the run to stop (idempotent: the first reason is kept); interrupts a running solver."""

@@ -19,6 +19,7 @@ interrupted at once.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
 import signal
@@ -48,6 +49,49 @@ class RunStopped(BaseException):
         self.reason = str(reason)
         self.signum = signum if signum is not None else getattr(reason, "signum", None)
         """The signal that stopped the run; None for the time limit."""
+
+
+_ABANDONED: list[threading.Thread | object] = []
+
+
+def abandon(work: threading.Thread | object) -> None:
+    """Leave native work that does not stop in time behind at a stop: a thread (gringo grounding a step)
+    or a clingo ``SolveHandle`` (clasp preparing a large program, deaf to interrupts until it is done).
+
+    The run ends without it, and the reference kept here stops the handle's
+    destructor from waiting for it.  :func:`attachplan.cli.run` then exits the
+    process at once (``os._exit``, after flushing) instead of waiting for the
+    work or for the interpreter's shutdown, which its callbacks would block.
+    """
+    if not _ABANDONED:
+        atexit.register(_settle)
+    _ABANDONED.append(work)
+
+
+def _settle() -> None:
+    """At interpreter exit (a library user's process): wait for the abandoned work to end.
+
+    A daemon thread inside clingo when the interpreter finalises crashes the
+    process (its callbacks need the interpreter); the work ends by itself soon
+    after its stop request (gringo finishes the step, clasp notices the
+    interrupt), so waiting is safe.  The command line never gets here: it
+    exits with ``os._exit`` first.
+    """
+    for w in _ABANDONED:
+        if isinstance(w, threading.Thread):
+            w.join()
+        else:
+            w.wait()  # type: ignore[attr-defined]
+            w.__exit__(None, None, None)  # type: ignore[attr-defined]  # clingo_solve_handle_close
+    _ABANDONED.clear()
+
+
+def abandoned() -> bool:
+    """Whether work left by :func:`abandon` is still running."""
+    for w in _ABANDONED:
+        if w.is_alive() if isinstance(w, threading.Thread) else not w.wait(0):  # type: ignore[attr-defined]
+            return True
+    return False
 
 
 def _in_clingo(frame: FrameType | None) -> bool:
@@ -94,6 +138,8 @@ def guard(deadline: Deadline, grace: float = GRACE) -> Iterator[None]:
     def on_signal(signum: int, frame: FrameType | None) -> None:
         if signum != _WAKE:
             requested(_describe(signum), signum)
+        elif deadline.returned and deadline.signal is None:
+            return  # the time limit, after the backend returned: its result is being written
         if deadline.stopped is not None and (deadline.shielded == 0 or forced.is_set()):
             if deadline.shielded and _in_clingo(frame):
                 # clingo's own callback code is running (a solve event, at the end of a solve call, say): an

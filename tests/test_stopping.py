@@ -187,3 +187,75 @@ def test_a_forced_stop_waits_while_clingo_runs_its_own_callback_code() -> None:
     ctl.add("base", [], "p(@probe()).")
     ctl.ground([("base", [])], context=Context())
     assert seen == [(False, True)]  # our frame is not clingo's; its caller, clingo's wrapper, is
+
+
+# ---------------------------------------------------------------- native work that outlasts the limit
+# gringo cannot be interrupted, and clingo prepares a large ground program for clasp inside ``solve``
+# deaf to interrupts: the asp backend runs both in worker threads and leaves them behind at a stop.
+
+
+class _BlockingControl:
+    """A stand-in for clingo's Control whose ground/solve block until released."""
+
+    def __init__(self) -> None:
+        self.release = __import__("threading").Event()
+        self.interrupted = 0
+
+    def ground(self, parts: object) -> None:
+        self.release.wait(60)
+
+    def solve(self, **kwargs: object) -> object:
+        self.release.wait(60)
+        raise RuntimeError("released")
+
+    def interrupt(self) -> None:
+        self.interrupted += 1
+
+
+def _session_on(ctl: _BlockingControl, seconds: float) -> object:
+    from attachplan.asp import backend as ab
+    from attachplan.solving import Deadline, quiet
+
+    class Run:
+        deadline = Deadline(seconds)
+        progress = staticmethod(quiet)
+
+    session = object.__new__(ab._Session)
+    session.ctl, session.run, session.messages = ctl, Run(), []  # type: ignore[attr-defined]
+    session.horizon, session.ground_s, session.abandoned = 3, 0.0, False  # type: ignore[attr-defined]
+    return session
+
+
+@pytest.mark.parametrize("where", ["ground", "solve"])
+def test_native_work_past_the_limit_is_left_behind(where: str) -> None:
+    from attachplan import stopping
+    from attachplan.asp import backend as ab
+
+    ctl = _BlockingControl()
+    session = _session_on(ctl, 0.2)
+    with pytest.raises(ab._Interrupted):
+        if where == "ground":
+            session._ground([("step", [])])  # type: ignore[attr-defined]
+        else:
+            session._start_solve([], session.run.deadline)  # type: ignore[attr-defined]
+    assert session.abandoned and stopping.abandoned()  # type: ignore[attr-defined]
+    if where == "solve":
+        assert ctl.interrupted == 1  # asked once to stop, then given GRACE
+    ctl.release.set()
+    stopping._settle()  # what the interpreter's exit does: wait for the work to end
+    assert not stopping.abandoned()
+
+
+def test_a_step_grounding_past_the_limit_ends_the_run_at_the_limit(tmp_path: Path) -> None:
+    # legged p21 with ∀-step parallel plans and both checks optimistic (filt): gringo grounds steps 4 and 5
+    # for seconds each, and the limit comes while it does
+    stats = tmp_path / "stats.json"
+    proc = _solve(PDDL / "legged" / "domain.pddl", PDDL / "legged" / "p21.pddl", "--parallel", "--mode", "filt",
+                  "--timeout", "3", "--stats", stats)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 11, err
+    assert out == "" and "Traceback" not in err
+    assert "before the first plan" in err
+    data = json.loads(stats.read_text())
+    assert data["status"] == "limit" and data["plans_found"] == 0
+    assert data["message"] == "time limit of 3 s reached before the first plan"

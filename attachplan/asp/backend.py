@@ -31,7 +31,7 @@ import dataclasses
 import functools
 import threading
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 
 import clingo
 
@@ -49,7 +49,7 @@ from attachplan.errors import UsageError
 from attachplan.groups import Shortener, find_groups
 from attachplan.registry import BACKENDS
 from attachplan.solving import CandidateLog, Deadline, Level, Progress, SolveOptions, SolveResult, Status, quiet
-from attachplan.stopping import RunStopped
+from attachplan.stopping import GRACE, RunStopped, abandon
 from attachplan.task import Task
 
 
@@ -103,6 +103,8 @@ class _Session:
         self.ground_s = 0.0
         """Seconds spent in clingo's grounder so far."""
         self.read_atoms: dict[int, dict[m.GroundAtom, int]] = {}
+        self.abandoned = False
+        """A grounding call was left running at the deadline: this control must not be used again."""
 
     def _log(self, code: clingo.MessageCode, message: str) -> None:
         self.messages.append(message)
@@ -150,12 +152,50 @@ class _Session:
             self.run.apply_learned_step(self, t)
 
     def _ground(self, parts: list[tuple[str, list[clingo.Symbol]]]) -> None:
+        """One grounding call, in a worker thread, so that the run still ends at its limit.
+
+        gringo cannot be interrupted, and one step of a large horizon can take
+        longer than the rest of the time limit.  The main thread waits, prints a
+        heartbeat every :data:`HEARTBEAT_S` seconds, and stops the run at the
+        deadline; the grounding thread is then abandoned (:func:`stopping.abandon`)
+        and so is this control: the command line exits without waiting for it.
+        """
         started = time.perf_counter()
+        done = threading.Event()
+        failure: list[BaseException] = []
+
+        def work() -> None:
+            try:
+                self.ctl.ground(parts)
+            except BaseException as exc:  # noqa: BLE001 - handed to the main thread
+                failure.append(exc)
+            finally:
+                done.set()
+
+        worker = threading.Thread(target=work, name="attachplan-gringo", daemon=True)
+        worker.start()
+        beat = started
         try:
-            self.ctl.ground(parts)
-        except RuntimeError as exc:
-            raise UsageError(f"internal error: grounding the ASP program failed: {self.messages}") from exc
+            while True:
+                left = self.run.deadline.remaining()
+                if done.wait(HEARTBEAT_S if left is None else max(0.01, min(HEARTBEAT_S, left))):
+                    break
+                if self.run.deadline.expired():
+                    raise _Interrupted
+                now = time.perf_counter()
+                if now - beat >= HEARTBEAT_S:
+                    beat = now
+                    self.run.progress(f"asp: horizon {self.horizon + 1}: grounding for {now - started:.0f} s")
+        except BaseException:
+            if not done.is_set():
+                abandon(worker)
+                self.abandoned = True
+            raise
         self.ground_s += time.perf_counter() - started
+        if failure:
+            if isinstance(failure[0], RuntimeError):
+                raise UsageError(f"internal error: grounding the ASP program failed: {self.messages}") from failure[0]
+            raise failure[0]
 
     def _index_reads(self, t: int) -> None:
         preds = self.run.program.read_predicates
@@ -208,6 +248,46 @@ class _Session:
             b.add_rule([], body)
         return True
 
+    def _start_solve(self, assumptions: list[int], deadline: Deadline) -> clingo.SolveHandle:
+        """``ctl.solve`` (asynchronous), called in a worker thread: clingo prepares the ground program
+        for clasp inside the call, which on a large horizon takes longer than the rest of the limit."""
+        box: list[clingo.SolveHandle | BaseException] = []
+
+        def start() -> None:
+            try:
+                box.append(self.ctl.solve(yield_=True, async_=True, assumptions=assumptions))
+            except BaseException as exc:  # noqa: BLE001 - handed to the main thread
+                box.append(exc)
+
+        worker = threading.Thread(target=start, name="attachplan-clasp-prepare", daemon=True)
+        worker.start()
+        try:
+            def started(timeout: float) -> bool:
+                worker.join(timeout)
+                return not worker.is_alive()
+
+            self._wait(started, deadline)
+        except BaseException:
+            if worker.is_alive():
+                abandon(worker)
+                self.abandoned = True
+            raise
+        if isinstance(box[0], BaseException):
+            raise box[0]
+        return box[0]
+
+    def _wait(self, ready: Callable[[float], bool], deadline: Deadline) -> None:
+        """Until ``ready(timeout)``; interrupts clasp at a stop request and raises _Interrupted GRACE s later."""
+        stopped: float | None = None
+        while not ready(POLL_S):
+            if deadline.expired():
+                now = time.monotonic()
+                if stopped is None:
+                    stopped = now
+                    self.ctl.interrupt()
+                elif now - stopped >= GRACE:
+                    raise _Interrupted
+
     def models(self, deadline: Deadline, until: float | None = None) -> Iterator[clingo.Model]:
         """The models of the current horizon; raises _Interrupted at the deadline.
 
@@ -231,13 +311,31 @@ class _Session:
         assumptions: list[int] = []
         if prop is not None and self.run.strategy.eager_pure:
             assumptions = prop.unneeded_false(self.ctl)
+        handle = None
         try:
             # a stop request (signal, time limit) interrupts clingo instead of raising through its callbacks
-            with deadline.interrupting(self.ctl.interrupt), \
-                    self.ctl.solve(yield_=True, assumptions=assumptions) as handle:
-                yield from handle
+            with deadline.interrupting(self.ctl.interrupt):
+                # asynchronous: clasp may not see an interrupt for a long time (preparing a large program),
+                # so the main thread only ever waits for it POLL_S at a time, and gives up GRACE after a stop
+                handle = self._start_solve(assumptions, deadline)
+                while True:
+                    handle.resume()
+                    self._wait(handle.wait, deadline)
+                    model = handle.model()
+                    if model is None:
+                        break
+                    yield model
                 result = handle.get()
+        except BaseException:
+            if handle is not None and not handle.wait(0):
+                # the solver has not stopped: leave it (and this control) behind, or close() would wait for it
+                abandon(handle)
+                self.abandoned = True
+                handle = None
+            raise
         finally:
+            if handle is not None:
+                handle.__exit__(None, None, None)  # clingo_solve_handle_close
             beat.stop()
             if timer is not None:
                 timer.cancel()
@@ -274,6 +372,8 @@ class _Heartbeat:
 
 HEARTBEAT_S = 5.0
 """Seconds between two heartbeat lines during a long solve call (docs/cli.md: at least every 5 s)."""
+POLL_S = 0.1
+"""Seconds the main thread waits for clasp at a time (so it notices a stop request)."""
 
 
 class _Run:

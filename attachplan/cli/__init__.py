@@ -20,6 +20,7 @@ import os
 import sys
 import traceback
 from collections.abc import Sequence
+from typing import NoReturn
 
 from attachplan import errors
 from attachplan.cli import check, compile, examples, explain, render, solve, validate
@@ -83,4 +84,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INTERNAL
 
 
-__all__ = ["COMMANDS", "EXIT_INTERNAL", "build_parser", "main"]
+def run() -> NoReturn:
+    """The ``attachplan`` command (console script, ``python -m attachplan``): :func:`main`, then exit.
+
+    A run stopped while gringo grounds leaves that grounding thread behind
+    (:func:`attachplan.stopping.abandon`); the process then exits at once with
+    the run's code, its output written and flushed, so the time limit holds.
+    """
+    from attachplan.stopping import abandoned
+
+    code = main()
+    if abandoned():
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
+__all__ = ["COMMANDS", "EXIT_INTERNAL", "build_parser", "main", "run"]

@@ -209,6 +209,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
             progress("modes " + " ".join(f"{c}={lv}" for c, lv in sorted(options.modes.items())))
         with _checks_print_to_stderr():
             result = backend(task, kb, options, progress, deadline)
+            deadline.backend_returned()
             # The statistics are those of planning, fixed before the plans are re-simulated for their costs.
             stats = result.stats_json(task, kb, options, args.backend, deadline.elapsed())
             if chooser is not None:

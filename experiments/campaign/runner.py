@@ -48,7 +48,7 @@ from experiments.campaign.schedule import (
 )
 from experiments.campaign.store import Record, Store
 
-CLI_BOOT = "import sys; from attachplan.cli import main; sys.exit(main())"
+CLI_BOOT = "from attachplan.cli import run; run()"
 """What the ``attachplan`` console script does; run with this interpreter."""
 
 EXIT_OK, EXIT_UNSOLVABLE, EXIT_LIMIT = 0, 10, 11

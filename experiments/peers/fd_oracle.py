@@ -33,7 +33,7 @@ from typing import Any
 
 from experiments.peers.common import EXIT_LIMIT, EXIT_OK, EXIT_UNSOLVABLE, PeerArgs, Skip, run_peer
 
-CLI_BOOT = "import sys; from attachplan.cli import main; sys.exit(main())"
+CLI_BOOT = "from attachplan.cli import run; run()"
 
 
 def driver(package: str) -> Path:
