@@ -15,7 +15,9 @@ and invariants), jumpy (default with clasp's jumpy configuration), distance / no
 with / without the goal-distance constraints, attachplan/asp/distance.py), distance-bound (only its
 bound at t = 0, no per-state constraints); and the satisficing mode
 (``--satisficing``, docs/satisficing.md): satisficing (its default schedule), sat-interleaved
-(Rintanen's algorithm B), sat-sign (the sign heuristic), sat-keep (no redundant-action removal).
+(Rintanen's algorithm B), sat-sign (the sign heuristic), sat-keep (no redundant-action removal),
+sat-rintanen, sat-rintanen-random, sat-rintanen-sign (Rintanen's planning heuristic,
+attachplan/asp/planning_heuristic.py), and rintanen (the shortest default with it).
 A satisficing cell gives the plan's length L, and "shortest" when the schedule proved it.
 """
 
@@ -64,6 +66,10 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
         "sat-interleaved": DEFAULT.with_(satisficing=Schedule(kind="interleaved")),
         "sat-sign": DEFAULT.with_(satisficing=Schedule(heuristic="sign")),
         "sat-keep": DEFAULT.with_(satisficing=Schedule(drop_redundant=False)),
+        "sat-rintanen": DEFAULT.with_(satisficing=Schedule(heuristic="rintanen")),
+        "sat-rintanen-random": DEFAULT.with_(satisficing=Schedule(heuristic="rintanen-random")),
+        "sat-rintanen-sign": DEFAULT.with_(satisficing=Schedule(heuristic="rintanen-sign")),
+        "rintanen": DEFAULT.with_(planning_heuristic="first"),
     }
     from attachplan.attachments import KnowledgeBase, bind_checks
     from attachplan.checker import load_task
@@ -81,6 +87,8 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
     if sat:
         figures = r.extra["satisficing"]
         out.update(bound=figures["lower_bound"], shortest=figures["shortest"], found_at=figures["horizon"])
+    if "planning_heuristic" in r.extra:
+        out["heuristic"] = r.extra["planning_heuristic"]
     print(json.dumps(out))
 
 
@@ -122,7 +130,12 @@ def main() -> int:
                     cells.append(f"H={r['horizon']} {r['seconds']} s (bound {r.get('bound')}"
                                  + (f"/{r['dbound']}" if r.get("dbound") is not None else "") + ")")
             else:
-                cells.append(f"{r.get('status')} {r.get('seconds', '')}")
+                cells.append(f"{r.get('status')} {r.get('seconds', '')}"
+                             + (f" ({r['message']})" if r.get("message") else ""))
+            heur = r.get("heuristic")
+            if isinstance(heur, dict):
+                cells[-1] += (f" [decide {heur['decide_calls']:.0f} calls, {heur['decided_calls']:.0f} own, "
+                              f"{heur['decide_s']:.1f} s; init {heur['init_s']:.1f} s]")
         print(f"| {name} | " + " | ".join(cells) + " |", flush=True)
     print("solved within the limit: " + ", ".join(f"{s} {solved[s]}/{len(problems)}" for s in strategies))
     return 0

@@ -39,6 +39,7 @@ from attachplan import model as m
 from attachplan.asp import invariants, satisficing
 from attachplan.asp.compile import Program, compile_program, config_for, precompute
 from attachplan.asp.distance import GoalDistance
+from attachplan.asp.planning_heuristic import PlanningHeuristic
 from attachplan.asp.probe import PureProbe, probe_checks
 from attachplan.asp.propagator import CheckPropagator
 from attachplan.asp.strategy import DEFAULT, NAIVE, Strategy
@@ -93,6 +94,8 @@ class _Session:
             run.propagator.reset_program()
             self.ctl.register_observer(run.propagator)
             self.ctl.register_propagator(run.propagator)
+        if run.heuristic is not None:
+            self.ctl.register_propagator(run.heuristic)
         self.probe: PureProbe | None = None
         if run.program.probed:
             self.probe = PureProbe(run.kb, run.program.names)
@@ -110,6 +113,8 @@ class _Session:
     def extend(self, horizon: int) -> None:
         """Ground up to ``horizon`` and make it the query horizon."""
         self.ground_to(horizon)
+        if self.run.heuristic is not None:
+            self.run.heuristic.horizon = horizon
         for t in range(horizon):
             self.ctl.release_external(clingo.Function("query", [clingo.Number(t)]))
         self.ctl.assign_external(clingo.Function("query", [clingo.Number(horizon)]), True)
@@ -119,6 +124,8 @@ class _Session:
     def select(self, horizon: int) -> None:
         """--satisficing: ground up to ``horizon`` and query it, keeping the other horizons for later."""
         self.ground_to(horizon)
+        if self.run.heuristic is not None:
+            self.run.heuristic.horizon = horizon
         for t in range(self.horizon + 1):
             self.ctl.assign_external(clingo.Function("query", [clingo.Number(t)]), t == horizon)
 
@@ -327,6 +334,10 @@ class _Run:
             self.propagator = CheckPropagator(
                 kb, self.program.names, int_checks, self.shortener.for_reads if self.shortener else None
             )
+        variant = (satisficing.planning_variant(strategy.satisficing.heuristic) if options.satisficing
+                   else strategy.planning_heuristic or None)
+        self.heuristic = PlanningHeuristic(task, self.program.names, variant) if variant else None
+        """Rintanen's planning heuristic (planning_heuristic.py), registered on every control; None: off."""
         self.symmetry_off = ("--satisficing" if options.satisficing else
                              reason_off(task, options) if strategy.symmetry else "not in the strategy")
         """Why the horizons are not proven empty under symmetry breaking (symmetry.py); None: they are."""
@@ -491,6 +502,8 @@ class _Run:
             r.solver_restarts = self.restarts
         if self.propagator is not None:
             r.extra["propagator_clauses"] = self.propagator.clauses
+        if self.heuristic is not None:
+            r.extra["planning_heuristic"] = self.heuristic.timing()
         if self.bound is not None:
             r.extra["relaxed_bound"] = self.bound
         if self.distance_bound is not None:

@@ -94,12 +94,31 @@ class Schedule:
     """Sequential plans from ∀-step horizons, serialised, where :func:`serialisable` allows it."""
 
 
+_SIGN = "#heuristic occurs(A,t) : poss(A,t). [1,false]\n"
 HEURISTICS: dict[str, str] = {
     "none": "",
-    "sign": "#heuristic occurs(A,t) : poss(A,t). [1,false]\n",
+    "sign": _SIGN,
+    "rintanen": "",
+    "rintanen-random": "",
+    "rintanen-sign": _SIGN,
 }
 """clingo ``#heuristic`` statements per name (``step(t)`` part; needs ``--heuristic=Domain``).
-``sign``: decide action atoms first, to false (no action unless needed; Gebser et al., AAAI 2013)."""
+``sign``: decide action atoms first, to false (no action unless needed; Gebser et al., AAAI 2013).
+The ``rintanen`` names add Rintanen's planning heuristic (:data:`PLANNING`)."""
+
+PLANNING: dict[str, str] = {
+    "rintanen": "first",
+    "rintanen-random": "random",
+    "rintanen-sign": "first",
+}
+"""Heuristic name -> the variant of Rintanen's planning heuristic it uses
+(attachplan/asp/planning_heuristic.py; ``rintanen-sign``: with the ``sign`` statements for the
+decisions it leaves to clasp)."""
+
+
+def planning_variant(name: str) -> str | None:
+    """The :mod:`~attachplan.asp.planning_heuristic` variant of a heuristic name; None: not used."""
+    return PLANNING.get(name)
 
 
 def heuristic_text(name: str) -> str:

@@ -55,6 +55,10 @@ class Strategy:
     legged p01, so it is not the default (docs/asp-scaling.md §4)."""
     clingo_stats: bool = False
     """Run clingo with ``--stats`` and keep its per-horizon figures in ``extra``."""
+    planning_heuristic: str = ""
+    """The shortest loop (not ``--satisficing``, whose heuristic is :attr:`Schedule.heuristic`): a variant
+    of Rintanen's planning heuristic (attachplan/asp/planning_heuristic.py: ``first`` or ``random``) as
+    clasp's decision heuristic; '' off.  It only orders decisions, so the plan sets are the same."""
     satisficing: Schedule = field(default_factory=Schedule)
     """``--satisficing``: the schedule of horizons, the solver heuristic and the plan's post-processing
     (attachplan/asp/satisficing.py; docs/satisficing.md)."""

@@ -1,0 +1,281 @@
+"""Rintanen's planning heuristic as a clingo decision heuristic (``decide`` of a propagator).
+
+J. Rintanen, "Planning as satisfiability: Heuristics", Artificial Intelligence 193 (2012), the
+heuristic of Madagascar M/Mp; docs/satisficing.md#rintanens-planning-heuristic has the measurements.
+
+At every decision of the solver, :meth:`PlanningHeuristic.decide` walks the goal literals of the
+queried horizon H backwards in time, in a fixed order (the goal's conjuncts, then the subgoals in
+the order they are found: a FIFO queue):
+
+- for a (sub)goal ``f`` at state t it looks at steps s = t, t-1, ..., 1: if an action adding ``f``
+  occurs at step s (it is true in the assignment), ``f`` is supported there, and that action's
+  preconditions become subgoals at state s-1 (backward chaining through the chosen actions);
+- otherwise, if ``holds(f,s-1)`` is false, ``f`` must be made true at step s: the first achiever
+  of ``f`` whose ``occurs(A,s)`` is unassigned is a candidate decision (decided true);
+- otherwise (``holds(f,s-1)`` true or unassigned) it goes one step back; at state 0 the initial
+  state decides.
+
+``first`` (Rintanen's basic variant) decides the first candidate found; ``random`` collects up to
+:data:`CANDIDATES` candidates and decides one chosen at random (per thread, seeded), as Mp does.
+When every goal is supported (no candidate), the solver's own choice (``fallback``) is used.
+
+It only chooses decisions and adds no clause or watch, so it cannot change which models (plans)
+exist: every plan set is the same with and without it.  The achievers (unconditional and
+conditional add effects) and preconditions (top-level positive fluent literals) of the ground
+actions come from :func:`attachplan.asp.distance.ground_action`, for every ``occurs(A,t)`` atom the
+grounder produced; the solver literals of ``occurs``, ``holds`` and ``add`` are read in ``init``
+(once per solve call) into per-fluent and per-action arrays indexed by time.  ``add(F,t)`` is true
+whenever an achiever of F occurs at t (the encoding derives it), so a step whose ``add`` atom is
+not true needs no scan of the achievers.
+"""
+
+from __future__ import annotations
+
+import random
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import clingo
+
+from attachplan import model as m
+from attachplan.asp.distance import ground_action
+from attachplan.asp.names import NameMap
+from attachplan.groups import conjuncts
+from attachplan.task import Task
+
+_lib: Any
+_ffi: Any
+try:  # clingo's cffi module (clingo >= 5.5), for the fast truth-value reads of _reader
+    from clingo._internal import _ffi, _lib
+except ImportError:  # pragma: no cover - another clingo build
+    _lib = _ffi = None
+
+VARIANTS = ("first", "random", "latest")
+CANDIDATES = 40
+"""``random``: at most this many candidate actions are collected per decision (as in Mp)."""
+
+
+@dataclass
+class _Tables:
+    """The per-solve-call arrays (solver literals; 0: the atom does not exist, i.e. it is false)."""
+
+    horizon: int = 0
+    goals: list[int] = field(default_factory=list)
+    """Fluent indices of the goal's top-level positive atoms, in the goal's order."""
+    holds: list[list[int]] = field(default_factory=list)
+    """Fluent -> [literal of holds(F,t) for t = 0..H]."""
+    add: list[list[int]] = field(default_factory=list)
+    """Fluent -> [literal of add(F,s) for s = 0..H] (index 0 unused)."""
+    achievers: list[list[int]] = field(default_factory=list)
+    """Fluent -> the actions adding it."""
+    occ: list[list[int]] = field(default_factory=list)
+    """Action -> [literal of occurs(A,s) for s = 0..H] (index 0 unused)."""
+    pre: list[list[int]] = field(default_factory=list)
+    """Action -> its precondition fluents."""
+
+
+class PlanningHeuristic(clingo.Propagator):
+    """Rintanen's heuristic; register it with ``register_propagator`` and set :attr:`horizon` before solving."""
+
+    def __init__(self, task: Task, names: NameMap, variant: str = "first", seed: int = 1):
+        if variant not in VARIANTS:
+            raise ValueError(f"unknown planning heuristic variant {variant!r}")
+        self.task, self.names, self.variant, self.seed = task, names, variant, seed
+        self.horizon = 0
+        """The queried horizon of the next solve call (the goal's state)."""
+        self.tables = _Tables()
+        self._actions: dict[clingo.Symbol, tuple[list[clingo.Symbol], list[clingo.Symbol]] | None] = {}
+        """Action term -> (precondition fluent terms, added fluent terms), computed once per action."""
+        self._goal_terms = self._goals()
+        self._rngs: list[random.Random] = [random.Random(seed)]
+        self.seconds = {"init": 0.0, "decide": 0.0}
+        self.calls = {"init": 0, "decide": 0, "decided": 0}
+        """decide: calls; decided: calls that returned the heuristic's own literal (not the fallback)."""
+
+    # ---------------------------------------------------------------- figures
+    def timing(self) -> dict[str, float]:
+        out = {f"{k}_s": round(v, 4) for k, v in self.seconds.items()}
+        out.update({f"{k}_calls": float(v) for k, v in self.calls.items()})
+        return out
+
+    # ---------------------------------------------------------------- init
+    def _goals(self) -> list[clingo.Symbol]:
+        out: list[clingo.Symbol] = []
+        for c in conjuncts(self.task.problem.goal):
+            if isinstance(c, m.Atom) and c.pred in self.task.fluent_predicates and \
+                    not any(isinstance(t, m.Var) for t in c.args):
+                out.append(self.names.term(c.pred, tuple(t.name for t in c.args)))
+        return out
+
+    def _action(self, a: clingo.Symbol) -> tuple[list[clingo.Symbol], list[clingo.Symbol]]:
+        known = self._actions.get(a)
+        if known is None:
+            name, args = self.names.decode(a)
+            g = ground_action(self.task, name, args)
+            known = ([self.names.term(x[0], x[1:]) for x in sorted(g.required)],
+                     [self.names.term(x[0], x[1:]) for x in sorted(g.adds | g.cond_adds)])
+            self._actions[a] = known
+        return known
+
+    def init(self, init: clingo.PropagateInit) -> None:
+        started = time.perf_counter()
+        try:
+            self._init(init)
+        finally:
+            self.seconds["init"] += time.perf_counter() - started
+            self.calls["init"] += 1
+
+    def _init(self, init: clingo.PropagateInit) -> None:
+        horizon = self.horizon
+        tb = _Tables(horizon)
+        sa = init.symbolic_atoms
+        lit = init.solver_literal
+        fluent: dict[clingo.Symbol, int] = {}
+
+        def index(f: clingo.Symbol) -> int:
+            i = fluent.get(f)
+            if i is None:
+                i = fluent[f] = len(tb.holds)
+                tb.holds.append([0] * (horizon + 1))
+                tb.add.append([0] * (horizon + 1))
+                tb.achievers.append([])
+            return i
+
+        for atom in sa.by_signature("holds", 2):
+            f, ts = atom.symbol.arguments
+            t = ts.number
+            if t <= horizon and (atom.literal != 0 or atom.is_fact):
+                tb.holds[index(f)][t] = lit(atom.literal)
+        for atom in sa.by_signature("add", 2):
+            f, ts = atom.symbol.arguments
+            t = ts.number
+            if 0 < t <= horizon and (atom.literal != 0 or atom.is_fact) and f in fluent:
+                tb.add[fluent[f]][t] = lit(atom.literal)
+        action: dict[clingo.Symbol, int] = {}
+        for atom in sa.by_signature("occurs", 2):
+            a, ts = atom.symbol.arguments
+            t = ts.number
+            if not 0 < t <= horizon or (atom.literal == 0 and not atom.is_fact):
+                continue
+            i = action.get(a)
+            if i is None:
+                pre, adds = self._action(a)
+                if any(p not in fluent for p in pre):
+                    continue  # a precondition never holds: the action never occurs
+                i = action[a] = len(tb.occ)
+                tb.occ.append([0] * (horizon + 1))
+                tb.pre.append([fluent[p] for p in pre])
+                for f in adds:
+                    if f in fluent:
+                        tb.achievers[fluent[f]].append(i)
+            tb.occ[i][t] = lit(atom.literal)
+        tb.goals = [fluent[g] for g in self._goal_terms if g in fluent]
+        self.tables = tb
+        n = init.number_of_threads
+        self._rngs = [random.Random(self.seed + k) for k in range(n)]
+
+    # ---------------------------------------------------------------- search
+    def decide(self, thread_id: int, assignment: clingo.Assignment, fallback: int) -> int:
+        started = time.perf_counter()
+        try:
+            chosen = self._choose(thread_id, assignment)
+        finally:
+            self.seconds["decide"] += time.perf_counter() - started
+            self.calls["decide"] += 1
+        if chosen == 0:
+            return fallback
+        self.calls["decided"] += 1
+        return chosen
+
+    def _choose(self, thread_id: int, assignment: clingo.Assignment) -> int:
+        """The literal to decide, 0 when every goal is supported (or has no free achiever)."""
+        tb = self.tables
+        value = _reader(assignment)
+        stride = tb.horizon + 1
+        occ, pre, holds_, add_, achievers = tb.occ, tb.pre, tb.holds, tb.add, tb.achievers
+        latest = self.variant == "latest"
+        first = self.variant != "random"
+        queue = [(g, tb.horizon) for g in (reversed(tb.goals) if latest else tb.goals)]
+        seen: set[int] = set()
+        candidates: list[int] = []
+        i = 0
+        while i < len(queue):
+            if latest:  # depth first: the subgoals of the last action found come next
+                f, t = queue.pop()
+            else:
+                f, t = queue[i]
+                i += 1
+            key = f * stride + t
+            if key in seen:
+                continue
+            seen.add(key)
+            holds, add, ach = holds_[f], add_[f], achievers[f]
+            s = t
+            while s > 0:
+                al = add[s]
+                if al and value(al) == TRUE:
+                    for a in ach:
+                        ol = occ[a][s]
+                        if ol and value(ol) == TRUE:
+                            queue.extend((p, s - 1) for p in (reversed(pre[a]) if latest else pre[a]))
+                            break
+                    else:
+                        pick = _free(occ, ach, s, value)
+                        if pick:
+                            if first:
+                                return pick
+                            candidates.append(pick)
+                    break
+                if latest:
+                    pick = _free(occ, ach, s, value)
+                    if pick:
+                        return pick
+                hl = holds[s - 1]
+                if not hl or value(hl) == FALSE:
+                    pick = 0 if latest else _free(occ, ach, s, value)
+                    if pick:
+                        if first:
+                            return pick
+                        candidates.append(pick)
+                    break
+                s -= 1
+            if len(candidates) >= CANDIDATES:
+                break
+        if not candidates:
+            return 0
+        return candidates[self._rngs[thread_id].randrange(len(candidates))] if len(candidates) > 1 else candidates[0]
+
+
+FREE, TRUE, FALSE = 0, 1, 2
+"""Truth values as :func:`_reader` returns them (clingo's ``clingo_truth_value_t``)."""
+
+
+def _reader(assignment: clingo.Assignment) -> Callable[[int], int]:
+    """A fast truth-value function of a solver literal: FREE, TRUE or FALSE.
+
+    ``Assignment.value`` allocates a C result cell per call (1.25 us measured, against 0.22 us for the
+    C call with one reused cell); the decide callback reads thousands of values, so it calls clingo's C
+    function ``clingo_assignment_truth_value`` directly through clingo's own cffi module when that is
+    available, and falls back to ``Assignment.value`` otherwise.
+    """
+    rep = getattr(assignment, "_rep", None)
+    if _lib is not None and rep is not None:
+        fun, cell = _lib.clingo_assignment_truth_value, _ffi.new("clingo_truth_value_t*")
+
+        def raw(lit: int) -> int:
+            fun(rep, lit, cell)
+            return int(cell[0])
+        return raw
+    val = assignment.value
+    return lambda lit: {None: FREE, True: TRUE, False: FALSE}[val(lit)]
+
+
+def _free(occ: list[list[int]], ach: list[int], s: int, value: Callable[[int], int]) -> int:
+    """The literal of the first achiever in ``ach`` whose occurrence at step ``s`` is unassigned; 0 if none."""
+    for a in ach:
+        ol = occ[a][s]
+        if ol and value(ol) == FREE:
+            return ol
+    return 0
