@@ -7,6 +7,9 @@ the generator's shortest plan (``pNN.plan`` beside the problem).
 
     python -m experiments.bench_satisficing [--timeout 60] [--repeats 1] [--legged p14,p20,p21]
         [--manipulation p07,p11] [--variants default,satisficing] [--modes int]
+
+A variant ``sat-NAME`` is the satisficing mode with the solver heuristic NAME (``sat-rintanen-random``:
+Rintanen's planning heuristic, attachplan/asp/planning_heuristic.py).
 """
 
 from __future__ import annotations
@@ -42,9 +45,13 @@ def one(domain: str, problem: str, variant: str, timeout: float, modes: list[str
     deadline = Deadline(timeout)
     task = load_task(domain, problem)
     kb = KnowledgeBase(task, bind_checks(task))
+    from attachplan.asp.satisficing import Schedule
+
+    # sat-NAME: the satisficing mode with the solver heuristic NAME (satisficing.HEURISTICS)
+    heuristic = variant.removeprefix("sat-") if variant.startswith("sat-") else "none"
     options = SolveOptions(modes=parse_modes(modes, task), plans=1, timeout=timeout,
-                           satisficing=variant == "satisficing")
-    r = solve_with(task, kb, options, quiet, deadline, DEFAULT)
+                           satisficing=variant == "satisficing" or variant.startswith("sat-"))
+    r = solve_with(task, kb, options, quiet, deadline, DEFAULT.with_(satisficing=Schedule(heuristic=heuristic)))
     out: dict[str, object] = {"status": str(r.status), "seconds": round(deadline.elapsed(), 2),
                               "first_s": None if r.time_first_s is None else round(r.time_first_s, 2),
                               "length": len(r.plans[0]) if r.plans else None,

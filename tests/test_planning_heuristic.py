@@ -1,0 +1,104 @@
+"""Rintanen's planning heuristic (attachplan/asp/planning_heuristic.py): consulted, plans valid, plan sets unchanged."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from conftest import DATA, ipc_files
+from test_asp import FEAT, FEAT_P1
+
+from attachplan.asp import planning_heuristic, satisficing
+from attachplan.asp.backend import solve_with
+from attachplan.asp.satisficing import Schedule
+from attachplan.asp.strategy import DEFAULT, Strategy
+from attachplan.attachments import KnowledgeBase, bind_checks
+from attachplan.checker import load_task
+from attachplan.semantics import Semantics
+from attachplan.solving import Deadline, SolveOptions, SolveResult, Status, parse_modes, quiet
+from attachplan.validate import validate_plan
+
+SMALL = DATA / "ipc_small"
+RINTANEN = sorted(satisficing.PLANNING)
+"""The satisficing heuristic names that use the planning heuristic."""
+
+
+def solve(domain: Path, problem: Path, strategy: Strategy, modes: list[str] | None = None,
+          **kw: object) -> SolveResult:
+    """Solve on asp with ``strategy``; every plan is simulated and validated with the real checks."""
+    task = load_task(domain, problem)
+    kb = KnowledgeBase(task, bind_checks(task))
+    options = SolveOptions(modes=parse_modes(modes or [], task), **kw)  # type: ignore[arg-type]
+    result = solve_with(task, kb, options, quiet, Deadline(None), strategy)
+    sem = Semantics(task)
+    for plan in result.plans:
+        assert sem.simulate(plan, lambda n, a, s: kb.holds(n, a, s)).ok, plan
+        report = validate_plan(task, plan, kb)
+        assert report.feasible, report.text()
+    return result
+
+
+def test_variants_are_the_ones_named() -> None:
+    assert set(satisficing.PLANNING.values()) <= set(planning_heuristic.VARIANTS)
+    assert set(satisficing.PLANNING) <= set(satisficing.HEURISTICS)
+    with pytest.raises(ValueError):
+        planning_heuristic.PlanningHeuristic(load_task(*ipc_files("gripper")), None, "nope")  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("heuristic", RINTANEN)
+@pytest.mark.parametrize("domain", ["ferry", "gripper", "logistics00", "depot", "rovers"])
+def test_satisficing_plans_are_valid_and_the_heuristic_decides(domain: str, heuristic: str) -> None:
+    strategy = DEFAULT.with_(satisficing=Schedule(heuristic=heuristic))
+    r = solve(*ipc_files(domain), strategy, plans=1, satisficing=True)
+    assert r.status is Status.SOLVED and len(r.plans) == 1
+    figures = r.extra["planning_heuristic"]
+    assert figures["init_calls"] >= 1
+    assert figures["decide_calls"] > 0 and figures["decided_calls"] > 0  # consulted, and its literal used
+    assert figures["decided_calls"] <= figures["decide_calls"]
+
+
+def test_off_by_default() -> None:
+    r = solve(*ipc_files("ferry"), DEFAULT, plans=1, satisficing=True)
+    assert r.status is Status.SOLVED and "planning_heuristic" not in r.extra
+    r = solve(*ipc_files("ferry"), DEFAULT, plans=1)
+    assert "planning_heuristic" not in r.extra
+
+
+CASES = [
+    (ipc_files("ferry")[0], SMALL / "ferry-2.pddl", []),
+    (ipc_files("blocks")[0], SMALL / "blocks-3.pddl", []),
+    (ipc_files("miconic")[0], ipc_files("miconic")[1], []),
+    (FEAT, FEAT_P1, ["int"]),
+]
+
+
+@pytest.mark.parametrize("variant", planning_heuristic.VARIANTS)
+@pytest.mark.parametrize(("domain", "problem", "modes"), CASES, ids=lambda x: x.stem if isinstance(x, Path) else None)
+def test_shortest_loop_same_plan_sets(domain: Path, problem: Path, modes: list[str], variant: str) -> None:
+    """--plans all in the shortest loop: the same plans of length H* with and without the heuristic."""
+    base = solve(domain, problem, DEFAULT, modes, plans=None)
+    with_h = solve(domain, problem, DEFAULT.with_(planning_heuristic=variant), modes, plans=None)
+    assert base.status is Status.SOLVED and with_h.status is Status.SOLVED
+    assert base.horizon == with_h.horizon
+    assert set(base.plans) == set(with_h.plans) and len(with_h.plans) == len(base.plans) > 0
+    assert with_h.extra["planning_heuristic"]["init_calls"] >= 1
+
+
+def test_shortest_loop_consults_it() -> None:
+    r = solve(*ipc_files("ferry"), DEFAULT.with_(planning_heuristic="first"), plans=1)
+    assert r.status is Status.SOLVED
+    assert r.extra["planning_heuristic"]["decided_calls"] > 0
+
+
+@pytest.mark.parametrize("heuristic", RINTANEN)
+def test_satisficing_with_int_checks(heuristic: str) -> None:
+    """With the int propagator registered beside it (two propagators on one control)."""
+    r = solve(FEAT, FEAT_P1, DEFAULT.with_(satisficing=Schedule(heuristic=heuristic)), ["int"], plans=1,
+              satisficing=True)
+    assert r.status is Status.SOLVED and len(r.plans) == 1
+
+
+def test_threads() -> None:
+    r = solve(*ipc_files("logistics00"), DEFAULT.with_(satisficing=Schedule(heuristic="rintanen-random")),
+              plans=1, satisficing=True, threads=2)
+    assert r.status is Status.SOLVED and r.extra["planning_heuristic"]["decide_calls"] > 0
