@@ -48,7 +48,7 @@ def one(domain: str, problem: str, variant: str, timeout: float, modes: list[str
     from attachplan.asp.satisficing import Schedule
 
     # sat-NAME: the satisficing mode with the solver heuristic NAME (satisficing.HEURISTICS)
-    heuristic = variant.removeprefix("sat-") if variant.startswith("sat-") else "none"
+    heuristic = variant.removeprefix("sat-") if variant.startswith("sat-") else Schedule().heuristic
     options = SolveOptions(modes=parse_modes(modes, task), plans=1, timeout=timeout,
                            satisficing=variant == "satisficing" or variant.startswith("sat-"))
     r = solve_with(task, kb, options, quiet, deadline, DEFAULT.with_(satisficing=Schedule(heuristic=heuristic)))

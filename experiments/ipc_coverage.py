@@ -63,6 +63,7 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
         "no-distance": DEFAULT.with_(distance=False),
         "distance-bound": DEFAULT.with_(distance=True, distance_parts=""),
         "satisficing": DEFAULT,
+        "sat-none": DEFAULT.with_(satisficing=Schedule(heuristic="none")),
         "sat-interleaved": DEFAULT.with_(satisficing=Schedule(kind="interleaved")),
         "sat-sign": DEFAULT.with_(satisficing=Schedule(heuristic="sign")),
         "sat-keep": DEFAULT.with_(satisficing=Schedule(drop_redundant=False)),

@@ -57,9 +57,9 @@ def test_satisficing_plans_are_valid_and_the_heuristic_decides(domain: str, heur
     assert figures["decided_calls"] <= figures["decide_calls"]
 
 
-def test_off_by_default() -> None:
+def test_on_for_satisficing_and_off_for_shortest_by_default() -> None:
     r = solve(*ipc_files("ferry"), DEFAULT, plans=1, satisficing=True)
-    assert r.status is Status.SOLVED and "planning_heuristic" not in r.extra
+    assert r.status is Status.SOLVED and r.extra["planning_heuristic"]["decide_calls"] > 0
     r = solve(*ipc_files("ferry"), DEFAULT, plans=1)
     assert "planning_heuristic" not in r.extra
 

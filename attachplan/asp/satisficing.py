@@ -86,8 +86,10 @@ class Schedule:
     """interleaved: the i-th open horizon gets budget * rate**i in a round."""
     window: int = 4
     """interleaved: open horizons tried in one round."""
-    heuristic: str = "none"
-    """Solver heuristic: a key of :data:`HEURISTICS`."""
+    heuristic: str = "rintanen-random"
+    """Solver heuristic: a key of :data:`HEURISTICS`.  ``rintanen-random`` by default: on the 25 IPC first
+    problems it solves blocks (23/25 within 60 s, against 22/25 with ``none``) and loses none
+    (docs/satisficing.md, "Rintanen's planning heuristic")."""
     drop_redundant: bool = True
     """Remove actions the plan is feasible without (:func:`drop_redundant`)."""
     forall: bool = True
