@@ -51,17 +51,16 @@ class RunStopped(BaseException):
         """The signal that stopped the run; None for the time limit."""
 
 
-_ABANDONED: list[threading.Thread | object] = []
+_ABANDONED: list[threading.Thread] = []
 
 
-def abandon(work: threading.Thread | object) -> None:
-    """Leave native work that does not stop in time behind at a stop: a thread (gringo grounding a step)
-    or a clingo ``SolveHandle`` (clasp preparing a large program, deaf to interrupts until it is done).
+def abandon(work: threading.Thread) -> None:
+    """Leave a thread running native work that does not stop in time behind at a stop (gringo grounding
+    a step, clingo preparing a large program for clasp: both deaf to interrupts until they are done).
 
-    The run ends without it, and the reference kept here stops the handle's
-    destructor from waiting for it.  :func:`attachplan.cli.run` then exits the
+    The run ends without it.  :func:`attachplan.cli.run` then exits the
     process at once (``os._exit``, after flushing) instead of waiting for the
-    work or for the interpreter's shutdown, which its callbacks would block.
+    thread or for the interpreter's shutdown, which its callbacks would block.
     """
     if not _ABANDONED:
         atexit.register(_settle)
@@ -69,29 +68,21 @@ def abandon(work: threading.Thread | object) -> None:
 
 
 def _settle() -> None:
-    """At interpreter exit (a library user's process): wait for the abandoned work to end.
+    """At interpreter exit (a library user's process): wait for the abandoned threads to end.
 
     A daemon thread inside clingo when the interpreter finalises crashes the
-    process (its callbacks need the interpreter); the work ends by itself soon
-    after its stop request (gringo finishes the step, clasp notices the
-    interrupt), so waiting is safe.  The command line never gets here: it
-    exits with ``os._exit`` first.
+    process (its callbacks need the interpreter); the work ends by itself
+    (gringo finishes the step, clingo the preparation), so waiting is safe.
+    The command line never gets here: it exits with ``os._exit`` first.
     """
     for w in _ABANDONED:
-        if isinstance(w, threading.Thread):
-            w.join()
-        else:
-            w.wait()  # type: ignore[attr-defined]
-            w.__exit__(None, None, None)  # type: ignore[attr-defined]  # clingo_solve_handle_close
+        w.join()
     _ABANDONED.clear()
 
 
 def abandoned() -> bool:
-    """Whether work left by :func:`abandon` is still running."""
-    for w in _ABANDONED:
-        if w.is_alive() if isinstance(w, threading.Thread) else not w.wait(0):  # type: ignore[attr-defined]
-            return True
-    return False
+    """Whether a thread left by :func:`abandon` is still running."""
+    return any(w.is_alive() for w in _ABANDONED)
 
 
 def _in_clingo(frame: FrameType | None) -> bool:

@@ -241,6 +241,8 @@ def test_native_work_past_the_limit_is_left_behind(where: str) -> None:
     assert session.abandoned and stopping.abandoned()  # type: ignore[attr-defined]
     if where == "solve":
         assert ctl.interrupted == 1  # asked once to stop, then given GRACE
+    else:
+        assert ctl.interrupted == 0  # gringo has no interrupt: it is left at once
     ctl.release.set()
     stopping._settle()  # what the interpreter's exit does: wait for the work to end
     assert not stopping.abandoned()

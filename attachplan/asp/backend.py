@@ -256,13 +256,13 @@ class _Session:
         return True
 
     def _start_solve(self, assumptions: list[int], deadline: Deadline) -> clingo.SolveHandle:
-        """``ctl.solve`` (asynchronous), called in a worker thread: clingo prepares the ground program
-        for clasp inside the call, which on a large horizon takes longer than the rest of the limit."""
+        """``ctl.solve`` called in a worker thread: clingo prepares the ground program for clasp inside
+        the call, which on a large horizon takes longer than the rest of the limit."""
         box: list[clingo.SolveHandle | BaseException] = []
 
         def start() -> None:
             try:
-                box.append(self.ctl.solve(yield_=True, async_=True, assumptions=assumptions))
+                box.append(self.ctl.solve(yield_=True, assumptions=assumptions))
             except BaseException as exc:  # noqa: BLE001 - handed to the main thread
                 box.append(exc)
 
@@ -322,24 +322,12 @@ class _Session:
         try:
             # a stop request (signal, time limit) interrupts clingo instead of raising through its callbacks
             with deadline.interrupting(self.ctl.interrupt):
-                # asynchronous: clasp may not see an interrupt for a long time (preparing a large program),
-                # so the main thread only ever waits for it POLL_S at a time, and gives up GRACE after a stop
+                # clingo prepares the program for clasp inside solve(), deaf to interrupts: in a worker thread
+                # (_start_solve); the search itself answers them, so its models are taken here, synchronously
+                # (an asynchronous handle costs ~25 µs more per model, measured)
                 handle = self._start_solve(assumptions, deadline)
-                while True:
-                    handle.resume()
-                    self._wait(handle.wait, deadline)
-                    model = handle.model()
-                    if model is None:
-                        break
-                    yield model
+                yield from handle
                 result = handle.get()
-        except BaseException:
-            if handle is not None and not handle.wait(0):
-                # the solver has not stopped: leave it (and this control) behind, or close() would wait for it
-                abandon(handle)
-                self.abandoned = True
-                handle = None
-            raise
         finally:
             if handle is not None:
                 handle.__exit__(None, None, None)  # clingo_solve_handle_close
