@@ -222,7 +222,7 @@ def _session_on(ctl: _BlockingControl, seconds: float) -> object:
 
     session = object.__new__(ab._Session)
     session.ctl, session.run, session.messages = ctl, Run(), []  # type: ignore[attr-defined]
-    session.horizon, session.ground_s, session.abandoned = 3, 0.0, False  # type: ignore[attr-defined]
+    session.horizon, session.ground_s = 3, 0.0  # type: ignore[attr-defined]
     return session
 
 
@@ -236,9 +236,9 @@ def test_native_work_past_the_limit_is_left_behind(where: str) -> None:
     with pytest.raises(ab._Interrupted):
         if where == "ground":
             session._ground([("step", [])])  # type: ignore[attr-defined]
-        else:
-            session._start_solve([], session.run.deadline)  # type: ignore[attr-defined]
-    assert session.abandoned and stopping.abandoned()  # type: ignore[attr-defined]
+        else:  # what models() does to start a solve call
+            session._native(ctl.solve, "clasp-prepare", grace=stopping.GRACE)  # type: ignore[attr-defined]
+    assert stopping.abandoned()
     if where == "solve":
         assert ctl.interrupted == 1  # asked once to stop, then given GRACE
     else:

@@ -32,6 +32,7 @@ import functools
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
+from typing import TypeVar
 
 import clingo
 
@@ -60,6 +61,9 @@ class _Interrupted(Exception):
 
 class _SliceOver(Exception):
     """--satisficing: the budget of one horizon's slice ran out (the run goes on)."""
+
+
+_T = TypeVar("_T")
 
 
 class _Session:
@@ -106,8 +110,6 @@ class _Session:
         self.ground_s = 0.0
         """Seconds spent in clingo's grounder so far."""
         self.read_atoms: dict[int, dict[m.GroundAtom, int]] = {}
-        self.abandoned = False
-        """A grounding call was left running at the deadline: this control must not be used again."""
 
     def _log(self, code: clingo.MessageCode, message: str) -> None:
         self.messages.append(message)
@@ -159,50 +161,14 @@ class _Session:
             self.run.apply_learned_step(self, t)
 
     def _ground(self, parts: list[tuple[str, list[clingo.Symbol]]]) -> None:
-        """One grounding call, in a worker thread, so that the run still ends at its limit.
-
-        gringo cannot be interrupted, and one step of a large horizon can take
-        longer than the rest of the time limit.  The main thread waits, prints a
-        heartbeat every :data:`HEARTBEAT_S` seconds, and stops the run at the
-        deadline; the grounding thread is then abandoned (:func:`stopping.abandon`)
-        and so is this control: the command line exits without waiting for it.
-        """
+        """One grounding call; gringo cannot be interrupted, so it runs in a worker (:meth:`_native`)."""
         started = time.perf_counter()
-        done = threading.Event()
-        failure: list[BaseException] = []
-
-        def work() -> None:
-            try:
-                self.ctl.ground(parts)
-            except BaseException as exc:  # noqa: BLE001 - handed to the main thread
-                failure.append(exc)
-            finally:
-                done.set()
-
-        worker = threading.Thread(target=work, name="attachplan-gringo", daemon=True)
-        worker.start()
-        beat = started
         try:
-            while True:
-                left = self.run.deadline.remaining()
-                if done.wait(HEARTBEAT_S if left is None else max(0.01, min(HEARTBEAT_S, left))):
-                    break
-                if self.run.deadline.expired():
-                    raise _Interrupted
-                now = time.perf_counter()
-                if now - beat >= HEARTBEAT_S:
-                    beat = now
-                    self.run.progress(f"asp: horizon {self.horizon + 1}: grounding for {now - started:.0f} s")
-        except BaseException:
-            if not done.is_set():
-                abandon(worker)
-                self.abandoned = True
-            raise
+            self._native(lambda: self.ctl.ground(parts), "gringo", grace=0.0,
+                         label=f"asp: horizon {self.horizon + 1}: grounding")
+        except RuntimeError as exc:
+            raise UsageError(f"internal error: grounding the ASP program failed: {self.messages}") from exc
         self.ground_s += time.perf_counter() - started
-        if failure:
-            if isinstance(failure[0], RuntimeError):
-                raise UsageError(f"internal error: grounding the ASP program failed: {self.messages}") from failure[0]
-            raise failure[0]
 
     def _index_reads(self, t: int) -> None:
         preds = self.run.program.read_predicates
@@ -255,45 +221,55 @@ class _Session:
             b.add_rule([], body)
         return True
 
-    def _start_solve(self, assumptions: list[int], deadline: Deadline) -> clingo.SolveHandle:
-        """``ctl.solve`` called in a worker thread: clingo prepares the ground program for clasp inside
-        the call, which on a large horizon takes longer than the rest of the limit."""
-        box: list[clingo.SolveHandle | BaseException] = []
+    def _native(self, call: Callable[[], _T], name: str, grace: float, label: str | None = None) -> _T:
+        """``call()`` — clingo's native work that does not answer interrupts — in a worker thread.
 
-        def start() -> None:
+        gringo grounding a step, and clingo preparing a large ground program
+        for clasp inside ``solve()``, can each take longer than the rest of the
+        time limit.  The main thread waits :data:`POLL_S` at a time (a
+        ``label`` line every :data:`HEARTBEAT_S`); at the deadline it
+        interrupts the control (if ``grace`` > 0), and ``grace`` seconds later it raises
+        _Interrupted and leaves the worker behind (:func:`stopping.abandon`):
+        the command line exits without waiting for it (docs/cli.md, "Limits
+        and signals").  The call's exception, if any, is raised here.
+        """
+        box: list[tuple[bool, object]] = []
+        done = threading.Event()  # not Thread.join: a signal's exception inside join marks the thread stopped
+
+        def work() -> None:
             try:
-                box.append(self.ctl.solve(yield_=True, assumptions=assumptions))
+                box.append((True, call()))
             except BaseException as exc:  # noqa: BLE001 - handed to the main thread
-                box.append(exc)
+                box.append((False, exc))
+            finally:
+                done.set()
 
-        worker = threading.Thread(target=start, name="attachplan-clasp-prepare", daemon=True)
+        worker = threading.Thread(target=work, name=f"attachplan-{name}", daemon=True)
         worker.start()
-        try:
-            def started(timeout: float) -> bool:
-                worker.join(timeout)
-                return not worker.is_alive()
-
-            self._wait(started, deadline)
-        except BaseException:
-            if worker.is_alive():
-                abandon(worker)
-                self.abandoned = True
-            raise
-        if isinstance(box[0], BaseException):
-            raise box[0]
-        return box[0]
-
-    def _wait(self, ready: Callable[[float], bool], deadline: Deadline) -> None:
-        """Until ``ready(timeout)``; interrupts clasp at a stop request and raises _Interrupted GRACE s later."""
+        deadline = self.run.deadline
+        started = beat = time.monotonic()
         stopped: float | None = None
-        while not ready(POLL_S):
-            if deadline.expired():
+        try:
+            while not done.wait(POLL_S):
                 now = time.monotonic()
-                if stopped is None:
-                    stopped = now
-                    self.ctl.interrupt()
-                elif now - stopped >= GRACE:
-                    raise _Interrupted
+                if deadline.expired():
+                    if stopped is None:
+                        stopped = now
+                        if grace > 0:  # the work may still notice (clasp, once the program is prepared)
+                            self.ctl.interrupt()
+                    if now - stopped >= grace:
+                        raise _Interrupted
+                elif label is not None and now - beat >= HEARTBEAT_S:
+                    beat = now
+                    self.run.progress(f"{label} for {now - started:.0f} s")
+        except BaseException:
+            if not done.is_set():
+                abandon(worker)
+            raise
+        ok, value = box[0]
+        if not ok:
+            raise value  # type: ignore[misc]
+        return value  # type: ignore[return-value]
 
     def models(self, deadline: Deadline, until: float | None = None) -> Iterator[clingo.Model]:
         """The models of the current horizon; raises _Interrupted at the deadline.
@@ -318,19 +294,17 @@ class _Session:
         assumptions: list[int] = []
         if prop is not None and self.run.strategy.eager_pure:
             assumptions = prop.unneeded_false(self.ctl)
-        handle = None
         try:
-            # a stop request (signal, time limit) interrupts clingo instead of raising through its callbacks
-            with deadline.interrupting(self.ctl.interrupt):
-                # clingo prepares the program for clasp inside solve(), deaf to interrupts: in a worker thread
-                # (_start_solve); the search itself answers them, so its models are taken here, synchronously
-                # (an asynchronous handle costs ~25 µs more per model, measured)
-                handle = self._start_solve(assumptions, deadline)
+            # a stop request (signal, time limit) interrupts clingo instead of raising through its callbacks;
+            # clingo prepares the program for clasp inside solve(), deaf to interrupts: in a worker (_native);
+            # the search answers them, so its models are taken here, synchronously (an asynchronous handle
+            # costs ~25 µs more per model, measured)
+            with deadline.interrupting(self.ctl.interrupt), self._native(
+                    lambda: self.ctl.solve(yield_=True, assumptions=assumptions), "clasp-prepare",
+                    grace=GRACE) as handle:
                 yield from handle
                 result = handle.get()
         finally:
-            if handle is not None:
-                handle.__exit__(None, None, None)  # clingo_solve_handle_close
             beat.stop()
             if timer is not None:
                 timer.cancel()
