@@ -147,6 +147,23 @@ def committed_plan_failure(domain: Path, problem: Path) -> tuple[int, Any]:
     return len(plan.steps), Semantics(task).simulate(plan, lambda n, a, s: kb.holds(n, a, s)).failure
 
 
+def asp_solve(task: Any, strategy: Any, modes: list[str] | None = None, **options: Any) -> Any:
+    """Solve ``task`` on the asp backend with ``strategy`` (``options``: SolveOptions fields); every
+    plan returned is validated with the real checks before the result is handed back."""
+    from attachplan.asp.backend import solve_with
+    from attachplan.attachments import KnowledgeBase, bind_checks
+    from attachplan.solving import Deadline, SolveOptions, parse_modes, quiet
+    from attachplan.validate import validate_plan
+
+    kb = KnowledgeBase(task, bind_checks(task))
+    result = solve_with(task, kb, SolveOptions(modes=parse_modes(modes or [], task), **options), quiet,
+                        Deadline(None), strategy)
+    for plan in result.plans:
+        report = validate_plan(task, plan, kb)
+        assert report.feasible, report.text()
+    return result
+
+
 def reference_plans(
     task: Any, horizon: int | None, max_horizon: int = 12
 ) -> tuple[int | None, set[tuple[Any, ...]]]:

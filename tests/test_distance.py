@@ -13,7 +13,7 @@ from pathlib import Path
 
 import clingo
 import pytest
-from conftest import DATA, PDDL, ipc_files, reference_plans, write
+from conftest import DATA, PDDL, asp_solve, ipc_files, reference_plans, write
 
 from attachplan.asp import backend
 from attachplan.asp.distance import INF, GoalDistance, ground_action
@@ -22,7 +22,6 @@ from attachplan.attachments import KnowledgeBase, bind_checks
 from attachplan.checker import load_task
 from attachplan.solving import Deadline, SolveOptions, SolveResult, Status, parse_modes, quiet
 from attachplan.task import Task
-from attachplan.validate import validate_plan
 
 ON = DEFAULT.with_(distance=True)
 OFF = DEFAULT.with_(distance=False)
@@ -48,11 +47,7 @@ COURIER_P = """
 
 
 def solve(task: Task, strategy: Strategy, modes: list[str] | None = None, **kw: object) -> SolveResult:
-    kb = KnowledgeBase(task, bind_checks(task))
-    options = SolveOptions(modes=parse_modes(modes or [], task), plans=None, **kw)  # type: ignore[arg-type]
-    result = backend.solve_with(task, kb, options, quiet, Deadline(None), strategy)
-    for plan in result.plans:
-        assert validate_plan(task, plan, kb).feasible, plan
+    result: SolveResult = asp_solve(task, strategy, modes, plans=None, **kw)
     return result
 
 

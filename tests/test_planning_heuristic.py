@@ -5,18 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from conftest import DATA, ipc_files
+from conftest import DATA, asp_solve, ipc_files
 from test_asp import FEAT, FEAT_P1
 
 from attachplan.asp import planning_heuristic, satisficing
-from attachplan.asp.backend import solve_with
 from attachplan.asp.satisficing import Schedule
 from attachplan.asp.strategy import DEFAULT, Strategy
-from attachplan.attachments import KnowledgeBase, bind_checks
 from attachplan.checker import load_task
-from attachplan.semantics import Semantics
-from attachplan.solving import Deadline, SolveOptions, SolveResult, Status, parse_modes, quiet
-from attachplan.validate import validate_plan
+from attachplan.solving import SolveResult, Status
 
 SMALL = DATA / "ipc_small"
 RINTANEN = sorted(satisficing.PLANNING)
@@ -25,16 +21,8 @@ RINTANEN = sorted(satisficing.PLANNING)
 
 def solve(domain: Path, problem: Path, strategy: Strategy, modes: list[str] | None = None,
           **kw: object) -> SolveResult:
-    """Solve on asp with ``strategy``; every plan is simulated and validated with the real checks."""
-    task = load_task(domain, problem)
-    kb = KnowledgeBase(task, bind_checks(task))
-    options = SolveOptions(modes=parse_modes(modes or [], task), **kw)  # type: ignore[arg-type]
-    result = solve_with(task, kb, options, quiet, Deadline(None), strategy)
-    sem = Semantics(task)
-    for plan in result.plans:
-        assert sem.simulate(plan, lambda n, a, s: kb.holds(n, a, s)).ok, plan
-        report = validate_plan(task, plan, kb)
-        assert report.feasible, report.text()
+    """Solve on asp with ``strategy``; every plan is validated with the real checks (conftest.asp_solve)."""
+    result: SolveResult = asp_solve(load_task(domain, problem), strategy, modes, **kw)
     return result
 
 
