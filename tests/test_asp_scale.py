@@ -223,3 +223,39 @@ def test_probe_grounds_the_program_as_small_as_pre() -> None:
         figures[name] = r.extra["horizons"][-1]["clingo"]["vars"]
     assert figures["probe"] < figures["eager"] / 2
     assert figures["probe"] <= 1.1 * figures["pre"]
+
+
+_REPRODUCE = """
+import json, sys
+from attachplan.asp.backend import solve_with
+from attachplan.asp.strategy import DEFAULT
+from attachplan.attachments import KnowledgeBase, bind_checks
+from attachplan.checker import load_task
+from attachplan.solving import Deadline, SolveOptions, parse_modes, quiet
+task = load_task(sys.argv[1], sys.argv[2])
+options = SolveOptions(modes=parse_modes([], task), plans=None, timeout=120)
+r = solve_with(task, KnowledgeBase(task, bind_checks(task)), options, quiet, Deadline(120),
+               DEFAULT.with_(clingo_stats=True))
+figures = [(e["h"], e["clingo"]["choices"], e["clingo"]["conflicts"]) for e in r.extra["horizons"]]
+print(json.dumps({"figures": figures, "clauses": r.extra["propagator_clauses"],
+                  "plans": [[str(a) for step in p.steps for a in step] for p in r.plans]}))
+"""
+
+
+def test_a_run_does_not_depend_on_pythons_hash_seed() -> None:
+    """The same search, clause for clause, whatever PYTHONHASHSEED: clasp's choices and conflicts per
+    horizon, the propagator's clause count and the plans in their order.  (Legged p10 diverged in its
+    last horizon's conflicts between seeds 1 and 2 while the propagator kept its failed states in a set.)"""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    runs = []
+    for seed in ("1", "2"):
+        env = dict(os.environ, PYTHONHASHSEED=seed)
+        out = subprocess.run([sys.executable, "-c", _REPRODUCE, str(LEGGED / "domain.pddl"), str(LEGGED / "p10.pddl")],
+                             capture_output=True, text=True, env=env, cwd=ROOT, check=True).stdout
+        runs.append(json.loads(out.strip().splitlines()[-1]))
+    assert runs[0]["plans"], "legged p10 has plans"
+    assert runs[0] == runs[1]

@@ -96,13 +96,15 @@ class _Thread:
     queue: deque[list[int]] = field(default_factory=deque)
     done_pure: set[int] = field(default_factory=set)
     done_state: set[tuple[int, int, frozenset[m.GroundAtom]]] = field(default_factory=set)
-    failed_states: set[tuple[str, tuple[str, ...], Nogood]] = field(default_factory=set)
-    """(check, args, nogood) of every false state-dependent value whose clause was added at every step."""
+    failed_states: dict[tuple[str, tuple[str, ...], Nogood], None] = field(default_factory=dict)
+    """(check, args, nogood) of every false state-dependent value whose clause was added at every step
+    (a dict used as an insertion-ordered set: the clauses reach clasp in the same order whatever
+    Python's hash seed, so runs are reproducible)."""
 
     def copy(self) -> _Thread:
         return _Thread(
             [dict(u) for u in self.unassigned], deque(self.queue), set(self.done_pure), set(self.done_state),
-            set(self.failed_states),
+            dict(self.failed_states),
         )
 
 
@@ -377,7 +379,7 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
         # remembered failures of state-dependent checks: forbid their read state at every step
         for key, value in list(self.kb.results.items()):
             if isinstance(key, StateKey) and key.name in self.checks and not value:
-                self.th.failed_states.add((key.name, key.args, self.kb.nogood(key, False)))
+                self.th.failed_states[(key.name, key.args, self.kb.nogood(key, False))] = None
         for g in self.groups.values():
             for s in g.checks:
                 for name, args, nogood in self.th.failed_states:
@@ -509,7 +511,7 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
             nogood = self.kb.nogood(key, value)
             steps = [t]
             if not value and (s.name, s.args, nogood) not in th.failed_states:
-                th.failed_states.add((s.name, s.args, nogood))
+                th.failed_states[(s.name, s.args, nogood)] = None
                 steps = [t] + [u for u in s.needs if u != t]
             for u in steps:
                 clause = self._state_clause(g, s, u, nogood, value)
