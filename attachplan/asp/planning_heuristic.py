@@ -35,22 +35,15 @@ import random
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import clingo
 
 from attachplan import model as m
 from attachplan.asp.distance import ground_action
 from attachplan.asp.names import NameMap
+from attachplan.asp.truth import FALSE, FREE, TRUE, reader
 from attachplan.groups import conjuncts
 from attachplan.task import Task
-
-_lib: Any
-_ffi: Any
-try:  # clingo's cffi module (clingo >= 5.5), for the fast truth-value reads of _reader
-    from clingo._internal import _ffi, _lib
-except ImportError:  # pragma: no cover - another clingo build
-    _lib = _ffi = None
 
 VARIANTS = ("first", "random", "latest")
 CANDIDATES = 40
@@ -192,7 +185,7 @@ class PlanningHeuristic(clingo.Propagator):
     def _choose(self, thread_id: int, assignment: clingo.Assignment) -> int:
         """The literal to decide, 0 when every goal is supported (or has no free achiever)."""
         tb = self.tables
-        value = _reader(assignment)
+        value = reader(assignment)
         stride = tb.horizon + 1
         occ, pre, holds_, add_, achievers = tb.occ, tb.pre, tb.holds, tb.add, tb.achievers
         latest = self.variant == "latest"
@@ -246,30 +239,6 @@ class PlanningHeuristic(clingo.Propagator):
         if not candidates:
             return 0
         return candidates[self._rngs[thread_id].randrange(len(candidates))] if len(candidates) > 1 else candidates[0]
-
-
-FREE, TRUE, FALSE = 0, 1, 2
-"""Truth values as :func:`_reader` returns them (clingo's ``clingo_truth_value_t``)."""
-
-
-def _reader(assignment: clingo.Assignment) -> Callable[[int], int]:
-    """A fast truth-value function of a solver literal: FREE, TRUE or FALSE.
-
-    ``Assignment.value`` allocates a C result cell per call (1.25 us measured, against 0.22 us for the
-    C call with one reused cell); the decide callback reads thousands of values, so it calls clingo's C
-    function ``clingo_assignment_truth_value`` directly through clingo's own cffi module when that is
-    available, and falls back to ``Assignment.value`` otherwise.
-    """
-    rep = getattr(assignment, "_rep", None)
-    if _lib is not None and rep is not None:
-        fun, cell = _lib.clingo_assignment_truth_value, _ffi.new("clingo_truth_value_t*")
-
-        def raw(lit: int) -> int:
-            fun(rep, lit, cell)
-            return int(cell[0])
-        return raw
-    val = assignment.value
-    return lambda lit: {None: FREE, True: TRUE, False: FALSE}[val(lit)]
 
 
 def _free(occ: list[list[int]], ach: list[int], s: int, value: Callable[[int], int]) -> int:
