@@ -259,3 +259,30 @@ def test_a_run_does_not_depend_on_pythons_hash_seed() -> None:
         runs.append(json.loads(out.strip().splitlines()[-1]))
     assert runs[0]["plans"], "legged p10 has plans"
     assert runs[0] == runs[1]
+
+
+def test_group_atoms_are_watched_only_when_true(monkeypatch: pytest.MonkeyPatch) -> None:
+    """With at-most-one groups, a step's read state is known once each partition has a true atom (or a
+    false guard): the propagator no longer hears the many group atoms set false.  The plans are the
+    same as when it waits for every read atom (no groups given), and it hears far fewer changes."""
+    from conftest import asp_solve
+
+    from attachplan.asp import propagator
+
+    task = load_task(LEGGED / "domain.pddl", LEGGED / "p05.pddl")
+    strategy = DEFAULT.with_(clingo_stats=True)
+
+    def solved() -> tuple[set[object], float]:
+        r = asp_solve(task, strategy, plans=None)
+        return set(r.plans), r.extra["horizons"][-1]["propagator"]["propagate_changes"]
+
+    plans, changes = solved()
+
+    class Ungrouped(propagator.CheckPropagator):
+        def __init__(self, *args: object) -> None:
+            super().__init__(*args[:4])  # type: ignore[arg-type]
+
+    monkeypatch.setattr(backend, "CheckPropagator", Ungrouped)
+    plans_all, changes_all = solved()
+    assert plans and plans == plans_all
+    assert changes * 3 < changes_all, (changes, changes_all)

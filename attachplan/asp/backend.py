@@ -394,7 +394,7 @@ class _Run:
         self.propagator: CheckPropagator | None = None
         if int_checks:
             self.propagator = CheckPropagator(
-                kb, self.program.names, int_checks, self.shortener.for_reads if self.shortener else None
+                kb, self.program.names, int_checks, self.shortener.for_reads if self.shortener else None, groups
             )
         variant = (satisficing.planning_variant(strategy.satisficing.heuristic) if options.satisficing
                    else strategy.planning_heuristic or None)

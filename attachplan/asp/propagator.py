@@ -11,14 +11,19 @@ through the knowledge base K):
   ``init`` with unit clauses, at decision level 0, where they cost nothing —
   the unit-nogood backjump trap of docs/architecture.md#library-notes is avoided by giving run-time
   clauses the ``need`` literal as context.
-- **state-dependent** check ``chks(X,T)``: once every read atom ``holds(F,T)``
-  (F of a ``:reads`` predicate) is assigned and X is needed at T, the read
-  state S is known; X is evaluated on S and the clause "read state at T is S
+- **state-dependent** check ``chks(X,T)``: once the read state S at T is
+  known and X is needed at T, X is evaluated on S and the clause "read state at T is S
   → chks(X,T) has its value" is added.  A failure is step-independent: the
   same clause is added for every step T' of the horizon, and again for new
   steps in later solves.  With exactly-one/at-most-one groups (see
   :mod:`attachplan.groups`) the clause only needs the group's true atom
-  (short nogoods).  When the check refuted the state
+  (short nogoods).  S is known when every read atom ``holds(F,T)`` (F of a
+  ``:reads`` predicate) is assigned, except that an at-most-one group's
+  partition is known as soon as one of its atoms is true (the others are
+  false in every model) or its guard is false (so are all its atoms): the
+  propagator watches only the true literals of group atoms, and the false
+  ones of guards, which spares it the callbacks for the many group atoms set
+  false (legged: 96 % of the watched changes).  When the check refuted the state
   (:mod:`attachplan.refutation`), the clause of a false value names only the
   refutation's atoms: "those atoms true (and its absent ones false) at T →
   ¬chks(X,T)", which covers every state containing them.
@@ -39,8 +44,10 @@ import clingo
 
 from attachplan import model as m
 from attachplan.asp.names import NameMap
+from attachplan.asp.truth import TRUE, reader
 from attachplan.attachments import CheckKey, KnowledgeBase, StateKey
 from attachplan.errors import AttachplanError
+from attachplan.groups import Group
 from attachplan.refutation import Nogood
 
 ClauseShortener = Callable[[frozenset[m.GroundAtom], Mapping[m.GroundAtom, int]], list[int]]
@@ -77,10 +84,13 @@ class _Group:
     checks: list[_StateCheck] = field(default_factory=list)
     atoms: dict[int, dict[m.GroundAtom, int]] = field(default_factory=dict)
     """T -> read atom -> solver literal."""
-    vars_at: dict[int, set[int]] = field(default_factory=dict)
     unassigned: dict[int, int] = field(default_factory=dict)
-    """T -> read atoms not fixed at level 0 (the start value of every thread's counters)."""
+    """T -> read atoms and group partitions not known at level 0 (the start of every thread's counters)."""
     index: int = 0
+
+
+_Partition = tuple[int, int, str, tuple[str, ...]]
+"""(index of the _Group, T, predicate, fixed arguments): one at-most-one partition at one step."""
 
 
 @dataclass
@@ -92,7 +102,9 @@ class _Thread:
     """
 
     unassigned: list[dict[int, int]] = field(default_factory=list)
-    """Per group (its index), T -> read atoms still unassigned in this thread's assignment."""
+    """Per group (its index), T -> read atoms and partitions not yet known in this thread's assignment."""
+    hits: dict[_Partition, int] = field(default_factory=dict)
+    """Partition -> its atoms true plus its guard false (known iff > 0), in this thread's assignment."""
     queue: deque[list[int]] = field(default_factory=deque)
     done_pure: set[int] = field(default_factory=set)
     done_state: set[tuple[int, int, frozenset[m.GroundAtom]]] = field(default_factory=set)
@@ -103,8 +115,8 @@ class _Thread:
 
     def copy(self) -> _Thread:
         return _Thread(
-            [dict(u) for u in self.unassigned], deque(self.queue), set(self.done_pure), set(self.done_state),
-            dict(self.failed_states),
+            [dict(u) for u in self.unassigned], dict(self.hits), deque(self.queue), set(self.done_pure),
+            set(self.done_state), dict(self.failed_states),
         )
 
 
@@ -117,11 +129,14 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
         names: NameMap,
         checks: frozenset[str],
         shorten: Callable[[frozenset[str]], ClauseShortener] | None = None,
+        partitions: Mapping[str, Group] | None = None,
     ):
         self.kb = kb
         self.names = names
         self.checks = checks
         self.shorten = shorten
+        self.partitions: Mapping[str, Group] = partitions or {}
+        """The proven at-most-one groups (attachplan.groups) by predicate: when read states are known."""
         self.error: AttachplanError | None = None
         self.clauses = 0
         self.horizon = 0
@@ -136,6 +151,8 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
         """Pure instances fixed in the program by :meth:`resolve_pure` (the current control)."""
         self.seconds: dict[str, float] = {"init": 0.0, "propagate": 0.0, "check": 0.0}
         self.calls: dict[str, int] = {"init": 0, "propagate": 0, "check": 0}
+        self.changes = 0
+        """Watched literals passed to ``propagate`` so far (what the watches cost in callbacks)."""
         self._local = threading.local()
         """``th``: the :class:`_Thread` of the solver thread running the current callback."""
         self._kb_lock = threading.Lock()
@@ -152,6 +169,7 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
         """Seconds spent in and calls of the callbacks so far (for the profile)."""
         out = {f"{k}_s": round(v, 4) for k, v in self.seconds.items()}
         out.update({f"{k}_calls": float(v) for k, v in self.calls.items()})
+        out["propagate_changes"] = float(self.changes)
         return out
 
     def _timed(self, what: str, started: float) -> None:
@@ -233,7 +251,9 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
         self.pure: list[_Pure] = []
         self.groups: dict[frozenset[str], _Group] = {}
         self.state_by_need: dict[int, list[tuple[_StateCheck, _Group, int]]] = {}
-        self.read_vars: dict[int, list[tuple[_Group, int]]] = {}
+        self.read_events: dict[int, list[tuple[_Group, int, _Partition | None]]] = {}
+        """Watched solver literal -> what its becoming true makes known: (group, T, None) a read
+        atom at T, (group, T, partition) one hit of that partition."""
         self.threads: list[_Thread] = [_Thread()]
         self._local.th = self.threads[0]
 
@@ -325,6 +345,7 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
             return
         preds = {p for g in self.groups.values() for p in g.reads}
         horizon = 0
+        hits: dict[_Partition, int] = {}
         for atom in init.symbolic_atoms.by_signature("holds", 2):
             f, t_sym = atom.symbol.arguments
             name = self.names.pddl(f.name)
@@ -344,20 +365,49 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
             g.index = i
             steps = {t for s in g.checks for t in s.needs} | set(g.atoms)
             for t in steps:
-                vs = {abs(lit) for lit in g.atoms.get(t, {}).values() if not init.assignment.is_fixed(lit)}
-                g.vars_at[t] = vs
-                g.unassigned[t] = len(vs)
-                for v in vs:
-                    self.read_vars.setdefault(v, []).append((g, t))
+                g.unassigned[t] = self._index_reads(g, t, init.assignment, hits)
             for s in g.checks:
                 for t, lits in s.needs.items():
                     for n in lits:
                         self.state_by_need.setdefault(n, []).append((s, g, t))
                         init.add_watch(n)
-        for v in self.read_vars:
-            init.add_watch(v)
-            init.add_watch(-v)
+        for lit in self.read_events:
+            init.add_watch(lit)
         self.th.unassigned = [dict(g.unassigned) for g in self.groups.values()]
+        self.th.hits = hits
+
+    def _index_reads(self, g: _Group, t: int, ass: clingo.Assignment, hits: dict[_Partition, int]) -> int:
+        """Index the read atoms of ``g`` at ``t`` (their events, the partitions' hits); the number not known."""
+        atoms = g.atoms.get(t, {})
+        unknown = 0
+        members: dict[_Partition, list[int]] = {}
+        for a, lit in atoms.items():
+            grp = self.partitions.get(a[0])
+            if grp is not None:
+                members.setdefault((g.index, t, a[0], grp.partition(a)), []).append(lit)
+            elif not ass.is_fixed(lit):
+                unknown += 1
+                for x in (lit, -lit):
+                    self.read_events.setdefault(x, []).append((g, t, None))
+        for key, lits in members.items():
+            grp = self.partitions[key[2]]
+            resolving = list(lits)
+            count = 1 if all(ass.is_false(x) for x in lits) else 0
+            if grp.guard is not None and grp.guard in g.reads:
+                guard = atoms.get((grp.guard, *key[3]))
+                if guard is None:
+                    count += 1  # no guard atom at t: it is false, and so are the partition's atoms
+                else:
+                    resolving.append(-guard)
+            for x in resolving:
+                if ass.is_true(x):
+                    count += 1
+                elif not ass.is_fixed(x):
+                    self.read_events.setdefault(x, []).append((g, t, key))
+            hits[key] = count
+            if count == 0:
+                unknown += 1
+        return unknown
 
     def _init_fixed(self, init: clingo.PropagateInit) -> None:
         """Early evaluation: known instances, and needs already true at level 0."""
@@ -415,9 +465,14 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
     def _propagate(self, control: clingo.PropagateControl, changes: Sequence[int]) -> None:
         ass = control.assignment
         complete: list[tuple[_Group, int]] = []
-        unassigned = self.th.unassigned
+        unassigned, hits = self.th.unassigned, self.th.hits
+        self.changes += len(changes)
         for lit in changes:  # counters first, so that an early return leaves them consistent
-            for g, t in self.read_vars.get(abs(lit), ()):
+            for g, t, key in self.read_events.get(lit, ()):
+                if key is not None:
+                    hits[key] += 1
+                    if hits[key] != 1:
+                        continue
                 counts = unassigned[g.index]
                 counts[t] -= 1
                 if counts[t] == 0:
@@ -437,9 +492,14 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
                     return
 
     def undo(self, thread_id: int, assignment: clingo.Assignment, changes: Sequence[int]) -> None:
-        unassigned = self.threads[thread_id].unassigned
+        th = self.threads[thread_id]
+        unassigned, hits = th.unassigned, th.hits
         for lit in changes:
-            for g, t in self.read_vars.get(abs(lit), ()):
+            for g, t, key in self.read_events.get(lit, ()):
+                if key is not None:
+                    hits[key] -= 1
+                    if hits[key] != 0:
+                        continue
                 unassigned[g.index][t] += 1
 
     def check(self, control: clingo.PropagateControl) -> None:
@@ -521,7 +581,8 @@ class CheckPropagator(clingo.Propagator, clingo.Observer):
 
     # ---------------------------------------------------------------- helpers
     def _read_state(self, g: _Group, t: int, ass: clingo.Assignment) -> frozenset[m.GroundAtom]:
-        return frozenset(a for a, lit in g.atoms.get(t, {}).items() if ass.is_true(lit))
+        value = reader(ass)
+        return frozenset(a for a, lit in g.atoms.get(t, {}).items() if value(lit) == TRUE)
 
     def _state_clause(self, g: _Group, s: _StateCheck, t: int, nogood: Nogood, value: bool) -> list[int] | None:
         """'read state at t is covered by ``nogood`` → chks(X,t) = value' as a clause; None if vacuous."""
