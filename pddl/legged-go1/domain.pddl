@@ -19,7 +19,7 @@
 ; cell a leg can reach; the reach itself is the reachable check's job.
 (define (domain legged-go1)
   (:requirements :strips :typing :negative-preconditions :universal-preconditions
-                 :attachments)
+                 :existential-preconditions :disjunctive-preconditions :attachments)
   (:types leg cell)
   (:predicates
     (leg-at ?l - leg ?c - cell)    ; the foot of ?l stands on ?c
@@ -50,5 +50,6 @@
   (:action move-cm
     :parameters (?from ?to - cell)
     :precondition (and (cm-at ?from) (adjacent ?from ?to) (not (occupied ?to))
-                       (forall (?o - leg ?c - cell) (imply (leg-at ?o ?c) (reachable ?o ?c ?to))))
+                       (forall (?o - leg) (or (not (on-ground ?o))
+                                              (exists (?c - cell) (and (leg-at ?o ?c) (reachable ?o ?c ?to))))))
     :effect (and (not (cm-at ?from)) (cm-at ?to))))

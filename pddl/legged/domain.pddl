@@ -17,9 +17,18 @@
 ; bounding box of the leg's range.  That gives 4 legs x 100 cells x 25 = 10^4
 ; ground place actions instead of 4 x 10^4.  near is only a bounding box: the
 ; ring and the sector are the reachable check's job.
+;
+; move-cm: every grounded leg's foot must stay reachable from the new CM cell.
+; It is written per leg, "lifted, or some cell it stands on is reachable", not
+; as "no foot on a cell unreachable from ?to" (forall leg, cell: leg-at ->
+; reachable), which is the same condition in every reachable state (a grounded
+; leg stands on exactly one cell, a lifted one on none), but whose ASP form
+; makes clasp explain "move-cm possible" by listing every unreachable cell's
+; leg-at atom: lemmas of ~500 literals on p20 against ~250, and 42 % fewer
+; conflicts (docs/asp-scaling.md, "Legged: the move-cm precondition").
 (define (domain legged)
   (:requirements :strips :typing :negative-preconditions :universal-preconditions
-                 :attachments)
+                 :existential-preconditions :disjunctive-preconditions :attachments)
   (:types leg cell)
   (:predicates
     (leg-at ?l - leg ?c - cell)    ; the foot of ?l stands on ?c
@@ -50,5 +59,6 @@
   (:action move-cm
     :parameters (?from ?to - cell)
     :precondition (and (cm-at ?from) (adjacent ?from ?to) (not (occupied ?to))
-                       (forall (?o - leg ?c - cell) (imply (leg-at ?o ?c) (reachable ?o ?c ?to))))
+                       (forall (?o - leg) (or (not (on-ground ?o))
+                                              (exists (?c - cell) (and (leg-at ?o ?c) (reachable ?o ?c ?to))))))
     :effect (and (not (cm-at ?from)) (cm-at ?to))))
