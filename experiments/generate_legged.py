@@ -255,7 +255,8 @@ class Search:
                 out.append((occ, (cm, feet[:i] + (c,) + feet[i + 1 :])))
         for t in self._moves(cm, feet):
             occ = forall_step.Occurrence(("move-cm", m, cell_name(t)), frozenset({("cm-at", cell_name(t))}),
-                                         frozenset({("cm-at", m)}), (("cm-at", m), ("leg-at", None, None)))
+                                         frozenset({("cm-at", m)}),
+                                         (("cm-at", m), ("leg-at", None, None), ("on-ground", None)))
             out.append((occ, (t, feet)))
         return out
 
