@@ -2,9 +2,11 @@
 
 For each run, prints one line per solved horizon: seconds (grounding +
 solving), cumulative grounding seconds, clingo's choices / conflicts /
-restarts / learnt lemmas of that solve call, clasp's solve time, and the
-cumulative seconds and calls of the INT propagator's callbacks (init,
-propagate, check). Used for docs/asp-scaling.md's profile.
+restarts of that solve call and the mean length of its learnt lemmas (long
+lemmas: a rule whose reason lists many atoms, docs/asp-scaling.md "move-cm
+per leg"), clasp's solve time, and the cumulative seconds and calls of the
+INT propagator's callbacks (init, propagate, check) and the watched changes
+it heard. Used for docs/asp-scaling.md's profile.
 
     python -m experiments.profile_asp DOMAIN PROBLEM [--mode ...] [--plans all] [--strategy naive|default]
 """
@@ -57,15 +59,17 @@ def main() -> int:
           f"strategy={args.strategy}: {result.status} H={result.horizon} plans={len(result.plans)} "
           f"total={total:.2f}s precompute={result.time_precompute_s or 0:.2f}s")
     print(f"checks: {kb.stats_dict()}")
-    print(" h   time_s  ground_s  choices  conflicts restarts  solve_s  prop_init_s prop_s(calls) check_s(calls)"
-          "     vars  constraints  probe_s")
+    print(" h   time_s  ground_s  choices  conflicts restarts lits/lemma  solve_s  prop_init_s prop_s(calls)"
+          " check_s(calls)  changes     vars  constraints  probe_s")
     for e in result.extra.get("horizons", []):
         c = e.get("clingo", {})
         p = e.get("propagator", {})
+        per_lemma = c.get("lits_learnt", 0) / c["lemmas"] if c.get("lemmas") else 0.0
         print(f"{e['h']:2d} {e['time_s']:8.2f} {e['ground_total_s']:8.2f} {c.get('choices', 0):9.0f} "
-              f"{c.get('conflicts', 0):9.0f} {c.get('restarts', 0):7.0f} {c.get('solve_s', 0):8.2f} "
+              f"{c.get('conflicts', 0):9.0f} {c.get('restarts', 0):7.0f} {per_lemma:10.0f} {c.get('solve_s', 0):8.2f} "
               f"{p.get('init_s', 0):10.2f} {p.get('propagate_s', 0):7.2f}({p.get('propagate_calls', 0):.0f}) "
-              f"{p.get('check_s', 0):6.2f}({p.get('check_calls', 0):.0f}) {c.get('vars', 0):8.0f} "
+              f"{p.get('check_s', 0):6.2f}({p.get('check_calls', 0):.0f}) {p.get('propagate_changes', 0):8.0f} "
+              f"{c.get('vars', 0):8.0f} "
               f"{c.get('constraints', 0):11.0f} {e.get('probe', {}).get('seconds', 0):8.2f}")
     print(f"time on UNSAT horizons: {result.extra.get('time_unsat_s')} s")
     return 0

@@ -722,7 +722,7 @@ def clingo_figures(ctl: clingo.Control) -> dict[str, float]:
     solvers = st["solving"]["solvers"]
     out = {k: float(solvers[k]) for k in ("choices", "conflicts", "restarts") if k in solvers}
     extra = solvers.get("extra", {}) if hasattr(solvers, "get") else {}
-    for k in ("lemmas", "lemmas_conflict", "lemmas_other"):
+    for k in ("lemmas", "lemmas_conflict", "lemmas_other", "lits_learnt"):
         if k in extra:
             out[k] = float(extra[k])
     times = st["summary"]["times"]
