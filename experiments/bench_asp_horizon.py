@@ -19,7 +19,9 @@ Variants (attachplan.asp.strategy):
   eager       every ingredient but the probe (the default before it: pure int checks eager)
   default     every ingredient (what ``attachplan solve`` runs)
   pre/int     default with pure checks at pre (the target's reference: asp INT within 2x of it)
-  distance    default + the goal-distance constraints (distance.py; no-distance: default without them)
+  distance    default + the goal-distance constraints (distance.py; no-distance: default without them;
+              with them the encoding keeps every action parameter, as no-projection)
+  no-projection  default with the state-determined action parameters kept in the encoding (projection.py)
 
 A variant may end in ``+t2`` (``--threads 2``: clingo's parallel solving,
 compete mode) or ``+split2`` (two threads, ``--parallel-mode=2,split``), e.g.
@@ -50,7 +52,7 @@ from experiments.instances import ipc_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 VARIANTS = ("naive", "eager-pure", "probe", "bound", "symmetry", "invariants", "eager", "default", "pre/int",
-            "distance", "no-distance")
+            "distance", "no-distance", "no-projection")
 
 
 def one(domain: str, problem: str, variant: str, plans: str, timeout: float, horizon: int | None = None) -> None:
@@ -78,6 +80,7 @@ def one(domain: str, problem: str, variant: str, plans: str, timeout: float, hor
         "pre/int": DEFAULT,
         "distance": DEFAULT.with_(distance=True),
         "no-distance": DEFAULT.with_(distance=False),
+        "no-projection": DEFAULT.with_(project_params=False),
     }[variant]
     if suffix == "split2":  # threads=1 for attachplan: the propagator reads clingo's thread count itself
         strategy = strategy.with_(clasp=("--parallel-mode=2,split",))

@@ -17,7 +17,9 @@ bound at t = 0, no per-state constraints); and the satisficing mode
 (``--satisficing``, docs/satisficing.md): satisficing (its default schedule), sat-interleaved
 (Rintanen's algorithm B), sat-sign (the sign heuristic), sat-keep (no redundant-action removal),
 sat-rintanen, sat-rintanen-random, sat-rintanen-sign (Rintanen's planning heuristic,
-attachplan/asp/planning_heuristic.py), and rintanen (the shortest default with it).
+attachplan/asp/planning_heuristic.py), and rintanen (the shortest default with it); no-projection and
+sat-no-projection (the default and the satisficing mode with the state-determined action parameters
+kept, attachplan/asp/projection.py).
 A satisficing cell gives the plan's length L, and "shortest" when the schedule proved it.
 """
 
@@ -71,6 +73,8 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
         "sat-rintanen-random": DEFAULT.with_(satisficing=Schedule(heuristic="rintanen-random")),
         "sat-rintanen-sign": DEFAULT.with_(satisficing=Schedule(heuristic="rintanen-sign")),
         "rintanen": DEFAULT.with_(planning_heuristic="first"),
+        "no-projection": DEFAULT.with_(project_params=False),
+        "sat-no-projection": DEFAULT.with_(project_params=False),
     }
     from attachplan.attachments import KnowledgeBase, bind_checks
     from attachplan.checker import load_task

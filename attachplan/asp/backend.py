@@ -40,8 +40,10 @@ from attachplan import model as m
 from attachplan.asp import invariants, satisficing
 from attachplan.asp.compile import Program, compile_program, config_for, precompute
 from attachplan.asp.distance import GoalDistance
+from attachplan.asp.names import NameMap
 from attachplan.asp.planning_heuristic import PlanningHeuristic
 from attachplan.asp.probe import PureProbe, probe_checks
+from attachplan.asp.projection import Projection, project
 from attachplan.asp.propagator import CheckPropagator
 from attachplan.asp.strategy import DEFAULT, NAIVE, Strategy
 from attachplan.asp.symmetry import Symmetry, reason_off
@@ -387,7 +389,10 @@ class _Run:
         """--satisficing: sequential plans from ∀-step horizons, serialised (satisficing.py)."""
         encoded = dataclasses.replace(options, parallel=True) if self.forall else options
         config = config_for(task, encoded, pre_true, probed, idle_steps=options.satisficing)
-        self.program: Program = compile_program(task, config)
+        use_projection = strategy.project_params and not strategy.symmetry and not strategy.distance
+        self.projection = project(task) if use_projection else Projection(task, {})
+        """The task the encoding is compiled from, with state-determined parameters dropped (projection.py)."""
+        self.program: Program = compile_program(self.projection.task, config)
         groups = find_groups(task)
         self.shortener = Shortener(groups) if groups else None
         int_checks = frozenset(options.levels(Level.INT)) - probed
@@ -398,7 +403,7 @@ class _Run:
             )
         variant = (satisficing.planning_variant(strategy.satisficing.heuristic) if options.satisficing
                    else strategy.planning_heuristic or None)
-        self.heuristic = PlanningHeuristic(task, self.program.names, variant) if variant else None
+        self.heuristic = PlanningHeuristic(self.projection.task, self.program.names, variant) if variant else None
         """Rintanen's planning heuristic (planning_heuristic.py), registered on every control; None: off."""
         self.symmetry_off = ("--satisficing" if options.satisficing else
                              reason_off(task, options) if strategy.symmetry else "not in the strategy")
@@ -583,6 +588,9 @@ class _Run:
             if sym.name == "occurs" and len(sym.arguments) == 2:
                 a, t = sym.arguments
                 name, args = names.decode(a)
+                if name in self.projection.dropped:
+                    args = self.projection.restore(self.task, name, args, functools.partial(
+                        _holds_in, model, names, clingo.Number(t.number - 1)))
                 steps.setdefault(t.number, []).append(m.PlanStep(name, args))
         groups = tuple(tuple(sorted(steps[t], key=str)) for t in sorted(steps))
         if self.forall:  # a ∀-step step's actions are independent: any order is a serialisation
@@ -635,7 +643,8 @@ class _Run:
         pos: list[clingo.Symbol | int] = [clingo.Function("query", [clingo.Number(len(plan.steps))])]
         for t, group in enumerate(plan.steps, start=1):
             for a in group:
-                pos.append(clingo.Function("occurs", [names.term(a.name, a.args), clingo.Number(t)]))
+                args = self.projection.reduce(a.name, a.args)
+                pos.append(clingo.Function("occurs", [names.term(a.name, args), clingo.Number(t)]))
         neg: list[clingo.Symbol | int] = []
         if plan.parallel:
             chosen = set(pos[1:])
@@ -650,6 +659,11 @@ class _Run:
             return
         for lesson in self.learned.lessons:
             self.apply(session, lesson, t)
+
+
+def _holds_in(model: clingo.Model, names: NameMap, t: clingo.Symbol, atom: m.GroundAtom) -> bool:
+    """Whether the fluent ``atom`` holds in state ``t`` of ``model`` (every atom, shown or not)."""
+    return model.contains(clingo.Function("holds", [names.term(atom[0], atom[1:]), t]))
 
 
 class _Source:

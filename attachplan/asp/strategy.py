@@ -49,6 +49,10 @@ class Strategy:
     distance_parts: str = "latest,sum"
     """Which per-state distance constraints ``distance`` adds: ``latest`` (one value too far), ``sum`` (the
     additive one, sequential plans only); the bound at t = 0 is used either way."""
+    project_params: bool = True
+    """Drop the action parameters the state determines from the encoding (projection.py: legged's
+    ``place ?l ?c ?m``, ?m the CM cell); the plans are the same.  Not combined with ``symmetry`` or
+    ``distance``, which read the actions' top-level preconditions."""
     clasp: tuple[str, ...] = ()
     """Extra clingo command-line options (configuration experiments).  ``--configuration=jumpy`` needs
     fewer conflicts in every emptiness proof measured but enumerates all plans at H* ~13x slower on
@@ -71,5 +75,5 @@ DEFAULT = Strategy()
 EAGER = DEFAULT.with_(probe_pure=False)
 """The default before the probe: pure int instances evaluated after each grounding call (docs/asp-scaling.md §2)."""
 NAIVE = Strategy(eager_pure=False, probe_pure=False, lower_bound=False, earliest=False, symmetry=False,
-                 invariants=False, distance=False)
+                 invariants=False, distance=False, project_params=False)
 """The linear loop from horizon 0 with lazily evaluated pure checks (before issue 16)."""
