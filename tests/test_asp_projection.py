@@ -50,9 +50,9 @@ def test_a_group_with_a_fixed_position_binds_through_the_kept_parameter() -> Non
     assert projection.dropped["scan"] == Dropped((0, 2), ((binder, (1,)),))
     assert (binder.pred, [a.name for a in binder.args]) == ("at", ["?r", "?p"])
     state = {("at", "r1", "a"), ("at", "r2", "b")}
-    assert projection.restore(task, "scan", ("r2", "i1"), state.__contains__) == ("r2", "b", "i1")
+    assert projection.restore("scan", ("r2", "i1"), state.__contains__) == ("r2", "b", "i1")
     with pytest.raises(AssertionError):
-        projection.restore(task, "scan", ("r1", "i1"), set().__contains__)
+        projection.restore("scan", ("r1", "i1"), set().__contains__)
 
 
 @pytest.mark.parametrize("parallel", [False, True])

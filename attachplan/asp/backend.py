@@ -390,7 +390,7 @@ class _Run:
         encoded = dataclasses.replace(options, parallel=True) if self.forall else options
         config = config_for(task, encoded, pre_true, probed, idle_steps=options.satisficing)
         use_projection = strategy.project_params and not strategy.symmetry and not strategy.distance
-        self.projection = project(task) if use_projection else Projection(task, {})
+        self.projection = project(task) if use_projection else Projection.identity(task)
         """The task the encoding is compiled from, with state-determined parameters dropped (projection.py)."""
         self.program: Program = compile_program(self.projection.task, config)
         groups = find_groups(task)
@@ -589,7 +589,7 @@ class _Run:
                 a, t = sym.arguments
                 name, args = names.decode(a)
                 if name in self.projection.dropped:
-                    args = self.projection.restore(self.task, name, args, functools.partial(
+                    args = self.projection.restore(name, args, functools.partial(
                         _holds_in, model, names, clingo.Number(t.number - 1)))
                 steps.setdefault(t.number, []).append(m.PlanStep(name, args))
         groups = tuple(tuple(sorted(steps[t], key=str)) for t in sorted(steps))

@@ -14,7 +14,7 @@ true, so the action ``a(P)`` with ``?m`` dropped and the precondition
 ``(and C (exists (?m) D))`` (``C`` the conjuncts without ``?m``, ``D`` those
 with it) has exactly the transitions of the original actions, one for one:
 the plans are the same, only the encoding's action atoms are fewer (legged
-p20: 72 706 solver variables at H* instead of 40 275, learnt lemmas of ~116
+p20: 40 275 solver variables at H* instead of 72 706, learnt lemmas of ~116
 literals instead of ~258). :class:`Projection` maps between the two: a model's
 ``occurs(a(P),t)`` gets back its dropped arguments from the binder atom true in
 state t-1, and a plan is blocked through the projected terms.
@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from attachplan import model as m
+from attachplan.asp.compile import free_vars
 from attachplan.groups import Group, conjuncts, find_group
 from attachplan.task import Task
 
@@ -48,28 +49,33 @@ class Dropped:
 
 @dataclass(frozen=True)
 class Projection:
+    original: Task
+    """The task the plans are judged on."""
     task: Task
-    """The task the encoding is compiled from (the original one where nothing is dropped)."""
+    """The task the encoding is compiled from (``original`` where nothing is dropped)."""
     dropped: dict[str, Dropped]
     """Action name -> what was dropped; actions not listed are unchanged."""
+
+    @classmethod
+    def identity(cls, task: Task) -> Projection:
+        return cls(task, task, {})
 
     def reduce(self, name: str, args: tuple[str, ...]) -> tuple[str, ...]:
         """The projected arguments of the original ground action ``name(args)``."""
         d = self.dropped.get(name)
         return args if d is None else tuple(args[i] for i in d.kept)
 
-    def restore(self, original: Task, name: str, args: tuple[str, ...],
-                holds: Callable[[m.GroundAtom], bool]) -> tuple[str, ...]:
+    def restore(self, name: str, args: tuple[str, ...], holds: Callable[[m.GroundAtom], bool]) -> tuple[str, ...]:
         """The original arguments of ``name(args)`` (projected), ``holds`` the state before it."""
         d = self.dropped.get(name)
         if d is None:
             return args
-        params = original.actions[name].params
+        params = self.original.actions[name].params
         full: list[str | None] = [None] * len(params)
         for i, a in zip(d.kept, args):
             full[i] = a
         for atom, positions in d.binders:
-            choices = [original.objects_of(params[i].types) for i in positions]
+            choices = [self.original.objects_of(params[i].types) for i in positions]
             for values in itertools.product(*choices):
                 for i, v in zip(positions, values):
                     full[i] = v
@@ -102,44 +108,44 @@ def project(task: Task) -> Projection:
         dropped[action.name] = Dropped(kept, tuple(found))
         actions.append(_rewrite(action, kept, names))
     if not dropped:
-        return Projection(task, {})
+        return Projection.identity(task)
     domain = dataclasses.replace(task.domain, actions=tuple(actions))
     info = dataclasses.replace(task.info, domain=domain, actions={a.name: a for a in actions})
-    return Projection(dataclasses.replace(task, info=info), dropped)
+    return Projection(task, dataclasses.replace(task, info=info), dropped)
 
 
 def _droppable(action: m.Action, group: Callable[[str], Group | None]) -> list[tuple[m.Atom, tuple[int, ...]]]:
-    """Binder atoms and the parameter positions each determines (greedy, each parameter once)."""
+    """Binder atoms and the parameter positions each determines (greedy, each parameter once).
+
+    A binder is used only if its fixed positions hold constants or parameters that stay, and a
+    parameter at a fixed position of a used binder stays, so every partition is named by kept ones.
+    """
     index = {p.name: i for i, p in enumerate(action.params)}
-    in_effects = _var_names(action.effects)
+    keep = _var_names(action.effects)
     out: list[tuple[m.Atom, tuple[int, ...]]] = []
     taken: set[str] = set()
     for c in conjuncts(action.precondition):
-        if not isinstance(c, m.Atom):
-            continue
-        g = group(c.pred)
+        g = group(c.pred) if isinstance(c, m.Atom) else None
         if g is None:
             continue
-        fixed = [c.args[i] for i in g.fixed]
-        free = [a for i, a in enumerate(c.args) if i not in g.fixed]
-        if any(isinstance(a, m.Var) and (a.name in taken or a.name not in index) for a in fixed):
+        assert isinstance(c, m.Atom)
+        fixed = {a.name for i in g.fixed for a in (c.args[i],) if isinstance(a, m.Var)}
+        if fixed & taken or not fixed <= set(index):
             continue
-        fixed_names = {a.name for a in fixed if isinstance(a, m.Var)}
-        mine = sorted({a.name for a in free if isinstance(a, m.Var)
-                       and a.name in index and a.name not in in_effects and a.name not in taken
-                       and a.name not in fixed_names}, key=index.__getitem__)
+        keep |= fixed
+        mine = sorted({a.name for a in c.args if isinstance(a, m.Var)} & set(index) - keep - taken,
+                      key=index.__getitem__)
         if mine:
             out.append((c, tuple(index[n] for n in mine)))
             taken.update(mine)
-    # a parameter at a fixed position of a later binder must be kept: drop such binders
-    return [(c, ps) for c, ps in out if not any(
-        isinstance(a, m.Var) and a.name in taken for g in (group(c.pred),) if g is not None
-        for a in (c.args[i] for i in g.fixed))]
+    return out
 
 
 def _rewrite(action: m.Action, kept: tuple[int, ...], names: set[str]) -> m.Action:
-    inner = [c for c in conjuncts(action.precondition) if _var_names(c) & names]
-    outer = [c for c in conjuncts(action.precondition) if not _var_names(c) & names]
+    inner: list[m.Formula] = []
+    outer: list[m.Formula] = []
+    for c in conjuncts(action.precondition):
+        (inner if free_vars(c) & names else outer).append(c)
     params = tuple(p for p in action.params if p.name in names)
     body: m.Formula = inner[0] if len(inner) == 1 else m.And(tuple(inner))
     pre = m.And((*outer, m.Exists(params, body)))
@@ -157,7 +163,8 @@ def _ground(atom: m.Atom, params: tuple[m.Typed, ...], values: list[str | None])
 
 
 def _var_names(x: Any) -> set[str]:
-    """Every variable name anywhere in a model object (conservative: bound ones count too)."""
+    """Every variable name anywhere in a model object, e.g. effects with their ``when`` conditions and
+    costs, which compile.free_vars (formulas only) does not cover (conservative: bound ones count too)."""
     return {v.name for v in _walk(x) if isinstance(v, m.Var)}
 
 
