@@ -22,6 +22,8 @@ Variants (attachplan.asp.strategy):
   distance    default + the goal-distance constraints (distance.py; no-distance: default without them;
               with them the encoding keeps every action parameter, as no-projection)
   no-projection  default with the state-determined action parameters kept in the encoding (projection.py)
+  no-pairs    default with every relaxed-reachable ground action encoded, also those that need a pair of
+              values two state variables never take together (pairs.py; manipulation's arm ends)
 
 A variant may end in ``+t2`` (``--threads 2``: clingo's parallel solving,
 compete mode) or ``+split2`` (two threads, ``--parallel-mode=2,split``), e.g.
@@ -52,7 +54,7 @@ from experiments.instances import ipc_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 VARIANTS = ("naive", "eager-pure", "probe", "bound", "symmetry", "invariants", "eager", "default", "pre/int",
-            "distance", "no-distance", "no-projection")
+            "distance", "no-distance", "no-projection", "no-pairs")
 
 
 def one(domain: str, problem: str, variant: str, plans: str, timeout: float, horizon: int | None = None) -> None:
@@ -81,6 +83,7 @@ def one(domain: str, problem: str, variant: str, plans: str, timeout: float, hor
         "distance": DEFAULT.with_(distance=True),
         "no-distance": DEFAULT.with_(distance=False),
         "no-projection": DEFAULT.with_(project_params=False),
+        "no-pairs": DEFAULT.with_(pairs=False),
     }[variant]
     if suffix == "split2":  # threads=1 for attachplan: the propagator reads clingo's thread count itself
         strategy = strategy.with_(clasp=("--parallel-mode=2,split",))

@@ -19,7 +19,8 @@ bound at t = 0, no per-state constraints); and the satisficing mode
 sat-rintanen, sat-rintanen-random, sat-rintanen-sign (Rintanen's planning heuristic,
 attachplan/asp/planning_heuristic.py), and rintanen (the shortest default with it); no-projection and
 sat-no-projection (the default and the satisficing mode with the state-determined action parameters
-kept, attachplan/asp/projection.py).
+kept, attachplan/asp/projection.py); no-pairs (the default with the ground actions that need an
+unreachable pair of state-variable values kept, attachplan/asp/pairs.py).
 A satisficing cell gives the plan's length L, and "shortest" when the schedule proved it.
 """
 
@@ -75,6 +76,7 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
         "rintanen": DEFAULT.with_(planning_heuristic="first"),
         "no-projection": DEFAULT.with_(project_params=False),
         "sat-no-projection": DEFAULT.with_(project_params=False),
+        "no-pairs": DEFAULT.with_(pairs=False),
     }
     from attachplan.attachments import KnowledgeBase, bind_checks
     from attachplan.checker import load_task

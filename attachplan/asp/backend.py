@@ -37,7 +37,7 @@ from typing import TypeVar
 import clingo
 
 from attachplan import model as m
-from attachplan.asp import invariants, satisficing
+from attachplan.asp import invariants, pairs, satisficing
 from attachplan.asp.compile import Program, compile_program, config_for, precompute
 from attachplan.asp.distance import GoalDistance
 from attachplan.asp.names import NameMap
@@ -377,8 +377,11 @@ class _Run:
         self.learned = self.driver.learned
         self.post = options.post_level
         self.restarts = 0
+        self.pairing = pairs.restrict(task) if strategy.pairs else pairs.Pairing(task, task, ())
+        """The task with the ground actions no reachable state allows left out (pairs.py)."""
+        encodable = self.pairing.task
         pre_start = time.perf_counter()
-        pre_true = precompute(task, kb, options) if options.levels(Level.PRE) else {}
+        pre_true = precompute(encodable, kb, options) if options.levels(Level.PRE) else {}
         if options.levels(Level.PRE):
             self.result.time_precompute_s = time.perf_counter() - pre_start
             progress(f"asp: precomputed {sum(len(v) for v in pre_true.values())} true pre instances")
@@ -388,9 +391,9 @@ class _Run:
                        is None)
         """--satisficing: sequential plans from ∀-step horizons, serialised (satisficing.py)."""
         encoded = dataclasses.replace(options, parallel=True) if self.forall else options
-        config = config_for(task, encoded, pre_true, probed, idle_steps=options.satisficing)
+        config = config_for(encodable, encoded, pre_true, probed, idle_steps=options.satisficing)
         use_projection = strategy.project_params and not strategy.symmetry and not strategy.distance
-        self.projection = project(task) if use_projection else Projection.identity(task)
+        self.projection = project(encodable) if use_projection else Projection.identity(encodable)
         """The task the encoding is compiled from, with state-determined parameters dropped (projection.py)."""
         self.program: Program = compile_program(self.projection.task, config)
         groups = find_groups(task)

@@ -53,6 +53,10 @@ class Strategy:
     """Drop the action parameters the state determines from the encoding (projection.py: legged's
     ``place ?l ?c ?m``, ?m the CM cell); the plans are the same.  Not combined with ``symmetry`` or
     ``distance``, which read the actions' top-level preconditions."""
+    pairs: bool = True
+    """Leave out of the encoding the ground actions whose precondition pairs the values of two state
+    variables that are never true together (pairs.py: manipulation's arm ends, always on adjacent cells);
+    the plans are the same."""
     clasp: tuple[str, ...] = ()
     """Extra clingo command-line options (configuration experiments).  ``--configuration=jumpy`` needs
     fewer conflicts in every emptiness proof measured but enumerates all plans at H* ~13x slower on
@@ -75,5 +79,6 @@ DEFAULT = Strategy()
 EAGER = DEFAULT.with_(probe_pure=False)
 """The default before the probe: pure int instances evaluated after each grounding call (docs/asp-scaling.md §2)."""
 NAIVE = Strategy(eager_pure=False, probe_pure=False, lower_bound=False, earliest=False, symmetry=False,
-                 invariants=False, distance=False, project_params=False)
+                 invariants=False, distance=False, project_params=False,
+                 pairs=False)
 """The linear loop from horizon 0 with lazily evaluated pure checks (before issue 16)."""

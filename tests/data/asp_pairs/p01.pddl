@@ -1,0 +1,5 @@
+(define (problem asp-pairs-p01)
+  (:domain asp-pairs)
+  (:objects c0 c1 c2 c3 c4 - cell)
+  (:init (l-at c0) (r-at c1) (succ c0 c1) (succ c1 c2) (succ c2 c3) (succ c3 c4))
+  (:goal (and (marked c2) (marked c1) (free))))

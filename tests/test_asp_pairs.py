@@ -1,0 +1,96 @@
+"""Reachable pairs of two state variables (attachplan/asp/pairs.py).
+
+The relations found are asserted exactly (manipulation's arm ends: the
+problem's adjacency, nothing else); the oracle is the plan set: with the
+pairs and without them, sequential and parallel, at several levels, the same
+plans, each re-validated, the generator's H* and plan count, and (small
+domain) the reference backend's plans.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from conftest import header_counts, reference_plans
+from test_asp_scale import solve_validated
+
+from attachplan.asp import pairs
+from attachplan.asp.strategy import DEFAULT
+from attachplan.checker import load_task
+from attachplan.grounding import ground
+from attachplan.solving import Status
+
+ROOT = Path(__file__).resolve().parent.parent
+MANIPULATION = ROOT / "pddl" / "manipulation"
+LEGGED = ROOT / "pddl" / "legged"
+HANDS = Path(__file__).parent / "data" / "asp_pairs"
+OFF = DEFAULT.with_(pairs=False)
+
+
+def test_manipulation_arm_ends_pair_exactly_on_adjacent_cells() -> None:
+    task = load_task(MANIPULATION / "domain.pddl", MANIPULATION / "p01.pddl")
+    assert {frozenset({"end1", "hands-free"}), frozenset({"end2", "hands-free"})} <= set(pairs.variables(task))
+    pairing = pairs.restrict(task)
+    (rel,) = pairing.relations
+    assert (rel.first, rel.second) == ("end1", "end2")
+    assert rel.facts == {a[1:] for a in task.init if a[0] == "adj"}
+    # every action that reads both ends gets the conjunct; grasp reads hands-free only
+    reads = {name for name, a in pairing.task.actions.items() if rel.name in repr(a.precondition)}
+    assert reads == {"carry", "turn-about-1", "turn-about-2", "put-down"}
+    assert pairing.original is task and rel.name not in task.info.predicates  # the task is untouched
+
+
+def test_hands_pair_only_as_neighbours_and_lose_unreachable_ground_actions() -> None:
+    task = load_task(HANDS / "domain.pddl", HANDS / "p01.pddl")
+    pairing = pairs.restrict(task)
+    (rel,) = pairing.relations
+    assert rel.facts == {("c0", "c1"), ("c1", "c2"), ("c2", "c3"), ("c3", "c4")}
+
+    def marks(t: object) -> set[tuple[str, ...]]:
+        return {a.args for a in ground(t).actions if a.name == "mark"}  # type: ignore[arg-type]
+
+    assert len(marks(task)) == 25  # the relaxation: each hand anywhere (shift and back move them apart)
+    assert marks(pairing.task) == rel.facts
+
+
+def test_no_pair_where_nothing_is_pruned() -> None:
+    task = load_task(LEGGED / "domain.pddl", LEGGED / "p01.pddl")
+    pairing = pairs.restrict(task)
+    assert pairing.relations == () and pairing.task is task
+
+
+@pytest.mark.parametrize("parallel", [False, True])
+def test_hands_plans_are_the_same_with_and_without_pairs(parallel: bool) -> None:
+    on = solve_validated(HANDS / "domain.pddl", HANDS / "p01.pddl", [], DEFAULT, parallel=parallel)
+    off = solve_validated(HANDS / "domain.pddl", HANDS / "p01.pddl", [], OFF, parallel=parallel)
+    assert on.status is Status.SOLVED
+    assert (on.horizon, frozenset(on.plans)) == (off.horizon, frozenset(off.plans))
+    if not parallel:
+        task = load_task(HANDS / "domain.pddl", HANDS / "p01.pddl")
+        assert (on.horizon, {p.actions for p in on.plans}) == reference_plans(task, None, on.horizon or 0)
+
+
+MANIPULATION_CASES = [(p, modes, False) for p in ("p01", "p02") for modes in (
+    ["int"], ["arms-clear=pre", "payload-free=int"], ["arms-clear=int", "payload-free=filt"],
+    ["arms-clear=repl", "payload-free=int"])]
+MANIPULATION_CASES += [("p01", ["int"], True)]
+
+
+@pytest.mark.parametrize("problem,modes,parallel", MANIPULATION_CASES)
+def test_manipulation_plans_are_the_same_with_and_without_pairs(problem: str, modes: list[str],
+                                                                 parallel: bool) -> None:
+    path = MANIPULATION / f"{problem}.pddl"
+    on = solve_validated(MANIPULATION / "domain.pddl", path, modes, DEFAULT, parallel=parallel)
+    off = solve_validated(MANIPULATION / "domain.pddl", path, modes, OFF, parallel=parallel)
+    assert on.status is Status.SOLVED
+    assert (on.horizon, frozenset(on.plans)) == (off.horizon, frozenset(off.plans))
+    assert (on.horizon, len(on.plans)) == header_counts(path)  # ∀-step plans are the sequential ones here
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("problem", ["p07", "p10", "p11"])
+def test_larger_manipulation_instances_reach_the_generators_counts(problem: str) -> None:
+    path = MANIPULATION / f"{problem}.pddl"
+    on = solve_validated(MANIPULATION / "domain.pddl", path, ["int"], DEFAULT)
+    assert (on.horizon, len(on.plans)) == header_counts(path)
