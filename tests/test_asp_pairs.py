@@ -60,6 +60,14 @@ def test_no_pair_where_nothing_is_pruned() -> None:
     assert pairing.relations == () and pairing.task is task
 
 
+def test_no_pair_whose_abstraction_could_be_too_large(monkeypatch: pytest.MonkeyPatch) -> None:
+    task = load_task(MANIPULATION / "domain.pddl", MANIPULATION / "p01.pddl")
+    monkeypatch.setattr(pairs, "MAX_STATES", 123 * 123 - 1)  # {end1, hands-free} has 121 + 1 + none values
+    assert pairs.restrict(task).relations == ()
+    monkeypatch.setattr(pairs, "MAX_STATES", 123 * 123)
+    assert len(pairs.restrict(task).relations) == 1
+
+
 @pytest.mark.parametrize("parallel", [False, True])
 def test_hands_plans_are_the_same_with_and_without_pairs(parallel: bool) -> None:
     on = solve_validated(HANDS / "domain.pddl", HANDS / "p01.pddl", [], DEFAULT, parallel=parallel)

@@ -51,6 +51,9 @@ from attachplan.task import Task
 
 NONE = "none"
 """The value of a variable with no true atom (not a relaxed-program predicate name: those are ``p_N``)."""
+MAX_STATES = 200_000
+"""A pair of variables whose abstraction could have more states than this is not computed (manipulation:
+123 × 123 = 15 129)."""
 
 
 @dataclass(frozen=True)
@@ -82,6 +85,17 @@ def variables(task: Task) -> list[frozenset[str]]:
         grp = find_group(task, p)
         if grp is not None and grp.fixed == () and grp.guard is None and not any(p in v for v in out):
             out.append(frozenset({p}))
+    return out
+
+
+def _values(task: Task, var: frozenset[str]) -> int:
+    """An upper bound on the values of a variable: its members' ground atoms, and ``none``."""
+    out = 1
+    for p in var:
+        n = 1
+        for x in task.info.predicates[p].params:
+            n *= len(task.objects_of(x.types))
+        out += n
     return out
 
 
@@ -180,6 +194,8 @@ def restrict(task: Task) -> Pairing:
     abstraction = _Abstraction(task, program)
     heads: dict[tuple[int, int], str] = {}
     for i, j in sorted({(i, j) for i, j, _, _ in wanted}):
+        if _values(task, vars_[i]) * _values(task, vars_[j]) > MAX_STATES:
+            continue
         head = f"pair_{i}_{j}"
         mark = len(abstraction.rules)
         if abstraction.add(head, vars_[i], vars_[j]):
@@ -205,7 +221,8 @@ def restrict(task: Task) -> Pairing:
         if ga is not None:
             reached.setdefault(ga[0], set()).add(ga[1:])
     relations: list[Relation] = []
-    taken = {sanitize(x) for x in (*task.info.predicates, *task.checks, *task.actions, *task.object_types)}
+    taken = {sanitize(x) for x in (*task.info.predicates, *task.info.functions, *task.checks, *task.actions,
+                                   *task.object_types, *task.info.ancestors)}
     for (i, j), head in sorted(heads.items()):
         found: dict[tuple[str, str], set[tuple[str, ...]]] = {}
         for sa in ctl.symbolic_atoms.by_signature(head, 2):
