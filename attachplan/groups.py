@@ -25,6 +25,7 @@ interference constraints forbid.
 from __future__ import annotations
 
 import itertools
+import weakref
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
@@ -120,8 +121,20 @@ def mentions(effects: tuple[m.Effect, ...], preds: set[str]) -> bool:
     return False
 
 
+_FOUND: weakref.WeakKeyDictionary[Task, dict[str, Group | None]] = weakref.WeakKeyDictionary()
+"""Per task, :func:`find_group`'s answers (asked at start-up by the projection, the pairs, the invariants
+and the nogood shortener)."""
+
+
 def find_group(task: Task, p: str) -> Group | None:
     """The strongest provable group of the fluent predicate ``p`` (fewest fixed positions), or None."""
+    found = _FOUND.setdefault(task, {})
+    if p not in found:
+        found[p] = _find_group(task, p)
+    return found[p]
+
+
+def _find_group(task: Task, p: str) -> Group | None:
     arity = len(task.info.predicates[p].params)
     if arity == 0:
         return None

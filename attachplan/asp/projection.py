@@ -89,12 +89,8 @@ class Projection:
 
 def project(task: Task) -> Projection:
     """Drop every state-determined parameter (module docstring); the task itself if there is none."""
-    groups: dict[str, Group | None] = {}
-
     def group(p: str) -> Group | None:
-        if p not in groups:
-            groups[p] = find_group(task, p) if p in task.fluent_predicates else None
-        return groups[p]
+        return find_group(task, p) if p in task.fluent_predicates else None
 
     actions: list[m.Action] = []
     dropped: dict[str, Dropped] = {}
