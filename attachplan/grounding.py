@@ -192,7 +192,7 @@ def ground(task: Task) -> Grounding:
 
 
 def _ground(task: Task) -> Grounding:
-    program = _RelaxedProgram(task, _pure_checks(task))
+    program = RelaxedProgram(task, _pure_checks(task))
     text = program.text()
     acts, atoms, goal_ok, needed = _solve_relaxed(text, program)
     grounder = _Instantiator(task, atoms)
@@ -228,7 +228,7 @@ def relaxed_check_instances(task: Task) -> dict[str, frozenset[tuple[str, ...]]]
         return dict(cached.check_instances)
     needed = _NEEDED.get(task)
     if needed is None:
-        program = _RelaxedProgram(task, _pure_checks(task))
+        program = RelaxedProgram(task, _pure_checks(task))
         ctl = clingo.Control(["--warn=none"])
         ctl.add("base", [], program.text())
         ctl.ground([("base", [])])
@@ -240,7 +240,7 @@ _NEEDED: weakref.WeakKeyDictionary[Task, dict[str, frozenset[tuple[str, ...]]]] 
 """Per task, :func:`relaxed_check_instances` (auto counts them, then pre evaluates them)."""
 
 
-def _needed(ctl: clingo.Control, program: _RelaxedProgram) -> dict[str, frozenset[tuple[str, ...]]]:
+def _needed(ctl: clingo.Control, program: RelaxedProgram) -> dict[str, frozenset[tuple[str, ...]]]:
     """The ``cneed`` atoms of a grounded relaxed program: check -> argument tuples."""
     out: dict[str, set[tuple[str, ...]]] = {c: set() for c in program.checks}
     for atom in ctl.symbolic_atoms.by_signature("cneed", 2):
@@ -268,12 +268,12 @@ def iter_checks(f: GFormula) -> Iterator[GCheck]:
 # ---------------------------------------------------------------- the relaxed program for gringo
 
 
-def _quote(name: str) -> str:
+def quote(name: str) -> str:
     return '"' + name.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
 @dataclass
-class _Scope:
+class Scope:
     """Variables in scope: PDDL name -> (clingo variable, type-domain predicate)."""
 
     vars: dict[str, tuple[str, str]]
@@ -282,7 +282,7 @@ class _Scope:
 Body = list[str]
 
 
-class _RelaxedProgram:
+class RelaxedProgram:
     """Translates a task's delete relaxation (checks optimistic) into ASP text."""
 
     def __init__(self, task: Task, checks: frozenset[str] = frozenset()):
@@ -312,7 +312,7 @@ class _RelaxedProgram:
     def fresh_var(self) -> str:
         return f"V{next(self.var_counter)}"
 
-    def bind(self, scope: _Scope, params: tuple[m.Typed, ...]) -> tuple[_Scope, list[str], list[str]]:
+    def bind(self, scope: Scope, params: tuple[m.Typed, ...]) -> tuple[Scope, list[str], list[str]]:
         """Extend ``scope`` by ``params``: new scope, clingo variables, type atoms."""
         new = dict(scope.vars)
         cvars, typing = [], []
@@ -322,18 +322,18 @@ class _RelaxedProgram:
             new[p.name] = (v, d)
             cvars.append(v)
             typing.append(f"{d}({v})")
-        return _Scope(new), cvars, typing
+        return Scope(new), cvars, typing
 
     @staticmethod
-    def term(t: m.Term, scope: _Scope) -> str:
-        return scope.vars[t.name][0] if isinstance(t, m.Var) else _quote(t.name)
+    def term(t: m.Term, scope: Scope) -> str:
+        return scope.vars[t.name][0] if isinstance(t, m.Var) else quote(t.name)
 
     def atom_text(self, pred: str, args: list[str]) -> str:
         p = self.pred(pred)
         return f"{p}({','.join(args)})" if args else p
 
     # -- formulas
-    def formula(self, f: m.Formula, positive: bool, scope: _Scope) -> Body | None:
+    def formula(self, f: m.Formula, positive: bool, scope: Scope) -> Body | None:
         """A conjunction of body literals equivalent to the relaxed ``f`` (None: false)."""
         if isinstance(f, m.Atom):
             if f.pred in self.task.checks:
@@ -342,7 +342,7 @@ class _RelaxedProgram:
                     _, typing = self.free_vars(scope)
                     args = "".join(self.term(t, scope) + "," for t in f.args)
                     site = ", ".join(self.site + typing) or "#true"
-                    self.rules.append(f"cneed({_quote(f.pred)},({args})) :- {site}.")
+                    self.rules.append(f"cneed({quote(f.pred)},({args})) :- {site}.")
                 return []
             text = self.atom_text(f.pred, [self.term(t, scope) for t in f.args])
             if f.pred in self.task.fluent_predicates:
@@ -374,7 +374,7 @@ class _RelaxedProgram:
             return self.universal(f, part, inner, cvars, typing, scope)
         raise TypeError(f"not a formula: {f!r}")
 
-    def free_vars(self, scope: _Scope) -> tuple[list[str], list[str]]:
+    def free_vars(self, scope: Scope) -> tuple[list[str], list[str]]:
         cvars = [v for v, _ in scope.vars.values()]
         typing = [f"{d}({v})" for v, d in scope.vars.values()]
         return cvars, typing
@@ -383,7 +383,7 @@ class _RelaxedProgram:
         name = f"aux_{next(self.counter)}"
         return f"{name}({','.join(cvars)})" if cvars else name
 
-    def disjunction(self, args: tuple[m.Formula, ...], positive: bool, scope: _Scope) -> Body | None:
+    def disjunction(self, args: tuple[m.Formula, ...], positive: bool, scope: Scope) -> Body | None:
         parts = [self.formula(g, positive, scope) for g in args]
         parts_ok = [p for p in parts if p is not None]
         if not parts_ok:
@@ -399,7 +399,7 @@ class _RelaxedProgram:
         return [head]
 
     def universal(
-        self, f: m.Formula, part: Body | None, inner: _Scope, cvars: list[str], typing: list[str], outer: _Scope
+        self, f: m.Formula, part: Body | None, inner: Scope, cvars: list[str], typing: list[str], outer: Scope
     ) -> Body | None:
         if part == []:
             return []
@@ -414,7 +414,7 @@ class _RelaxedProgram:
         return [f"{head} : {', '.join(typing)}"]
 
     # -- effects
-    def effects(self, effects: tuple[m.Effect, ...], head_body: Body, scope: _Scope) -> None:
+    def effects(self, effects: tuple[m.Effect, ...], head_body: Body, scope: Scope) -> None:
         for e in effects:
             if isinstance(e, m.Literal):
                 if e.positive:
@@ -435,7 +435,7 @@ class _RelaxedProgram:
         for i, (name, action) in enumerate(sorted(task.actions.items())):
             aid = f"act_{i}"
             self.action_ids[aid] = name
-            scope, cvars, typing = self.bind(_Scope({}), action.params)
+            scope, cvars, typing = self.bind(Scope({}), action.params)
             head = f"{aid}({','.join(cvars)})" if cvars else aid
             self.site = [head]
             body = self.formula(action.precondition, True, scope)
@@ -445,13 +445,13 @@ class _RelaxedProgram:
             self.effects(action.effects, [head], scope)
         self.site = []
         for c in task.domain.constraints:
-            self.formula(c, True, _Scope({}))  # only for the cneed rules of its check atoms
-        goal = self.formula(task.problem.goal, True, _Scope({}))
+            self.formula(c, True, Scope({}))  # only for the cneed rules of its check atoms
+        goal = self.formula(task.problem.goal, True, Scope({}))
         if goal is not None:
             self.rules.append(f"goal :- {', '.join(goal) or '#true'}.")
-        facts = [self.atom_text(a[0], [_quote(x) for x in a[1:]]) + "." for a in sorted(task.init)]
+        facts = [self.atom_text(a[0], [quote(x) for x in a[1:]]) + "." for a in sorted(task.init)]
         for types, d in self.domains.items():
-            facts += [f"{d}({_quote(o)})." for o in task.objects_of(types)]
+            facts += [f"{d}({quote(o)})." for o in task.objects_of(types)]
         shows = [f"#show {aid}/{len(task.actions[n].params)}." for aid, n in self.action_ids.items()]
         for name in task.fluent_predicates:
             arity = len(task.info.predicates[name].params)
@@ -461,7 +461,7 @@ class _RelaxedProgram:
 
 
 def _solve_relaxed(
-    text: str, program: _RelaxedProgram
+    text: str, program: RelaxedProgram
 ) -> tuple[list[GroundAction], set[GroundAtom], bool, dict[str, frozenset[tuple[str, ...]]]]:
     """Evaluate the relaxed program: relevant ground actions, reachable fluent atoms, goal, needed check
     instances."""

@@ -15,10 +15,12 @@ import pytest
 from conftest import header_counts, reference_plans
 from test_asp_scale import solve_validated
 
+from attachplan import model as m
 from attachplan.asp import pairs
 from attachplan.asp.strategy import DEFAULT
 from attachplan.checker import load_task
 from attachplan.grounding import ground
+from attachplan.groups import conjuncts
 from attachplan.solving import Status
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -36,7 +38,8 @@ def test_manipulation_arm_ends_pair_exactly_on_adjacent_cells() -> None:
     assert (rel.first, rel.second) == ("end1", "end2")
     assert rel.facts == {a[1:] for a in task.init if a[0] == "adj"}
     # every action that reads both ends gets the conjunct; grasp reads hands-free only
-    reads = {name for name, a in pairing.task.actions.items() if rel.name in repr(a.precondition)}
+    reads = {name for name, a in pairing.task.actions.items()
+             if any(isinstance(c, m.Atom) and c.pred == rel.name for c in conjuncts(a.precondition))}
     assert reads == {"carry", "turn-about-1", "turn-about-2", "put-down"}
     assert pairing.original is task and rel.name not in task.info.predicates  # the task is untouched
 
@@ -54,7 +57,7 @@ def test_hands_pair_only_as_neighbours_and_lose_unreachable_ground_actions() -> 
     assert marks(pairing.task) == rel.facts
 
 
-def test_no_pair_where_nothing_is_pruned() -> None:
+def test_no_pair_with_a_single_state_variable() -> None:
     task = load_task(LEGGED / "domain.pddl", LEGGED / "p01.pddl")
     pairing = pairs.restrict(task)
     assert pairing.relations == () and pairing.task is task

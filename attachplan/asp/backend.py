@@ -377,9 +377,8 @@ class _Run:
         self.learned = self.driver.learned
         self.post = options.post_level
         self.restarts = 0
-        self.pairing = pairs.restrict(task) if strategy.pairs else pairs.Pairing(task, task, ())
+        encodable = (pairs.restrict(task) if strategy.pairs else pairs.Pairing.identity(task)).task
         """The task with the ground actions no reachable state allows left out (pairs.py)."""
-        encodable = self.pairing.task
         pre_start = time.perf_counter()
         pre_true = precompute(encodable, kb, options) if options.levels(Level.PRE) else {}
         if options.levels(Level.PRE):

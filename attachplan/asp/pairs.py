@@ -45,7 +45,7 @@ import clingo
 from attachplan import model as m
 from attachplan.asp import invariants
 from attachplan.asp.names import sanitize
-from attachplan.grounding import _quote, _RelaxedProgram, _Scope
+from attachplan.grounding import RelaxedProgram, Scope, quote
 from attachplan.groups import conjuncts, find_group, mentions
 from attachplan.task import Task
 
@@ -73,6 +73,10 @@ class Pairing:
     task: Task
     """``original`` with the pair conjuncts and facts (``original`` where nothing is pruned)."""
     relations: tuple[Relation, ...]
+
+    @classmethod
+    def identity(cls, task: Task) -> Pairing:
+        return cls(task, task, ())
 
 
 def variables(task: Task) -> list[frozenset[str]]:
@@ -104,46 +108,45 @@ def _required(action: m.Action, task: Task) -> list[m.Atom]:
 
 
 def _candidates(task: Task, vars_: list[frozenset[str]]) -> set[tuple[int, int, str, str]]:
-    """(i, j, p, q): an action requires an atom of p (in variable i) and one of q (in j), both with arguments."""
+    """(i, j, p, q), i < j: an action requires an atom of p (in variable i only) and one of q (in j only),
+    both with arguments."""
+    owner = {p: i for i, var in enumerate(vars_) for p in var
+             if sum(p in other for other in vars_) == 1}
     out: set[tuple[int, int, str, str]] = set()
     for action in task.domain.actions:
-        req = _required(action, task)
-        for a, b in itertools.permutations(req, 2):
-            if not a.args or not b.args:
-                continue
-            for i, j in itertools.permutations(range(len(vars_)), 2):
-                if i < j and a.pred in vars_[i] and b.pred in vars_[j] and a.pred not in vars_[j] \
-                        and b.pred not in vars_[i]:
-                    out.add((i, j, a.pred, b.pred))
+        for a, b in itertools.permutations(_required(action, task), 2):
+            i, j = owner.get(a.pred), owner.get(b.pred)
+            if i is not None and j is not None and i < j and a.args and b.args:
+                out.add((i, j, a.pred, b.pred))
     return out
 
 
 class _Abstraction:
     """The gringo rules of the abstraction onto a pair of variables (module docstring)."""
 
-    def __init__(self, task: Task, program: _RelaxedProgram):
+    def __init__(self, task: Task, program: RelaxedProgram):
         self.task = task
         self.program = program
-        self.rules: list[str] = []
 
-    def value(self, atom: m.Atom, scope: _Scope) -> str:
+    def value(self, atom: m.Atom, scope: Scope) -> str:
         return self.program.atom_text(atom.pred, [self.program.term(t, scope) for t in atom.args])
 
-    def add(self, head: str, var_a: frozenset[str], var_b: frozenset[str]) -> bool:
-        """The rules of ``head``(A, B); False when an action's effects need a choice (the pair is refused)."""
+    def rules(self, head: str, var_a: frozenset[str], var_b: frozenset[str]) -> list[str] | None:
+        """The rules of ``head``(A, B); None when an action's effects need a choice (the pair is refused)."""
         p = self.program
+        rules: list[str] = []
         both = var_a | var_b
         init = []
         for var in (var_a, var_b):
             atoms = sorted(a for a in self.task.fluent_init if a[0] in var)
             if len(atoms) > 1:
-                return False
-            init.append(p.atom_text(atoms[0][0], [_quote(x) for x in atoms[0][1:]]) if atoms else NONE)
-        self.rules.append(f"{head}({init[0]},{init[1]}).")
+                return None
+            init.append(p.atom_text(atoms[0][0], [quote(x) for x in atoms[0][1:]]) if atoms else NONE)
+        rules.append(f"{head}({init[0]},{init[1]}).")
         for action in self.task.domain.actions:
             if any(isinstance(e, (m.When, m.ForallEffect)) and mentions(e.effects, set(both)) for e in action.effects):
-                return False
-            scope, _, typing = p.bind(_Scope({}), action.params)
+                return None
+            scope, _, typing = p.bind(Scope({}), action.params)
             req = _required(action, self.task)
             ins: list[str] = []
             outs: list[list[tuple[str, list[str]]]] = []
@@ -157,13 +160,13 @@ class _Abstraction:
                 dels = {e.atom for e in lits if not e.positive}
                 touched = touched or bool(mine or lits)
                 if len(adds) > 1:
-                    return False
+                    return None
                 if adds:
                     outs.append([(self.value(next(iter(adds)), scope), [])])
                 elif not dels:
                     outs.append([(cur, [])])
                 elif len(dels) > 1:
-                    return False
+                    return None
                 else:
                     gone = next(iter(dels))
                     if mine and gone == mine[0]:
@@ -180,33 +183,29 @@ class _Abstraction:
                 continue
             for (out_a, cond_a), (out_b, cond_b) in itertools.product(*outs):
                 parts = [f"{head}({ins[0]},{ins[1]})", *body, *typing, *cond_a, *cond_b]
-                self.rules.append(f"{head}({out_a},{out_b}) :- {', '.join(parts)}.")
-        return True
+                rules.append(f"{head}({out_a},{out_b}) :- {', '.join(parts)}.")
+        return rules
 
 
 def restrict(task: Task) -> Pairing:
     """The task with every pruning pair conjunct (module docstring); the task itself if there is none."""
     vars_ = variables(task)
     wanted = _candidates(task, vars_)
-    if not wanted:
-        return Pairing(task, task, ())
-    program = _RelaxedProgram(task)
+    program = RelaxedProgram(task)
     abstraction = _Abstraction(task, program)
     heads: dict[tuple[int, int], str] = {}
+    rules: list[str] = []
     for i, j in sorted({(i, j) for i, j, _, _ in wanted}):
         if _values(task, vars_[i]) * _values(task, vars_[j]) > MAX_STATES:
             continue
-        head = f"pair_{i}_{j}"
-        mark = len(abstraction.rules)
-        if abstraction.add(head, vars_[i], vars_[j]):
-            heads[(i, j)] = head
-        else:
-            del abstraction.rules[mark:]
+        found = abstraction.rules(f"pair_{i}_{j}", vars_[i], vars_[j])
+        if found is not None:
+            heads[(i, j)] = f"pair_{i}_{j}"
+            rules += found
     if not heads:
-        return Pairing(task, task, ())
-    text = program.text() + "\n".join(abstraction.rules) + "\n"
+        return Pairing.identity(task)
     ctl = clingo.Control(["--warn=none"])
-    ctl.add("base", [], text)
+    ctl.add("base", [], program.text() + "\n".join(rules) + "\n")
     ctl.ground([("base", [])])
     ids = {v: k for k, v in program.pred_ids.items()}
 
@@ -215,40 +214,47 @@ def restrict(task: Task) -> Pairing:
             return None
         return (ids[sym.name], *(a.string for a in sym.arguments))
 
-    reached: dict[str, set[tuple[str, ...]]] = {}
-    for sa in ctl.symbolic_atoms:
-        ga = atom(sa.symbol)
-        if ga is not None:
-            reached.setdefault(ga[0], set()).add(ga[1:])
-    relations: list[Relation] = []
+    def reached(pred: str) -> int:
+        """How many atoms of ``pred`` the delete relaxation reaches."""
+        sig = (program.pred(pred), len(task.info.predicates[pred].params))
+        return sum(1 for _ in ctl.symbolic_atoms.by_signature(*sig))
+
+    pairs: dict[tuple[str, str], set[tuple[str, ...]]] = {}
+    for head in heads.values():
+        for sa in ctl.symbolic_atoms.by_signature(head, 2):
+            a, b = (atom(x) for x in sa.symbol.arguments)
+            if a is not None and b is not None:
+                pairs.setdefault((a[0], b[0]), set()).add(a[1:] + b[1:])
     taken = {sanitize(x) for x in (*task.info.predicates, *task.info.functions, *task.checks, *task.actions,
                                    *task.object_types, *task.info.ancestors)}
-    for (i, j), head in sorted(heads.items()):
-        found: dict[tuple[str, str], set[tuple[str, ...]]] = {}
-        for sa in ctl.symbolic_atoms.by_signature(head, 2):
-            a, b = (atom(s) for s in sa.symbol.arguments)
-            if a is not None and b is not None:
-                found.setdefault((a[0], b[0]), set()).add(a[1:] + b[1:])
-        for ii, jj, p, q in sorted(wanted):
-            if (ii, jj) != (i, j):
-                continue
-            facts = found.get((p, q), set())
-            if len(facts) >= len(reached.get(p, ())) * len(reached.get(q, ())):
-                continue  # every pair of reachable atoms: nothing to prune
-            name = next(n for k in itertools.count() for n in (f"reachable-pair-{p}-{q}" + (f"-{k}" if k else ""),)
-                        if sanitize(n) not in taken)
-            taken.add(sanitize(name))
-            relations.append(Relation(name, p, q, frozenset(facts)))
+    relations: list[Relation] = []
+    for i, j, p, q in sorted(wanted):
+        facts = pairs.get((p, q), set())
+        if (i, j) not in heads or len(facts) >= reached(p) * reached(q):
+            continue  # not computed, or every pair of reachable atoms: nothing to prune
+        name = _fresh(f"reachable-pair-{p}-{q}", taken)
+        relations.append(Relation(name, p, q, frozenset(facts)))
     if not relations:
-        return Pairing(task, task, ())
+        return Pairing.identity(task)
     return Pairing(task, _rewrite(task, relations), tuple(relations))
+
+
+def _fresh(base: str, taken: set[str]) -> str:
+    """``base``, or ``base-k`` for the first k whose ASP identifier is not ``taken`` yet (then it is)."""
+    name = base
+    for k in itertools.count(1):
+        if sanitize(name) not in taken:
+            break
+        name = f"{base}-{k}"
+    taken.add(sanitize(name))
+    return name
 
 
 def _rewrite(task: Task, relations: list[Relation]) -> Task:
     preds = task.info.predicates
-    decls = [m.PredicateDecl(r.name, preds[r.first].params + preds[r.second].params) for r in relations]
-    decls = [dataclasses.replace(d, params=tuple(dataclasses.replace(x, name=f"?a{k}") for k, x in enumerate(d.params)))
-             for d in decls]
+    decls = [m.PredicateDecl(r.name, tuple(dataclasses.replace(x, name=f"?a{k}") for k, x in
+                                           enumerate(preds[r.first].params + preds[r.second].params)))
+             for r in relations]
     actions: list[m.Action] = []
     for action in task.domain.actions:
         req = _required(action, task)
