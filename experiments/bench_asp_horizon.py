@@ -24,6 +24,7 @@ Variants (attachplan.asp.strategy):
   no-projection  default with the state-determined action parameters kept in the encoding (projection.py)
   no-pairs    default with every relaxed-reachable ground action encoded, also those that need a pair of
               values two state variables never take together (pairs.py; manipulation's arm ends)
+  no-oracle   default without SymK's length bound computed beside the loop (oracle.py)
 
 A variant may end in ``+t2`` (``--threads 2``: clingo's parallel solving,
 compete mode) or ``+split2`` (two threads, ``--parallel-mode=2,split``), e.g.
@@ -54,7 +55,7 @@ from experiments.instances import ipc_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 VARIANTS = ("naive", "eager-pure", "probe", "bound", "symmetry", "invariants", "eager", "default", "pre/int",
-            "distance", "no-distance", "no-projection", "no-pairs")
+            "distance", "no-distance", "no-projection", "no-pairs", "no-oracle")
 
 
 def one(domain: str, problem: str, variant: str, plans: str, timeout: float, horizon: int | None = None) -> None:
@@ -84,6 +85,7 @@ def one(domain: str, problem: str, variant: str, plans: str, timeout: float, hor
         "no-distance": DEFAULT.with_(distance=False),
         "no-projection": DEFAULT.with_(project_params=False),
         "no-pairs": DEFAULT.with_(pairs=False),
+        "no-oracle": DEFAULT.with_(length_oracle=False),
     }[variant]
     if suffix == "split2":  # threads=1 for attachplan: the propagator reads clingo's thread count itself
         strategy = strategy.with_(clasp=("--parallel-mode=2,split",))

@@ -20,7 +20,8 @@ sat-rintanen, sat-rintanen-random, sat-rintanen-sign (Rintanen's planning heuris
 attachplan/asp/planning_heuristic.py), and rintanen (the shortest default with it); no-projection and
 sat-no-projection (the default and the satisficing mode with the state-determined action parameters
 kept, attachplan/asp/projection.py); no-pairs (the default with the ground actions that need an
-unreachable pair of state-variable values kept, attachplan/asp/pairs.py).
+unreachable pair of state-variable values kept, attachplan/asp/pairs.py); no-oracle (the default
+without SymK's length bound, attachplan/asp/oracle.py), jumpy-no-oracle.
 A satisficing cell gives the plan's length L, and "shortest" when the schedule proved it.
 """
 
@@ -77,6 +78,8 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
         "no-projection": DEFAULT.with_(project_params=False),
         "sat-no-projection": DEFAULT.with_(project_params=False),
         "no-pairs": DEFAULT.with_(pairs=False),
+        "no-oracle": DEFAULT.with_(length_oracle=False),
+        "jumpy-no-oracle": DEFAULT.with_(clasp=("--configuration=jumpy",), length_oracle=False),
     }
     from attachplan.attachments import KnowledgeBase, bind_checks
     from attachplan.checker import load_task
@@ -90,7 +93,8 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
     r = solve_with(task, kb, options, quiet, deadline, strategies[strategy])
     out = {"status": str(r.status), "horizon": r.horizon, "seconds": round(deadline.elapsed(), 2),
            "bound": r.extra.get("relaxed_bound"), "dbound": r.extra.get("distance_bound"),
-           "unsat_s": r.extra.get("time_unsat_s")}
+           "unsat_s": r.extra.get("time_unsat_s"),
+           "oracle": r.extra.get("length_oracle")}
     if sat:
         figures = r.extra["satisficing"]
         out.update(bound=figures["lower_bound"], shortest=figures["shortest"], found_at=figures["horizon"])
@@ -139,6 +143,10 @@ def main() -> int:
             else:
                 cells.append(f"{r.get('status')} {r.get('seconds', '')}"
                              + (f" ({r['message']})" if r.get("message") else ""))
+            oracle = r.get("oracle")
+            if isinstance(oracle, dict) and oracle.get("status") != "not started":
+                answer = oracle["length"] if oracle["status"] == "plan" else oracle["status"]
+                cells[-1] += f" [SymK {answer}" + (f", {oracle['seconds']:.1f} s]" if "seconds" in oracle else "]")
             heur = r.get("heuristic")
             if isinstance(heur, dict):
                 cells[-1] += (f" [decide {heur['decide_calls']:.0f} calls, {heur['decided_calls']:.0f} own, "

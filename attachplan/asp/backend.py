@@ -27,6 +27,7 @@ its cost is the semantics' cost.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import threading
@@ -41,6 +42,8 @@ from attachplan.asp import invariants, pairs, satisficing
 from attachplan.asp.compile import Program, compile_program, config_for, precompute
 from attachplan.asp.distance import GoalDistance
 from attachplan.asp.names import NameMap
+from attachplan.asp.oracle import LengthOracle
+from attachplan.asp.oracle import reason_off as oracle_off
 from attachplan.asp.planning_heuristic import PlanningHeuristic
 from attachplan.asp.probe import PureProbe, probe_checks
 from attachplan.asp.projection import Projection, project
@@ -63,6 +66,10 @@ class _Interrupted(Exception):
 
 class _SliceOver(Exception):
     """--satisficing: the budget of one horizon's slice ran out (the run goes on)."""
+
+
+class _Refuted(Exception):
+    """The length oracle refuted the horizon being solved (oracle.py): the loop moves on."""
 
 
 _T = TypeVar("_T")
@@ -296,16 +303,25 @@ class _Session:
         assumptions: list[int] = []
         if prop is not None and self.run.strategy.eager_pure:
             assumptions = prop.unneeded_false(self.ctl)
+        oracle = self.run.oracle
         try:
-            # a stop request (signal, time limit) interrupts clingo instead of raising through its callbacks;
-            # clingo prepares the program for clasp inside solve(), deaf to interrupts: in a worker (_native);
-            # the search answers them, so its models are taken here, synchronously (an asynchronous handle
-            # costs ~25 µs more per model, measured)
-            with deadline.interrupting(self.ctl.interrupt), self._native(
-                    lambda: self.ctl.solve(yield_=True, assumptions=assumptions), "clasp-prepare",
-                    grace=GRACE) as handle:
-                yield from handle
-                result = handle.get()
+            for _ in range(2):  # a second time only after an interrupt clingo kept from before (oracle.py)
+                yielded = False
+                # a stop request (signal, time limit) interrupts clingo instead of raising through its callbacks;
+                # clingo prepares the program for clasp inside solve(), deaf to interrupts: in a worker
+                # (_native); the search answers them, so its models are taken here, synchronously (an
+                # asynchronous handle costs ~25 µs more per model, measured)
+                with deadline.interrupting(self.ctl.interrupt), \
+                        oracle.watching(self.horizon, self.ctl) if oracle else contextlib.nullcontext(), \
+                        self._native(lambda: self.ctl.solve(yield_=True, assumptions=assumptions),
+                                     "clasp-prepare", grace=GRACE) as handle:
+                    for model in handle:
+                        yielded = True
+                        yield model
+                    result = handle.get()
+                if not (result.interrupted and oracle is not None and until is None and not deadline.expired()
+                        and not yielded and not oracle.refutes(self.horizon)):
+                    break
         finally:
             beat.stop()
             if timer is not None:
@@ -315,6 +331,8 @@ class _Session:
         if deadline.expired():
             raise _Interrupted
         if result.interrupted:
+            if until is None and oracle is not None and oracle.refutes(self.horizon):
+                raise _Refuted
             raise _SliceOver if until is not None else _Interrupted
 
 
@@ -411,6 +429,11 @@ class _Run:
                              reason_off(task, options) if strategy.symmetry else "not in the strategy")
         """Why the horizons are not proven empty under symmetry breaking (symmetry.py); None: they are."""
         self.symmetric = self.symmetry_off is None
+        self.oracle: LengthOracle | None = None
+        """SymK's length bound, computed beside the loop (oracle.py); None: not for this run."""
+        if (strategy.length_oracle and options.horizon is None and not options.parallel and not options.satisficing
+                and oracle_off(task) is None):
+            self.oracle = LengthOracle(encodable, strategy.length_oracle_after, progress, deadline.remaining())
 
     # ---------------------------------------------------------------- the horizon loop
     def execute(self) -> SolveResult:
@@ -423,10 +446,20 @@ class _Run:
         status = Status.UNSOLVABLE
         message = ""
         horizon = None
+        oracle = self.oracle
+        if oracle is not None:
+            oracle.start()
+            if self.strategy.length_oracle_wait:
+                oracle.join(self.deadline.remaining())
         try:
             for h in range(first, last + 1):
                 if self.deadline.expired():
                     raise _Interrupted
+                if oracle is not None and oracle.refutes(last):
+                    message = (f"no feasible plan up to horizon {last}: " + (
+                        "the task has no plan with its checks optimistic" if oracle.unsolvable else
+                        f"the task with its checks optimistic needs {oracle.bound} steps") + " (SymK)")
+                    break
                 started = time.perf_counter()
                 session.extend(h)
                 if self.strategy.lower_bound and self.bound is None:
@@ -443,11 +476,21 @@ class _Run:
                         self.progress(f"asp: horizon {h} proven empty: the goal distance is at least {lb}")
                         continue
                     self.distance_bound = h
-                if session.symmetry is not None and session.symmetry.on and not self._exists(session):
-                    pass  # proven empty: not even a plan in the canonical order
-                elif not self.plans:  # (with one plan wanted, _exists may have found it)
-                    source = _Source(self, session)
-                    self.driver.round(source)
+                if oracle is not None and oracle.refutes(h):
+                    self.progress(f"asp: horizon {h} proven empty: below SymK's bound {oracle.bound}")
+                    continue
+                source = _Source(self, session)
+                try:
+                    if session.symmetry is not None and session.symmetry.on and not self._exists(session):
+                        pass  # proven empty: not even a plan in the canonical order
+                    elif not self.plans:  # (with one plan wanted, _exists may have found it)
+                        self.driver.round(source)
+                except _Refuted:
+                    self.progress(f"asp: horizon {h} proven empty: below SymK's bound {oracle and oracle.bound}"
+                                  f" (its solve call stopped after {time.perf_counter() - started:.1f} s)")
+                    self.unsat_s += time.perf_counter() - started
+                    continue
+                finally:
                     session = source.session
                 self._log_horizon(session, h, started)
                 self._report(h)
@@ -468,6 +511,10 @@ class _Run:
             message = reason + (
                 f" with {len(self.plans)} plans found" if self.plans else " before the first plan"
             )
+        finally:
+            if oracle is not None:
+                oracle.stop()
+                self.result.extra["length_oracle"] = oracle.outcome.as_json()
         if session.symmetry is not None:
             self.result.extra["symmetry_clauses"] = session.symmetry.clauses
         return self._finish(status, horizon, message)

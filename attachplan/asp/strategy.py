@@ -57,6 +57,16 @@ class Strategy:
     """Leave out of the encoding the ground actions whose precondition pairs the values of two state
     variables that are never true together (pairs.py: manipulation's arm ends, always on adjacent cells);
     the plans are the same."""
+    length_oracle: bool = True
+    """Sequential shortest plans: run SymK's optimal search on the task with every check optimistic beside the
+    horizon loop (oracle.py); its plan length is a lower bound on H*, so the horizons below it are skipped,
+    and a solve call proving one of them empty is stopped when the bound arrives.  The plans are the same."""
+    length_oracle_after: float = 5.0
+    """Seconds the loop runs alone before the oracle starts.  Its children compete with the loop for this
+    machine's two cores (legged p14, where its bound is useless: 2.2 s alone, 4.3 s with it started after
+    1 s), so the many tasks the loop solves within seconds never pay for it."""
+    length_oracle_wait: bool = False
+    """Wait for the oracle's answer before the first horizon (tests and benchmarks of the bound itself)."""
     clasp: tuple[str, ...] = ()
     """Extra clingo command-line options (configuration experiments).  ``--configuration=jumpy`` needs
     fewer conflicts in every emptiness proof measured but enumerates all plans at H* ~13x slower on
@@ -80,5 +90,5 @@ EAGER = DEFAULT.with_(probe_pure=False)
 """The default before the probe: pure int instances evaluated after each grounding call (docs/asp-scaling.md §2)."""
 NAIVE = Strategy(eager_pure=False, probe_pure=False, lower_bound=False, earliest=False, symmetry=False,
                  invariants=False, distance=False, project_params=False,
-                 pairs=False)
+                 pairs=False, length_oracle=False)
 """The linear loop from horizon 0 with lazily evaluated pure checks (before issue 16)."""

@@ -1,0 +1,269 @@
+"""A lower bound on the plan length from an optimal classical planner, computed beside the horizon loop.
+
+Every feasible plan is a plan of the task with its checks optimistic when
+check atoms stand only in preconditions, goals and ``always`` constraints:
+replacing each by ``true`` in negation normal form only removes
+requirements.  A check in a ``when`` condition (docs/language.md) decides
+which effects happen, so such a task gets no oracle (:func:`reason_off`).
+The length of a shortest plan of that classical task is therefore a lower
+bound on H*, and it is H* itself when the task has no check.  SymK's
+bidirectional symbolic search (``sym_bd()``, the engine behind the search
+backend's ``symk-opt``) computes that length; its backward half proves the
+long horizons empty that clasp cannot (docs/asp-scaling.md, "A length bound
+from SymK").
+
+:class:`LengthOracle` writes the optimistic task as PDDL (:func:`write_pddl`:
+:func:`attachplan.search.up_compile.compile_task` with no knowledge, unit
+costs) and runs SymK's driver, each in a child process, from a thread, so
+the horizon loop goes on meanwhile on the other core: the oracle only ever
+skips horizons, it never delays one.  It starts after ``delay`` seconds, so
+the many small tasks that the loop solves at once never pay for it.  When
+the bound arrives while clasp is proving a lower horizon empty, that solve
+call is interrupted (:meth:`watching`), and the loop moves on to the bound.
+The children (one writes the PDDL, so that unified-planning's import and the
+compilation do not hold this process's GIL; then SymK) are killed when the
+run ends.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import pickle
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from attachplan import model as m
+from attachplan.task import Task, effect_conditions, iter_subformulas
+
+SEARCH = "sym_bd(max_tr_time=1000)"
+"""SymK's optimal bidirectional search (up_symk's ``symk-opt``), merging transition relations for at most
+1 s instead of 60 (legged p01: 52 s of its 53 went into that merge; blocks, termes, logistics00 are unaffected)."""
+UNSOLVABLE_CODES = (10, 11, 12)
+"""Fast Downward's exit codes for a task proven unsolvable: 10 (translator), 11 (search) and 12, which
+Fast Downward's planner returns for every search that ends without a plan; for SymK's complete
+bidirectional search that means the state space is exhausted (limits are 22 and 23, memory and time)."""
+MEMORY_LIMIT = "8G"
+"""The driver's ``--overall-memory-limit``: the oracle gives up instead of exhausting the machine."""
+
+
+@dataclass
+class Outcome:
+    """What the oracle found out, for the statistics (docs/statistics.md, ``length_oracle``)."""
+
+    status: str = "not started"
+    """``not started`` (the run ended within the delay), ``running`` (the run ended before the answer),
+    ``plan``, ``unsolvable``, ``failed``."""
+    length: int | None = None
+    """The shortest plan length of the optimistic task (status ``plan``)."""
+    seconds: float | None = None
+    """From the oracle's start to its answer."""
+    detail: str = ""
+    """Why it failed, when it did."""
+
+    def as_json(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"status": self.status, "length": self.length}
+        if self.seconds is not None:
+            out["seconds"] = round(self.seconds, 3)
+        if self.detail:
+            out["detail"] = self.detail
+        return out
+
+
+def reason_off(task: Task) -> str | None:
+    """Why the optimistic task is no relaxation of ``task`` (a check in a ``when`` condition), or None.
+
+    A check decides there which effects happen, so "true" is not the optimistic value: it adds some
+    effects and, negated, removes others (docs/language.md allows checks in ``when`` conditions).
+    """
+    for action in task.actions.values():
+        for cond in effect_conditions(action.effects):
+            for f in iter_subformulas(cond):
+                if isinstance(f, m.Atom) and f.pred in task.checks:
+                    return f"the check {f.pred} decides an effect of {action.name}"
+    return None
+
+
+def driver() -> str | None:
+    """The path of SymK's ``fast-downward.py``, None when up-symk is not installed."""
+    try:
+        from up_symk.symk_base import get_resource_path
+    except ImportError:  # pragma: no cover - a dependency in pyproject.toml
+        return None
+    return str(get_resource_path())
+
+
+class LengthOracle:
+    """SymK's shortest plan length of ``task`` with every check optimistic, computed in the background."""
+
+    def __init__(self, task: Task, delay: float, report: Callable[[str], None], limit: float | None = None):
+        self.task, self.delay, self.report = task, delay, report
+        self.limit = limit
+        """Seconds SymK may take in all (its driver's ``--overall-time-limit``), None: no limit.  The
+        child is killed when the run ends; the limit also ends it should this process die first."""
+        self.outcome = Outcome()
+        self._stop = threading.Event()
+        self._lock = threading.Lock()
+        self._child: subprocess.Popen[bytes] | None = None
+        self._watched: tuple[int, Any] | None = None
+        self._thread = threading.Thread(target=self._work, name="attachplan-length-oracle", daemon=True)
+
+    # ---------------------------------------------------------------- the loop's side
+    def start(self) -> None:
+        self._thread.start()
+
+    def join(self, timeout: float | None = None) -> Outcome:
+        """Wait for the oracle's answer (at most ``timeout`` seconds); the outcome so far."""
+        self._thread.join(timeout)
+        return self.outcome
+
+    def stop(self) -> None:
+        """End the oracle: kill the child if it runs; the thread finishes on its own."""
+        self._stop.set()
+        with self._lock:
+            child = self._child
+        if child is not None and child.poll() is None:
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.killpg(child.pid, signal.SIGKILL)
+
+    @property
+    def bound(self) -> int | None:
+        """The lower bound on the plan length, once known."""
+        return self.outcome.length if self.outcome.status == "plan" else None
+
+    @property
+    def unsolvable(self) -> bool:
+        """SymK proved that the task has no plan even with every check optimistic."""
+        return self.outcome.status == "unsolvable"
+
+    def refutes(self, horizon: int) -> bool:
+        """Whether ``horizon`` is known to have no feasible plan."""
+        b = self.bound
+        return self.unsolvable or (b is not None and b > horizon)
+
+    @contextlib.contextmanager
+    def watching(self, horizon: int, ctl: Any) -> Iterator[None]:
+        """While clasp solves ``horizon`` on ``ctl``: interrupt it as soon as the oracle refutes the horizon.
+
+        An interrupt that comes just after the solve call returned is kept by
+        clingo for the next call, which then returns interrupted at once: the
+        caller tells the two apart with :meth:`refutes` and solves that
+        horizon again (backend.py, ``_Session.models``).
+        """
+        with self._lock:
+            self._watched = (horizon, ctl)
+            if self.refutes(horizon):
+                ctl.interrupt()
+        try:
+            yield
+        finally:
+            with self._lock:
+                self._watched = None
+
+    # ---------------------------------------------------------------- the oracle's thread
+    def _work(self) -> None:
+        if self._stop.wait(self.delay):
+            return
+        started = time.perf_counter()
+        self.outcome.status = "running"
+        folder = tempfile.mkdtemp(prefix="attachplan-oracle-")
+        try:
+            outcome = self._run(Path(folder))
+        except _Stopped:
+            outcome = Outcome("running", detail="the run ended first")
+        except Exception as exc:  # noqa: BLE001 - a failed oracle only means no bound
+            outcome = Outcome("failed", detail=f"{type(exc).__name__}: {exc}")
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
+        outcome.seconds = time.perf_counter() - started
+        with self._lock:
+            self.outcome = outcome
+            watched = self._watched
+            if watched is not None and self.refutes(watched[0]):
+                watched[1].interrupt()
+        if self._stop.is_set():
+            return
+        if outcome.status == "plan":
+            steps = f"{outcome.length} step" + ("" if outcome.length == 1 else "s")
+            self.report(f"asp: SymK's shortest plan of the task with checks optimistic has {steps} "
+                        f"({outcome.seconds:.1f} s): no shorter feasible plan exists")
+        elif outcome.status == "unsolvable":
+            self.report(f"asp: SymK proved the task unsolvable with every check optimistic ({outcome.seconds:.1f} s)")
+        else:
+            self.report(f"asp: no length bound from SymK: {outcome.detail}")
+
+    def _run(self, folder: Path) -> Outcome:
+        path = driver()
+        if path is None:  # pragma: no cover - up-symk is a dependency
+            return Outcome("failed", detail="up-symk is not installed")
+        # the PDDL is written by a child too: unified-planning's import and the compilation would hold
+        # this process's GIL for a second or more, which the horizon loop needs (legged p14: 2.3 s -> 4.0 s)
+        code, err = self._call([sys.executable, "-m", __name__, str(folder)], pickle.dumps(self.task), folder)
+        if code != 0:
+            return Outcome("failed", detail=_last_line(err, f"writing the PDDL failed with exit code {code}"))
+        plan = folder / "plan"
+        limits = ["--overall-memory-limit", MEMORY_LIMIT]
+        if self.limit is not None:
+            limits += ["--overall-time-limit", f"{max(1, int(self.limit - self.delay) + 1)}s"]
+        code, err = self._call([sys.executable, path, *limits, "--plan-file", str(plan), str(folder / "domain.pddl"),
+                                str(folder / "problem.pddl"), "--search-options", "--search", SEARCH], None, folder)
+        if code == 0 and plan.is_file():
+            steps = sum(1 for line in plan.read_text().splitlines() if line.startswith("("))
+            return Outcome("plan", steps)
+        if code in UNSOLVABLE_CODES:
+            return Outcome("unsolvable")
+        return Outcome("failed", detail=_last_line(err, f"SymK exited with code {code}"))
+
+    def _call(self, cmd: list[str], stdin: bytes | None, folder: Path) -> tuple[int | None, bytes]:
+        """Run ``cmd`` in its own session (so :meth:`stop` kills it with its children); None: stopped."""
+        with self._lock:
+            if self._stop.is_set():
+                raise _Stopped
+            env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+                [str(Path(__file__).resolve().parents[2]), *filter(None, [os.environ.get("PYTHONPATH")])]))
+            self._child = subprocess.Popen(cmd, cwd=folder, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                           stderr=subprocess.PIPE, start_new_session=True, env=env)
+        _, err = self._child.communicate(stdin)
+        if self._stop.is_set():
+            raise _Stopped
+        return self._child.returncode, err
+
+
+class _Stopped(Exception):
+    """The run ended while the oracle worked."""
+
+
+def _last_line(err: bytes, head: str) -> str:
+    lines = err.decode(errors="replace").strip().splitlines()
+    return head + (f": {lines[-1]}" if lines else "")
+
+
+def write_pddl(task: Task, folder: Path) -> None:
+    """The optimistic task (each check ``true`` where it stands, unit costs) as ``domain.pddl``, ``problem.pddl``."""
+    from unified_planning.io import PDDLWriter
+
+    from attachplan.search.up_compile import compile_task
+
+    writer = PDDLWriter(compile_task(task, metric="length").problem)
+    writer.write_domain(str(folder / "domain.pddl"))
+    writer.write_problem(str(folder / "problem.pddl"))
+
+
+def main() -> None:
+    """``python -m attachplan.asp.oracle FOLDER`` with a pickled task on stdin: :func:`write_pddl`."""
+    write_pddl(pickle.loads(sys.stdin.buffer.read()), Path(sys.argv[1]))
+
+
+__all__ = ["LengthOracle", "Outcome", "driver", "reason_off", "write_pddl", "SEARCH"]
+
+if __name__ == "__main__":
+    main()

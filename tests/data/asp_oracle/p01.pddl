@@ -1,0 +1,4 @@
+(define (problem asp-oracle-p01)
+  (:domain asp-oracle)
+  (:init (off))
+  (:goal (and (on) (off))))

@@ -1,0 +1,146 @@
+"""The length oracle (attachplan/asp/oracle.py): SymK's optimal length of the task with its checks optimistic.
+
+The oracle is the plan set again: with the bound (waited for, so that it
+always applies) and without it, the same H* and the same plans, each
+re-validated, and the reference backend's plans on the small tasks.  The
+bound itself is asserted exactly: H* on a task without checks, at most H* on
+one with checks.  The interrupt path is exercised on a real clingo control.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+from test_asp_scale import solve_validated
+
+from attachplan.asp import backend
+from attachplan.asp.oracle import LengthOracle, Outcome, reason_off
+from attachplan.asp.strategy import DEFAULT
+from attachplan.attachments import KnowledgeBase, bind_checks
+from attachplan.checker import load_task
+from attachplan.solving import Deadline, SolveOptions, Status, parse_modes, quiet
+
+ROOT = Path(__file__).resolve().parent.parent
+DATA = Path(__file__).parent / "data"
+LEGGED = ROOT / "pddl" / "legged"
+GRIPPER = DATA / "ipc" / "gripper"
+LAMP = DATA / "asp_oracle"
+WAIT = DEFAULT.with_(length_oracle_after=0.0, length_oracle_wait=True)
+OFF = DEFAULT.with_(length_oracle=False)
+
+
+class FakeControl:
+    def __init__(self) -> None:
+        self.interrupts = 0
+
+    def interrupt(self) -> None:
+        self.interrupts += 1
+
+
+def oracle_for(domain: Path, problem: Path) -> LengthOracle:
+    lines: list[str] = []
+    oracle = LengthOracle(load_task(domain, problem), 0.0, lines.append)
+    oracle.start()
+    return oracle
+
+
+def test_the_bound_of_a_task_without_checks_is_its_shortest_length() -> None:
+    outcome = oracle_for(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl").join()
+    assert (outcome.status, outcome.length) == ("plan", 11)  # the asp backend's and Fast Downward's H*
+
+
+def test_the_bound_of_a_task_with_checks_is_at_most_its_shortest_length() -> None:
+    outcome = oracle_for(LEGGED / "domain.pddl", LEGGED / "p01.pddl").join()
+    # the checks optimistic, the CM moves to the target in one step; balance makes H* 3
+    assert (outcome.status, outcome.length) == ("plan", 1)
+
+
+def test_an_unsolvable_classical_part_ends_the_run_at_once() -> None:
+    on = solve_validated(LAMP / "domain.pddl", LAMP / "p01.pddl", [], WAIT, max_horizon=6)
+    off = solve_validated(LAMP / "domain.pddl", LAMP / "p01.pddl", [], OFF, max_horizon=6)
+    assert on.status is off.status is Status.UNSOLVABLE
+    assert on.extra["length_oracle"]["status"] == "unsolvable"
+    assert on.message == ("no feasible plan up to horizon 6: the task has no plan with its checks optimistic "
+                          "(SymK)")
+    assert "horizons" not in on.extra  # no horizon was solved
+    assert [e["h"] for e in off.extra["horizons"]] == list(range(1, 7))  # the relaxed bound refutes only h = 0
+
+
+@pytest.mark.parametrize("modes", [["int"], ["reachable=pre", "balanced=int"],
+                                   pytest.param(["reachable=filt", "balanced=int"], marks=pytest.mark.slow),
+                                   pytest.param(["reachable=int", "balanced=repl"], marks=pytest.mark.slow)])
+def test_legged_plans_are_the_same_with_and_without_the_bound(modes: list[str]) -> None:
+    path = LEGGED / "p01.pddl"
+    on = solve_validated(LEGGED / "domain.pddl", path, modes, WAIT)
+    off = solve_validated(LEGGED / "domain.pddl", path, modes, OFF)
+    assert on.status is Status.SOLVED
+    assert (on.horizon, frozenset(on.plans)) == (off.horizon, frozenset(off.plans))
+    assert on.extra["length_oracle"] == {"status": "plan", "length": 1,
+                                         "seconds": on.extra["length_oracle"]["seconds"]}
+
+
+def test_gripper_skips_every_horizon_below_the_bound() -> None:
+    on = solve_validated(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl", [], WAIT)
+    off = solve_validated(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl", [], OFF)
+    assert (on.horizon, frozenset(on.plans)) == (off.horizon, frozenset(off.plans))
+    assert [e["h"] for e in on.extra["horizons"]] == [11]
+    assert len(off.extra["horizons"]) > 1
+
+
+def test_no_oracle_where_a_check_decides_an_effect() -> None:
+    task = load_task(DATA / "asp_when" / "domain.pddl", DATA / "asp_when" / "p01.pddl")
+    assert reason_off(task) == "the check bright decides an effect of walk"
+    result = solve_validated(DATA / "asp_when" / "domain.pddl", DATA / "asp_when" / "p01.pddl", ["int"], WAIT)
+    assert "length_oracle" not in result.extra
+
+
+def test_no_oracle_for_parallel_plans_or_a_given_horizon() -> None:
+    for kw in ({"parallel": True}, {"horizon": 11}):
+        result = solve_validated(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl", [], WAIT, **kw)
+        assert result.status is Status.SOLVED and "length_oracle" not in result.extra
+
+
+def test_an_oracle_stopped_before_its_delay_never_starts() -> None:
+    oracle = LengthOracle(load_task(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl"), 30.0, lambda _: None)
+    oracle.start()
+    oracle.stop()
+    assert oracle.join(5.0).status == "not started"
+
+
+def test_the_bound_interrupts_the_solve_call_of_a_lower_horizon() -> None:
+    oracle = oracle_for(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl")
+    below, at = FakeControl(), FakeControl()
+    with oracle.watching(10, below):
+        oracle.join()  # the answer arrives while horizon 10 is being solved
+    with oracle.watching(11, at):
+        pass
+    assert (below.interrupts, at.interrupts) == (1, 0)
+    with oracle.watching(3, below):  # a lower horizon, once the bound is known: at once
+        assert below.interrupts == 2
+
+
+def _session_at(h: int, outcome: Outcome) -> tuple[Any, Any]:
+    task = load_task(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl")
+    kb = KnowledgeBase(task, bind_checks(task))
+    run = backend._Run(task, kb, SolveOptions(modes=parse_modes([], task), plans=1), quiet, Deadline(None),
+                       DEFAULT.with_(length_oracle_after=3600.0))
+    assert run.oracle is not None
+    run.oracle.outcome = outcome
+    session = backend._Session(run)
+    session.extend(h)
+    return run, session
+
+
+def test_an_interrupt_clingo_kept_from_before_does_not_lose_the_horizon() -> None:
+    run, session = _session_at(11, Outcome("plan", 11))
+    session.ctl.interrupt()  # as if the bound had come just after the solve call of horizon 10 ended
+    models = [run.decode(mo) for mo in session.models(run.deadline)]
+    assert len(models) >= 1 and all(len(p) == 11 for p in models)
+
+
+def test_a_solve_call_the_bound_interrupted_is_refuted() -> None:
+    run, session = _session_at(10, Outcome("plan", 11))
+    with pytest.raises(backend._Refuted):
+        list(session.models(run.deadline))
