@@ -14,22 +14,19 @@ from SymK").
 
 :class:`LengthOracle` writes the optimistic task as PDDL (:func:`write_pddl`:
 :func:`attachplan.search.up_compile.compile_task` with no knowledge, unit
-costs) and runs SymK's driver, each in a child process, from a thread, so
+costs) and runs SymK's driver in a child process, both from a thread, so
 the horizon loop goes on meanwhile on the other core: the oracle only ever
 skips horizons, it never delays one.  It starts after ``delay`` seconds, so
 the many small tasks that the loop solves at once never pay for it.  When
 the bound arrives while clasp is proving a lower horizon empty, that solve
 call is interrupted (:meth:`watching`), and the loop moves on to the bound.
-The children (one writes the PDDL, so that unified-planning's import and the
-compilation do not hold this process's GIL; then SymK) are killed when the
-run ends.
+The child is killed, with its own children, when the run ends.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
-import pickle
 import shutil
 import signal
 import subprocess
@@ -205,17 +202,14 @@ class LengthOracle:
         path = driver()
         if path is None:  # pragma: no cover - up-symk is a dependency
             return Outcome("failed", detail="up-symk is not installed")
-        # the PDDL is written by a child too: unified-planning's import and the compilation would hold
-        # this process's GIL for a second or more, which the horizon loop needs (legged p14: 2.3 s -> 4.0 s)
-        code, err = self._call([sys.executable, "-m", __name__, str(folder)], pickle.dumps(self.task), folder)
-        if code != 0:
-            return Outcome("failed", detail=_last_line(err, f"writing the PDDL failed with exit code {code}"))
+        # in this thread: a child process for it answered 2-4 s later and did not make the loop faster
+        write_pddl(self.task, folder)
         plan = folder / "plan"
         limits = ["--overall-memory-limit", MEMORY_LIMIT]
         if self.limit is not None:
             limits += ["--overall-time-limit", f"{max(1, int(self.limit - self.delay) + 1)}s"]
         code, err = self._call([sys.executable, path, *limits, "--plan-file", str(plan), str(folder / "domain.pddl"),
-                                str(folder / "problem.pddl"), "--search-options", "--search", SEARCH], None, folder)
+                                str(folder / "problem.pddl"), "--search-options", "--search", SEARCH], folder)
         if code == 0 and plan.is_file():
             steps = sum(1 for line in plan.read_text().splitlines() if line.startswith("("))
             return Outcome("plan", steps)
@@ -223,16 +217,14 @@ class LengthOracle:
             return Outcome("unsolvable")
         return Outcome("failed", detail=_last_line(err, f"SymK exited with code {code}"))
 
-    def _call(self, cmd: list[str], stdin: bytes | None, folder: Path) -> tuple[int | None, bytes]:
-        """Run ``cmd`` in its own session (so :meth:`stop` kills it with its children); None: stopped."""
+    def _call(self, cmd: list[str], folder: Path) -> tuple[int | None, bytes]:
+        """Run ``cmd`` in its own session, so that :meth:`stop` kills it with its children."""
         with self._lock:
             if self._stop.is_set():
                 raise _Stopped
-            env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-                [str(Path(__file__).resolve().parents[2]), *filter(None, [os.environ.get("PYTHONPATH")])]))
-            self._child = subprocess.Popen(cmd, cwd=folder, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
-                                           stderr=subprocess.PIPE, start_new_session=True, env=env)
-        _, err = self._child.communicate(stdin)
+            self._child = subprocess.Popen(cmd, cwd=folder, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                           stderr=subprocess.PIPE, start_new_session=True)
+        _, err = self._child.communicate()
         if self._stop.is_set():
             raise _Stopped
         return self._child.returncode, err
@@ -258,12 +250,4 @@ def write_pddl(task: Task, folder: Path) -> None:
     writer.write_problem(str(folder / "problem.pddl"))
 
 
-def main() -> None:
-    """``python -m attachplan.asp.oracle FOLDER`` with a pickled task on stdin: :func:`write_pddl`."""
-    write_pddl(pickle.loads(sys.stdin.buffer.read()), Path(sys.argv[1]))
-
-
 __all__ = ["LengthOracle", "Outcome", "driver", "reason_off", "write_pddl", "SEARCH"]
-
-if __name__ == "__main__":
-    main()

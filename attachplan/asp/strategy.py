@@ -61,10 +61,10 @@ class Strategy:
     """Sequential shortest plans: run SymK's optimal search on the task with every check optimistic beside the
     horizon loop (oracle.py); its plan length is a lower bound on H*, so the horizons below it are skipped,
     and a solve call proving one of them empty is stopped when the bound arrives.  The plans are the same."""
-    length_oracle_after: float = 5.0
-    """Seconds the loop runs alone before the oracle starts.  Its children compete with the loop for this
-    machine's two cores (legged p14, where its bound is useless: 2.2 s alone, 4.3 s with it started after
-    1 s), so the many tasks the loop solves within seconds never pay for it."""
+    length_oracle_after: float = 2.0
+    """Seconds the loop runs alone before the oracle starts.  SymK competes with the loop for this machine's
+    two cores (legged p14, where its bound is useless: 2.2 s alone, 4.0 s with the oracle started after 1 s),
+    so the many tasks the loop solves within seconds never pay for it (docs/asp-scaling.md)."""
     length_oracle_wait: bool = False
     """Wait for the oracle's answer before the first horizon (tests and benchmarks of the bound itself)."""
     clasp: tuple[str, ...] = ()
