@@ -27,7 +27,7 @@ DATA = Path(__file__).parent / "data"
 LEGGED = ROOT / "pddl" / "legged"
 GRIPPER = DATA / "ipc" / "gripper"
 LAMP = DATA / "asp_oracle"
-WAIT = DEFAULT.with_(length_oracle_after=0.0, length_oracle_wait=True)
+WAIT = DEFAULT.with_(length_oracle_after=0.0, length_oracle_after_checked=0.0, length_oracle_wait=True)
 OFF = DEFAULT.with_(length_oracle=False)
 
 

@@ -433,7 +433,9 @@ class _Run:
         """SymK's length bound, computed beside the loop (oracle.py); None: not for this run."""
         if (strategy.length_oracle and options.horizon is None and not options.parallel and not options.satisficing
                 and oracle_off(task) is None):
-            self.oracle = LengthOracle(encodable, strategy.length_oracle_after, progress, deadline.remaining())
+            checked = set(task.checks) - set(options.levels(Level.PRE))
+            delay = strategy.length_oracle_after_checked if checked else strategy.length_oracle_after
+            self.oracle = LengthOracle(encodable, delay, progress, deadline.remaining())
 
     # ---------------------------------------------------------------- the horizon loop
     def execute(self) -> SolveResult:

@@ -65,6 +65,10 @@ class Strategy:
     """Seconds the loop runs alone before the oracle starts.  SymK competes with the loop for this machine's
     two cores (legged p14, where its bound is useless: 2.2 s alone, 4.0 s with the oracle started after 1 s),
     so the many tasks the loop solves within seconds never pay for it (docs/asp-scaling.md)."""
+    length_oracle_after_checked: float = 20.0
+    """The same when a check is not at pre: the bound then ignores that check and can be far below H* (legged:
+    1-7 against 11-25), where SymK only slows the loop (legged p18: 11.5 s with it after 2 s, under 10 s
+    without); manipulation's is H*, and its long runs still get it (p16: horizons 18 and 19 skipped)."""
     length_oracle_wait: bool = False
     """Wait for the oracle's answer before the first horizon (tests and benchmarks of the bound itself)."""
     clasp: tuple[str, ...] = ()
