@@ -395,6 +395,7 @@ class _Run:
         self.learned = self.driver.learned
         self.post = options.post_level
         self.restarts = 0
+        pre_checks = options.levels(Level.PRE)
         encodable = (pairs.restrict(task) if strategy.pairs else pairs.Pairing.identity(task)).task
         """The task with the ground actions no reachable state allows left out (pairs.py)."""
         pre_start = time.perf_counter()
@@ -404,7 +405,7 @@ class _Run:
             progress(f"asp: precomputed {sum(len(v) for v in pre_true.values())} true pre instances")
         probed = probe_checks(task, options, strategy.probe_pure)
         self.forall = (options.satisficing and not options.parallel and strategy.satisficing.forall
-                       and satisficing.serialisable(task, sorted(set(task.checks) - set(options.levels(Level.PRE))))
+                       and satisficing.serialisable(task, sorted(set(task.checks) - set(pre_checks)))
                        is None)
         """--satisficing: sequential plans from ∀-step horizons, serialised (satisficing.py)."""
         encoded = dataclasses.replace(options, parallel=True) if self.forall else options
@@ -433,8 +434,8 @@ class _Run:
         """SymK's length bound, computed beside the loop (oracle.py); None: not for this run."""
         if (strategy.length_oracle and options.horizon is None and not options.parallel and not options.satisficing
                 and oracle_off(task) is None):
-            checked = set(task.checks) - set(options.levels(Level.PRE))
-            delay = strategy.length_oracle_after_checked if checked else strategy.length_oracle_after
+            delay = strategy.length_oracle_after_checked if set(task.checks) - set(pre_checks) \
+                else strategy.length_oracle_after
             self.oracle = LengthOracle(encodable, delay, progress, deadline.remaining())
 
     # ---------------------------------------------------------------- the horizon loop
@@ -488,7 +489,7 @@ class _Run:
                     elif not self.plans:  # (with one plan wanted, _exists may have found it)
                         self.driver.round(source)
                 except _Refuted:
-                    self.progress(f"asp: horizon {h} proven empty: below SymK's bound {oracle and oracle.bound}"
+                    self.progress(f"asp: horizon {h} proven empty: below SymK's bound {self.oracle_bound()}"
                                   f" (its solve call stopped after {time.perf_counter() - started:.1f} s)")
                     self.unsat_s += time.perf_counter() - started
                     continue
@@ -520,6 +521,9 @@ class _Run:
         if session.symmetry is not None:
             self.result.extra["symmetry_clauses"] = session.symmetry.clauses
         return self._finish(status, horizon, message)
+
+    def oracle_bound(self) -> int | None:
+        return self.oracle.bound if self.oracle is not None else None
 
     def _satisficing(self) -> SolveResult:
         """--satisficing: the first feasible plan on one control over a schedule of horizons (satisficing.py)."""
