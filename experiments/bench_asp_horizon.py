@@ -25,6 +25,7 @@ Variants (attachplan.asp.strategy):
   no-pairs    default with every relaxed-reachable ground action encoded, also those that need a pair of
               values two state variables never take together (pairs.py; manipulation's arm ends)
   no-oracle   default without SymK's length bound computed beside the loop (oracle.py)
+  no-hint     default with SymK's bound but without its plan as clasp's first decisions at that horizon
 
 A variant may end in ``+t2`` (``--threads 2``: clingo's parallel solving,
 compete mode) or ``+split2`` (two threads, ``--parallel-mode=2,split``), e.g.
@@ -55,7 +56,8 @@ from experiments.instances import ipc_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 VARIANTS = ("naive", "eager-pure", "probe", "bound", "symmetry", "invariants", "eager", "default", "pre/int",
-            "distance", "no-distance", "no-projection", "no-pairs", "no-oracle")
+            "distance", "no-distance", "no-projection", "no-pairs", "no-oracle",
+            "no-hint")
 
 
 def one(domain: str, problem: str, variant: str, plans: str, timeout: float, horizon: int | None = None) -> None:
@@ -86,6 +88,7 @@ def one(domain: str, problem: str, variant: str, plans: str, timeout: float, hor
         "no-projection": DEFAULT.with_(project_params=False),
         "no-pairs": DEFAULT.with_(pairs=False),
         "no-oracle": DEFAULT.with_(length_oracle=False),
+        "no-hint": DEFAULT.with_(length_oracle_hint=False),
     }[variant]
     if suffix == "split2":  # threads=1 for attachplan: the propagator reads clingo's thread count itself
         strategy = strategy.with_(clasp=("--parallel-mode=2,split",))

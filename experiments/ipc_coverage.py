@@ -21,7 +21,8 @@ attachplan/asp/planning_heuristic.py), and rintanen (the shortest default with i
 sat-no-projection (the default and the satisficing mode with the state-determined action parameters
 kept, attachplan/asp/projection.py); no-pairs (the default with the ground actions that need an
 unreachable pair of state-variable values kept, attachplan/asp/pairs.py); no-oracle (the default
-without SymK's length bound, attachplan/asp/oracle.py), jumpy-no-oracle.
+without SymK's length bound, attachplan/asp/oracle.py), jumpy-no-oracle, no-hint (the default with
+SymK's bound but without its plan as clasp's first decisions at that horizon).
 A satisficing cell gives the plan's length L, and "shortest" when the schedule proved it.
 """
 
@@ -80,6 +81,7 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
         "no-pairs": DEFAULT.with_(pairs=False),
         "no-oracle": DEFAULT.with_(length_oracle=False),
         "jumpy-no-oracle": DEFAULT.with_(clasp=("--configuration=jumpy",), length_oracle=False),
+        "no-hint": DEFAULT.with_(length_oracle_hint=False),
     }
     from attachplan.attachments import KnowledgeBase, bind_checks
     from attachplan.checker import load_task

@@ -12,15 +12,18 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import clingo
 import pytest
 from test_asp_scale import solve_validated
 
+from attachplan import model as m
 from attachplan.asp import backend
 from attachplan.asp.oracle import LengthOracle, Outcome, reason_off
 from attachplan.asp.strategy import DEFAULT
 from attachplan.attachments import KnowledgeBase, bind_checks
 from attachplan.checker import load_task
 from attachplan.solving import Deadline, SolveOptions, Status, parse_modes, quiet
+from attachplan.validate import validate_plan
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = Path(__file__).parent / "data"
@@ -77,8 +80,9 @@ def test_legged_plans_are_the_same_with_and_without_the_bound(modes: list[str]) 
     off = solve_validated(LEGGED / "domain.pddl", path, modes, OFF)
     assert on.status is Status.SOLVED
     assert (on.horizon, frozenset(on.plans)) == (off.horizon, frozenset(off.plans))
-    assert on.extra["length_oracle"] == {"status": "plan", "length": 1,
-                                         "seconds": on.extra["length_oracle"]["seconds"]}
+    oracle = on.extra["length_oracle"]
+    assert (oracle["status"], oracle["length"], oracle["hinted"]) == ("plan", 1, True)
+    assert sorted(oracle) == ["hinted", "length", "seconds", "status"]
 
 
 def test_gripper_skips_every_horizon_below_the_bound() -> None:
@@ -144,3 +148,74 @@ def test_a_solve_call_the_bound_interrupted_is_refuted() -> None:
     run, session = _session_at(10, Outcome("plan", 11))
     with pytest.raises(backend._Refuted):
         list(session.models(run.deadline))
+
+
+# ---------------------------------------------------------------- SymK's plan as clasp's first guess
+NO_HINT = WAIT.with_(length_oracle_hint=False)
+
+
+def test_symks_plan_is_read_back_as_a_plan_of_the_task() -> None:
+    task = load_task(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl")
+    outcome = oracle_for(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl").join()
+    assert outcome.plan is not None and len(outcome.plan) == outcome.length == 11
+    kb = KnowledgeBase(task, bind_checks(task))
+    assert validate_plan(task, m.Plan.sequential(list(outcome.plan)), kb).feasible
+
+
+def test_the_hinted_plan_is_clasps_first_model() -> None:
+    plan = oracle_for(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl").join().plan
+    assert plan is not None
+    run, session = _session_at(11, Outcome("plan", 11, plan=plan))
+    assert session.hint(plan)
+    first = next(iter(session.models(run.deadline)))
+    assert run.decode(first).actions == plan
+    session.unhint()
+
+
+def test_one_plan_wanted_the_run_says_it_used_the_hint() -> None:
+    task = load_task(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl")
+    kb = KnowledgeBase(task, bind_checks(task))
+    lines: list[str] = []
+    result = backend.solve_with(task, kb, SolveOptions(modes=parse_modes([], task), plans=1), lines.append,
+                                Deadline(None), WAIT)
+    oracle = result.extra["length_oracle"]
+    assert (result.status, result.horizon, oracle["length"], oracle["hinted"]) == (Status.SOLVED, 11, 11, True)
+    assert "asp: horizon 11: SymK's plan of the task with checks optimistic is clasp's first guess" in lines
+    assert validate_plan(task, result.plans[0], kb).feasible
+
+
+def test_gripper_plans_are_the_same_with_and_without_the_hint() -> None:
+    on = solve_validated(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl", [], WAIT)
+    off = solve_validated(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl", [], NO_HINT)
+    assert on.extra["length_oracle"]["hinted"] is True and off.extra["length_oracle"]["hinted"] is False
+    assert (on.horizon, frozenset(on.plans)) == (off.horizon, frozenset(off.plans))
+    assert len(on.plans) > 1
+
+
+def test_a_hint_at_an_empty_horizon_is_taken_back_and_the_plans_stay() -> None:
+    # legged p01: the optimistic plan has 1 step, balance makes H* 3, so horizon 1 gets a hint and no plan
+    path = LEGGED / "p01.pddl"
+    on = solve_validated(LEGGED / "domain.pddl", path, ["int"], WAIT)
+    off = solve_validated(LEGGED / "domain.pddl", path, ["int"], NO_HINT)
+    assert on.extra["length_oracle"]["hinted"] is True
+    assert [e["plans"] for e in on.extra["horizons"]][:1] == [0]
+    assert (on.horizon, frozenset(on.plans)) == (off.horizon, frozenset(off.plans)) == (3, frozenset(off.plans))
+
+
+def test_the_solvers_heuristics_come_back_as_they_were() -> None:
+    ctl = clingo.Control(["--parallel-mode=2"])
+    before = [str(ctl.configuration.solver[i].heuristic) for i in range(2)]  # type: ignore[index]
+    old = backend._set_heuristic(ctl, None)
+    assert old == before
+    assert [str(ctl.configuration.solver[i].heuristic) for i in range(2)] == [  # type: ignore[index]
+        "domain," + v.partition(",")[2] for v in before]
+    backend._set_heuristic(ctl, old)
+    assert [str(ctl.configuration.solver[i].heuristic) for i in range(2)] == before  # type: ignore[index]
+
+
+def test_a_plan_with_a_step_the_program_does_not_have_is_no_hint() -> None:
+    _, session = _session_at(11, Outcome("plan", 11))
+    before = str(session.ctl.configuration.solver[0].heuristic)
+    # the robot starts in rooma: the grounder has no pick in roomb at step 1
+    assert not session.hint([m.PlanStep("pick", ("ball1", "roomb", "left"))] * 11)
+    assert str(session.ctl.configuration.solver[0].heuristic) == before

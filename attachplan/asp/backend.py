@@ -119,6 +119,8 @@ class _Session:
         self.ground_s = 0.0
         """Seconds spent in clingo's grounder so far."""
         self.read_atoms: dict[int, dict[m.GroundAtom, int]] = {}
+        self._heuristics: list[str] = []
+        """The solvers' heuristics while a hint is on (:meth:`hint`), to restore."""
 
     def _log(self, code: clingo.MessageCode, message: str) -> None:
         self.messages.append(message)
@@ -193,6 +195,33 @@ class _Session:
             if pred in preds and (atom.literal != 0 or atom.is_fact):
                 out[(pred, *(names.pddl(a.name) for a in f.arguments))] = atom.literal
         self.read_atoms[t] = out
+
+    def hint(self, plan: Sequence[m.PlanStep]) -> bool:
+        """Make clasp decide ``occurs(a_t, t)`` true first for the plan's steps (clasp's domain heuristic,
+        modifier ``true``), until :meth:`unhint`; False (and nothing changed) if a step is not grounded."""
+        names, projection = self.run.program.names, self.run.projection
+        lits: list[int] = []
+        for t, step in enumerate(plan, start=1):
+            try:
+                term = names.term(step.name, projection.reduce(step.name, step.args))
+            except KeyError:
+                return False
+            lit = self.literal(clingo.Function("occurs", [term, clingo.Number(t)]))
+            if lit is None:
+                return False  # the grounder or the invariants ruled the step out: the plan is not for this program
+            if lit != 0:
+                lits.append(lit)
+        with self.ctl.backend() as b:
+            for lit in lits:
+                b.add_heuristic(lit, clingo.backend.HeuristicType.True_, 1, 1, [])
+        self._heuristics = _set_heuristic(self.ctl, None)
+        return True
+
+    def unhint(self) -> None:
+        """Back to clasp's own decisions (the heuristic statements stay, and Vsids ignores them)."""
+        if self._heuristics:
+            _set_heuristic(self.ctl, self._heuristics)
+            self._heuristics = []
 
     def goal_possible(self, horizon: int) -> bool:
         """Whether the grounder derived ``goal(horizon)`` as possible.
@@ -319,8 +348,7 @@ class _Session:
                         yielded = True
                         yield model
                     result = handle.get()
-                if not (result.interrupted and oracle is not None and until is None and not deadline.expired()
-                        and not yielded and not oracle.refutes(self.horizon)):
+                if not self._kept_interrupt(result, yielded, deadline, until):
                     break
         finally:
             beat.stop()
@@ -334,6 +362,20 @@ class _Session:
             if until is None and oracle is not None and oracle.refutes(self.horizon):
                 raise _Refuted
             raise _SliceOver if until is not None else _Interrupted
+
+
+    def _kept_interrupt(self, result: clingo.SolveResult, yielded: bool, deadline: Deadline,
+                        until: float | None) -> bool:
+        """Whether an interrupted solve call was stopped by an interrupt clingo kept from the call before.
+
+        The oracle interrupts a call when its bound refutes the horizon (oracle.py, ``watching``); one that
+        arrives just after a call ended stays for the next.  Nothing else can have stopped a call that
+        yielded no model, before the deadline and outside a --satisficing slice, on a horizon the bound does
+        not refute.
+        """
+        oracle = self.run.oracle
+        return (result.interrupted and oracle is not None and until is None and not yielded
+                and not deadline.expired() and not oracle.refutes(self.horizon))
 
 
 class _Heartbeat:
@@ -483,6 +525,7 @@ class _Run:
                     self.progress(f"asp: horizon {h} proven empty: below SymK's bound {oracle.bound}")
                     continue
                 source = _Source(self, session)
+                hinted = self._hint(session, h)
                 try:
                     if session.symmetry is not None and session.symmetry.on and not self._exists(session):
                         pass  # proven empty: not even a plan in the canonical order
@@ -494,6 +537,8 @@ class _Run:
                     self.unsat_s += time.perf_counter() - started
                     continue
                 finally:
+                    if hinted is not None:
+                        hinted.unhint()
                     session = source.session
                 self._log_horizon(session, h, started)
                 self._report(h)
@@ -524,6 +569,22 @@ class _Run:
 
     def oracle_bound(self) -> int | None:
         return self.oracle.bound if self.oracle is not None else None
+
+    def _hint(self, session: _Session, h: int) -> _Session | None:
+        """At the horizon of SymK's plan: give clasp that plan as its first decisions; the session, or None.
+
+        Only the order of clasp's decisions changes (a domain heuristic), not the program: the horizon's
+        models, and so its plans, are the same with and without the hint (``Strategy.length_oracle_hint``).
+        """
+        oracle = self.oracle
+        if oracle is None or not self.strategy.length_oracle_hint or oracle.bound != h:
+            return None
+        plan = oracle.outcome.plan
+        if not plan or not session.hint(plan):
+            return None
+        oracle.outcome.hinted = True
+        self.progress(f"asp: horizon {h}: SymK's plan of the task with checks optimistic is clasp's first guess")
+        return session
 
     def _satisficing(self) -> SolveResult:
         """--satisficing: the first feasible plan on one control over a schedule of horizons (satisficing.py)."""
@@ -783,6 +844,25 @@ class _Horizons:
         finally:
             self.session = source.session
         return satisficing.Outcome.PLAN if run.plans else satisficing.Outcome.EMPTY
+
+
+def _set_heuristic(ctl: clingo.Control, values: list[str] | None) -> list[str]:
+    """Set every solver's ``--heuristic`` to ``values`` (None: Domain, keeping each one's decay); the old ones.
+
+    clasp reads the option again at the next solve call (a multi-shot control keeps its program and
+    what it learned); with ``--parallel-mode`` each thread's solver has its own entry.
+    """
+    solvers = ctl.configuration.solver
+    count = len(solvers)  # type: ignore[arg-type]
+    configs = [solvers[i] for i in range(count)] if count else [solvers]  # type: ignore[index]
+    old = [str(c.heuristic) for c in configs]  # type: ignore[union-attr]
+    for i, c in enumerate(configs):
+        if values is None:
+            decay = old[i].partition(",")[2]
+            c.heuristic = "domain" + (f",{decay}" if decay else "")  # type: ignore[union-attr]
+        else:
+            c.heuristic = values[i]  # type: ignore[union-attr]
+    return old
 
 
 def clingo_figures(ctl: clingo.Control) -> dict[str, float]:

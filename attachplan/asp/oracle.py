@@ -37,7 +37,7 @@ import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from attachplan import model as m
 from attachplan.task import Task, effect_conditions, iter_subformulas
@@ -53,11 +53,15 @@ MEMORY_LIMIT = "8G"
 """The driver's ``--overall-memory-limit``: the oracle gives up instead of exhausting the machine."""
 
 
+OracleStatus = Literal["not started", "running", "plan", "unsolvable", "failed"]
+"""Where the oracle is: the values of ``length_oracle.status`` in the statistics (docs/statistics.md)."""
+
+
 @dataclass
 class Outcome:
     """What the oracle found out, for the statistics (docs/statistics.md, ``length_oracle``)."""
 
-    status: str = "not started"
+    status: OracleStatus = "not started"
     """``not started`` (the run ended within the delay), ``running`` (the run ended before the answer),
     ``plan``, ``unsolvable``, ``failed``."""
     length: int | None = None
@@ -66,6 +70,11 @@ class Outcome:
     """From the oracle's start to its answer."""
     detail: str = ""
     """Why it failed, when it did."""
+    plan: tuple[m.PlanStep, ...] | None = None
+    """SymK's plan (status ``plan``): ground actions of the task given to the oracle.  The backend uses it
+    only as a decision hint at the horizon of its length (backend.py, ``Strategy.length_oracle_hint``)."""
+    hinted: bool = False
+    """Whether the backend gave the plan to clasp as a hint (it does at the horizon of the plan's length)."""
 
     def as_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {"status": self.status, "length": self.length}
@@ -73,6 +82,8 @@ class Outcome:
             out["seconds"] = round(self.seconds, 3)
         if self.detail:
             out["detail"] = self.detail
+        if self.status == "plan":
+            out["hinted"] = self.hinted
         return out
 
 
@@ -203,7 +214,7 @@ class LengthOracle:
         if path is None:  # pragma: no cover - up-symk is a dependency
             return Outcome("failed", detail="up-symk is not installed")
         # in this thread: a child process for it answered 2-4 s later and did not make the loop faster
-        write_pddl(self.task, folder)
+        compiled, writer = write_pddl(self.task, folder)
         plan = folder / "plan"
         limits = ["--overall-memory-limit", MEMORY_LIMIT]
         if self.limit is not None:
@@ -211,8 +222,8 @@ class LengthOracle:
         code, err = self._call([sys.executable, path, *limits, "--plan-file", str(plan), str(folder / "domain.pddl"),
                                 str(folder / "problem.pddl"), "--search-options", "--search", SEARCH], folder)
         if code == 0 and plan.is_file():
-            steps = sum(1 for line in plan.read_text().splitlines() if line.startswith("("))
-            return Outcome("plan", steps)
+            steps = read_plan(plan.read_text(), compiled, writer)
+            return Outcome("plan", len(steps), plan=steps)
         if code in UNSOLVABLE_CODES:
             return Outcome("unsolvable")
         return Outcome("failed", detail=_last_line(err, f"SymK exited with code {code}"))
@@ -239,15 +250,39 @@ def _last_line(err: bytes, head: str) -> str:
     return head + (f": {lines[-1]}" if lines else "")
 
 
-def write_pddl(task: Task, folder: Path) -> None:
-    """The optimistic task (each check ``true`` where it stands, unit costs) as ``domain.pddl``, ``problem.pddl``."""
+def write_pddl(task: Task, folder: Path) -> tuple[Any, Any]:
+    """The optimistic task (each check ``true`` where it stands, unit costs) as ``domain.pddl``, ``problem.pddl``.
+
+    Returns the compilation and the writer, which read SymK's plan back (:func:`read_plan`).
+    """
     from unified_planning.io import PDDLWriter
 
     from attachplan.search.up_compile import compile_task
 
-    writer = PDDLWriter(compile_task(task, metric="length").problem)
+    compiled = compile_task(task, metric="length")
+    writer = PDDLWriter(compiled.problem)
     writer.write_domain(str(folder / "domain.pddl"))
     writer.write_problem(str(folder / "problem.pddl"))
+    return compiled, writer
 
 
-__all__ = ["LengthOracle", "Outcome", "driver", "reason_off", "write_pddl", "SEARCH"]
+def read_plan(text: str, compiled: Any, writer: Any) -> tuple[m.PlanStep, ...]:
+    """A plan file of Fast Downward's format (``(name arg ...)`` lines, ``;`` comments) as steps of the task.
+
+    Names go back through the writer's renaming (``get_item_named``; Fast Downward writes them in lower
+    case) and the compilation's (``Compiled.names``).  The compilation of a task with no knowledge has no
+    auxiliary action (those come only with interpreted functions), so every line is a step.
+    """
+    steps = []
+    for line in text.splitlines():
+        line = line.strip()
+        if not line.startswith("("):
+            continue
+        name, *args = line.strip("()").split()
+        action = compiled.names.back("action", writer.get_item_named(name.lower()).name)
+        steps.append(m.PlanStep(action, tuple(compiled.names.back("object", writer.get_item_named(a.lower()).name)
+                                             for a in args)))
+    return tuple(steps)
+
+
+__all__ = ["LengthOracle", "Outcome", "driver", "read_plan", "reason_off", "write_pddl", "SEARCH"]
