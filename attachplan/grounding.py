@@ -282,6 +282,11 @@ class Scope:
 Body = list[str]
 
 
+BODY_SEP = "; "
+"""Between a rule's body literals: a conditional literal (``aux(X) : d(X)``, from :meth:`RelaxedProgram.universal`)
+takes every ``,``-separated literal after it as its condition, so the body's own literals are separated by ``;``."""
+
+
 class RelaxedProgram:
     """Translates a task's delete relaxation (checks optimistic) into ASP text."""
 
@@ -395,7 +400,7 @@ class RelaxedProgram:
         cvars, typing = self.free_vars(scope)
         head = self.aux(cvars)
         for p in parts_ok:
-            self.rules.append(f"{head} :- {', '.join(p + typing)}.")
+            self.rules.append(f"{head} :- {BODY_SEP.join(p + typing)}.")
         return [head]
 
     def universal(
@@ -410,7 +415,7 @@ class RelaxedProgram:
             nonempty = self.aux([])
             self.rules.append(f"{nonempty} :- {', '.join(typing)}.")
             return [f"not {nonempty}"]
-        self.rules.append(f"{head} :- {', '.join(part + otyping + typing)}.")
+        self.rules.append(f"{head} :- {BODY_SEP.join(part + otyping + typing)}.")
         return [f"{head} : {', '.join(typing)}"]
 
     # -- effects
@@ -420,7 +425,7 @@ class RelaxedProgram:
                 if e.positive:
                     atom = self.atom_text(e.atom.pred, [self.term(t, scope) for t in e.atom.args])
                     _, typing = self.free_vars(scope)
-                    self.rules.append(f"{atom} :- {', '.join(head_body + typing)}.")
+                    self.rules.append(f"{atom} :- {BODY_SEP.join(head_body + typing)}.")
             elif isinstance(e, m.When):
                 cond = self.formula(e.condition, True, scope)
                 if cond is not None:
@@ -441,14 +446,14 @@ class RelaxedProgram:
             body = self.formula(action.precondition, True, scope)
             if body is None:
                 continue
-            self.rules.append(f"{head} :- {', '.join(body + typing) or '#true'}.")
+            self.rules.append(f"{head} :- {BODY_SEP.join(body + typing) or '#true'}.")
             self.effects(action.effects, [head], scope)
         self.site = []
         for c in task.domain.constraints:
             self.formula(c, True, Scope({}))  # only for the cneed rules of its check atoms
         goal = self.formula(task.problem.goal, True, Scope({}))
         if goal is not None:
-            self.rules.append(f"goal :- {', '.join(goal) or '#true'}.")
+            self.rules.append(f"goal :- {BODY_SEP.join(goal) or '#true'}.")
         facts = [self.atom_text(a[0], [quote(x) for x in a[1:]]) + "." for a in sorted(task.init)]
         for types, d in self.domains.items():
             facts += [f"{d}({quote(o)})." for o in task.objects_of(types)]

@@ -17,11 +17,14 @@ from test_asp_scale import solve_validated
 
 from attachplan import model as m
 from attachplan.asp import pairs
+from attachplan.asp.backend import solve_with
 from attachplan.asp.strategy import DEFAULT
+from attachplan.attachments import KnowledgeBase, bind_checks
 from attachplan.checker import load_task
 from attachplan.grounding import ground
 from attachplan.groups import conjuncts
-from attachplan.solving import Status
+from attachplan.solving import Deadline, SolveOptions, Status, parse_modes
+from attachplan.validate import validate_plan
 
 ROOT = Path(__file__).resolve().parent.parent
 MANIPULATION = ROOT / "pddl" / "manipulation"
@@ -105,3 +108,29 @@ def test_larger_manipulation_instances_reach_the_generators_counts(problem: str)
     path = MANIPULATION / f"{problem}.pddl"
     on = solve_validated(MANIPULATION / "domain.pddl", path, ["int"], DEFAULT)
     assert (on.horizon, len(on.plans)) == header_counts(path)
+
+
+OPENSTACKS = Path(__file__).parent / "data" / "openstacks"
+
+
+def test_a_universal_precondition_before_other_conjuncts_grounds() -> None:
+    # make-product: (forall (?o) (imply (includes ?o ?p) (started ?o))) and then (stacks-avail ?avail): the
+    # conditional literal of the forall took every ','-separated literal after it as its condition, so
+    # ?avail was unsafe and gringo refused the relaxed program (an internal error on IPC openstacks)
+    task = load_task(OPENSTACKS / "domain.pddl", OPENSTACKS / "p01.pddl")
+    program = pairs.RelaxedProgram(task)
+    text = program.text()
+    conditional = [line for line in text.splitlines() if " : " in line]
+    assert conditional and all("; " in line for line in conditional)
+    assert pairs.restrict(task).relations == ()  # it grounds; every pair of the two variables is reachable
+
+
+def test_openstacks_is_solved_at_its_optimal_length() -> None:
+    task = load_task(OPENSTACKS / "domain.pddl", OPENSTACKS / "p01.pddl")
+    kb = KnowledgeBase(task, bind_checks(task))
+    strategy = DEFAULT.with_(length_oracle_after=0.0, length_oracle_wait=True)
+    result = solve_with(task, kb, SolveOptions(modes=parse_modes([], task), plans=1), lambda _: None,
+                        Deadline(None), strategy)
+    assert (result.status, result.horizon) == (Status.SOLVED, 23)  # SymK's optimal length: no shorter plan
+    assert result.extra["length_oracle"]["length"] == 23
+    assert validate_plan(task, result.plans[0], kb).feasible

@@ -45,7 +45,7 @@ import clingo
 from attachplan import model as m
 from attachplan.asp import invariants
 from attachplan.asp.names import sanitize
-from attachplan.grounding import RelaxedProgram, Scope, quote
+from attachplan.grounding import BODY_SEP, RelaxedProgram, Scope, quote
 from attachplan.groups import conjuncts, find_group, mentions
 from attachplan.task import Task
 
@@ -183,7 +183,7 @@ class _Abstraction:
                 continue
             for (out_a, cond_a), (out_b, cond_b) in itertools.product(*outs):
                 parts = [f"{head}({ins[0]},{ins[1]})", *body, *typing, *cond_a, *cond_b]
-                rules.append(f"{head}({out_a},{out_b}) :- {', '.join(parts)}.")
+                rules.append(f"{head}({out_a},{out_b}) :- {BODY_SEP.join(parts)}.")
         return rules
 
 
