@@ -81,7 +81,7 @@ def test_legged_plans_are_the_same_with_and_without_the_bound(modes: list[str]) 
     assert on.status is Status.SOLVED
     assert (on.horizon, frozenset(on.plans)) == (off.horizon, frozenset(off.plans))
     oracle = on.extra["length_oracle"]
-    assert (oracle["status"], oracle["length"], oracle["hinted"]) == ("plan", 1, True)
+    assert (oracle["status"], oracle["length"], oracle["hinted"]) == ("plan", 1, False)  # all plans: no hint
     assert sorted(oracle) == ["hinted", "length", "seconds", "status"]
 
 
@@ -184,22 +184,38 @@ def test_one_plan_wanted_the_run_says_it_used_the_hint() -> None:
     assert validate_plan(task, result.plans[0], kb).feasible
 
 
-def test_gripper_plans_are_the_same_with_and_without_the_hint() -> None:
+def solve_one(domain: Path, problem: Path, modes: list[str], strategy: Any) -> Any:
+    task = load_task(domain, problem)
+    kb = KnowledgeBase(task, bind_checks(task))
+    result = backend.solve_with(task, kb, SolveOptions(modes=parse_modes(modes, task), plans=1), lambda _: None,
+                                Deadline(None), strategy)
+    assert all(validate_plan(task, plan, kb).feasible for plan in result.plans)
+    return result
+
+
+def test_with_all_plans_wanted_there_is_no_hint_and_the_plans_are_the_same() -> None:
     on = solve_validated(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl", [], WAIT)
     off = solve_validated(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl", [], NO_HINT)
-    assert on.extra["length_oracle"]["hinted"] is True and off.extra["length_oracle"]["hinted"] is False
+    assert on.extra["length_oracle"]["hinted"] is False
     assert (on.horizon, frozenset(on.plans)) == (off.horizon, frozenset(off.plans))
     assert len(on.plans) > 1
 
 
-def test_a_hint_at_an_empty_horizon_is_taken_back_and_the_plans_stay() -> None:
+def test_the_hinted_plan_is_one_of_the_feasible_plans() -> None:
+    every = solve_validated(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl", [], OFF)
+    one = solve_one(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl", [], WAIT)
+    assert one.extra["length_oracle"]["hinted"] is True
+    assert one.horizon == every.horizon and one.plans[0] in every.plans
+
+
+def test_a_hint_at_an_empty_horizon_is_taken_back() -> None:
     # legged p01: the optimistic plan has 1 step, balance makes H* 3, so horizon 1 gets a hint and no plan
     path = LEGGED / "p01.pddl"
-    on = solve_validated(LEGGED / "domain.pddl", path, ["int"], WAIT)
-    off = solve_validated(LEGGED / "domain.pddl", path, ["int"], NO_HINT)
-    assert on.extra["length_oracle"]["hinted"] is True
-    assert [e["plans"] for e in on.extra["horizons"]][:1] == [0]
-    assert (on.horizon, frozenset(on.plans)) == (off.horizon, frozenset(off.plans)) == (3, frozenset(off.plans))
+    every = solve_validated(LEGGED / "domain.pddl", path, ["int"], OFF)
+    one = solve_one(LEGGED / "domain.pddl", path, ["int"], WAIT)
+    assert one.extra["length_oracle"]["hinted"] is True
+    assert [(e["h"], e["plans"]) for e in one.extra["horizons"]][0] == (1, 0)
+    assert (one.horizon, every.horizon) == (3, 3) and one.plans[0] in every.plans
 
 
 def test_the_solvers_heuristics_come_back_as_they_were() -> None:

@@ -571,13 +571,18 @@ class _Run:
         return self.oracle.bound if self.oracle is not None else None
 
     def _hint(self, session: _Session, h: int) -> _Session | None:
-        """At the horizon of SymK's plan: give clasp that plan as its first decisions; the session, or None.
+        """At the horizon of SymK's plan, one plan wanted: give clasp that plan as its first decisions; the
+        session, or None.
 
         Only the order of clasp's decisions changes (a domain heuristic), not the program: the horizon's
         models, and so its plans, are the same with and without the hint (``Strategy.length_oracle_hint``).
+        With more plans wanted there is no hint: the enumeration visits every model anyway, and it is slower
+        when the hinted atoms are decided first throughout (transport p01, all plans: 9 536 within 150 s
+        with the hint, all 10 000 in 87 s without; docs/asp-scaling.md).
         """
         oracle = self.oracle
-        if oracle is None or not self.strategy.length_oracle_hint or oracle.bound != h:
+        if (oracle is None or not self.strategy.length_oracle_hint or oracle.bound != h
+                or self.options.plan_cap != 1):
             return None
         plan = oracle.outcome.plan
         if not plan or not session.hint(plan):

@@ -70,10 +70,11 @@ class Strategy:
     1-7 against 11-25), where SymK only slows the loop (legged p18: 11.5 s with it after 2 s, under 10 s
     without); manipulation's is H*, and its long runs still get it (p16: horizons 18 and 19 skipped)."""
     length_oracle_hint: bool = True
-    """At the horizon of SymK's plan length, clasp decides that plan's actions first (clasp's domain heuristic;
-    backend.py, ``_Session.hint``).  Without checks the plan is feasible and clasp's first model; with checks
-    clasp's propagation and the checks decide.  The plans are the same (it changes no rule); what it buys is
-    the search at H*, which no bound shortens (docs/asp-scaling.md §4)."""
+    """With one plan wanted, at the horizon of SymK's plan length, clasp decides that plan's actions first
+    (clasp's domain heuristic; backend.py, ``_Session.hint``).  Without checks the plan is feasible and clasp's
+    first model; with checks clasp's propagation and the checks decide.  The plans are the same (it changes no
+    rule); what it buys is the search at H*, which no bound shortens (docs/asp-scaling.md §4).  Not with more
+    plans wanted: the enumeration was slower with it (transport p01, all plans)."""
     length_oracle_wait: bool = False
     """Wait for the oracle's answer before the first horizon (tests and benchmarks of the bound itself)."""
     clasp: tuple[str, ...] = ()
