@@ -363,7 +363,6 @@ class _Session:
                 raise _Refuted
             raise _SliceOver if until is not None else _Interrupted
 
-
     def _kept_interrupt(self, result: clingo.SolveResult, yielded: bool, deadline: Deadline,
                         until: float | None) -> bool:
         """Whether an interrupted solve call was stopped by an interrupt clingo kept from the call before.

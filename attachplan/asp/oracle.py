@@ -74,7 +74,7 @@ class Outcome:
     """SymK's plan (status ``plan``): ground actions of the task given to the oracle.  The backend uses it
     only as a decision hint at the horizon of its length (backend.py, ``Strategy.length_oracle_hint``)."""
     hinted: bool = False
-    """Whether the backend gave the plan to clasp as a hint (it does at the horizon of the plan's length)."""
+    """Whether the backend gave the plan to clasp as a hint (with one plan wanted, at the horizon of its length)."""
 
     def as_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {"status": self.status, "length": self.length}
