@@ -18,7 +18,7 @@ from test_asp_scale import solve_validated
 
 from attachplan import model as m
 from attachplan.asp import backend
-from attachplan.asp.oracle import LengthOracle, Outcome, reason_off
+from attachplan.asp.oracle import LengthOracle, Outcome, plan_outcome, reason_off, write_pddl
 from attachplan.asp.strategy import DEFAULT
 from attachplan.attachments import KnowledgeBase, bind_checks
 from attachplan.checker import load_task
@@ -160,6 +160,16 @@ def test_symks_plan_is_read_back_as_a_plan_of_the_task() -> None:
     assert outcome.plan is not None and len(outcome.plan) == outcome.length == 11
     kb = KnowledgeBase(task, bind_checks(task))
     assert validate_plan(task, m.Plan.sequential(list(outcome.plan)), kb).feasible
+
+
+def test_a_plan_file_whose_names_do_not_map_back_still_gives_the_bound(tmp_path: Path) -> None:
+    task = load_task(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl")
+    compiled, writer = write_pddl(task, tmp_path)
+    good = plan_outcome("(move rooma roomb)\n(move roomb rooma)\n; cost = 2 (unit cost)\n", compiled, writer)
+    assert (good.status, good.length, good.plan) == ("plan", 2, (m.PlanStep("move", ("rooma", "roomb")),
+                                                                 m.PlanStep("move", ("roomb", "rooma"))))
+    bad = plan_outcome("(fly rooma roomb)\n(move roomb rooma)\n", compiled, writer)
+    assert (bad.status, bad.length, bad.plan) == ("plan", 2, None)
 
 
 def test_the_hinted_plan_is_clasps_first_model() -> None:

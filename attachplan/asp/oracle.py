@@ -222,8 +222,7 @@ class LengthOracle:
         code, err = self._call([sys.executable, path, *limits, "--plan-file", str(plan), str(folder / "domain.pddl"),
                                 str(folder / "problem.pddl"), "--search-options", "--search", SEARCH], folder)
         if code == 0 and plan.is_file():
-            steps = read_plan(plan.read_text(), compiled, writer)
-            return Outcome("plan", len(steps), plan=steps)
+            return plan_outcome(plan.read_text(), compiled, writer)
         if code in UNSOLVABLE_CODES:
             return Outcome("unsolvable")
         return Outcome("failed", detail=_last_line(err, f"SymK exited with code {code}"))
@@ -266,6 +265,23 @@ def write_pddl(task: Task, folder: Path) -> tuple[Any, Any]:
     return compiled, writer
 
 
+def plan_outcome(text: str, compiled: Any, writer: Any) -> Outcome:
+    """SymK's plan file as the oracle's answer: its length, and its steps when they can be read back.
+
+    The length is the bound and needs only the count of action lines; a name that does not map back
+    (it cannot happen for a file SymK wrote for this problem, but the bound must not depend on it) only
+    loses the plan, which is a hint and nothing more.
+    """
+    from unified_planning.exceptions import UPException
+
+    length = sum(1 for line in text.splitlines() if line.strip().startswith("("))
+    try:
+        steps: tuple[m.PlanStep, ...] | None = read_plan(text, compiled, writer)
+    except (KeyError, UPException):  # a name unknown to the writer, or to the compilation
+        steps = None
+    return Outcome("plan", length, plan=steps)
+
+
 def read_plan(text: str, compiled: Any, writer: Any) -> tuple[m.PlanStep, ...]:
     """A plan file of Fast Downward's format (``(name arg ...)`` lines, ``;`` comments) as steps of the task.
 
@@ -285,4 +301,4 @@ def read_plan(text: str, compiled: Any, writer: Any) -> tuple[m.PlanStep, ...]:
     return tuple(steps)
 
 
-__all__ = ["LengthOracle", "Outcome", "driver", "read_plan", "reason_off", "write_pddl", "SEARCH"]
+__all__ = ["LengthOracle", "Outcome", "driver", "plan_outcome", "read_plan", "reason_off", "write_pddl", "SEARCH"]
