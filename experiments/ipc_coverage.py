@@ -148,7 +148,8 @@ def main() -> int:
             oracle = r.get("oracle")
             if isinstance(oracle, dict) and oracle.get("status") != "not started":
                 answer = oracle["length"] if oracle["status"] == "plan" else oracle["status"]
-                cells[-1] += f" [SymK {answer}" + (f", {oracle['seconds']:.1f} s]" if "seconds" in oracle else "]")
+                cells[-1] += (f" [SymK {answer}" + (f", {oracle['seconds']:.1f} s" if "seconds" in oracle else "")
+                              + (", hinted" if oracle.get("hinted") else "") + "]")
             heur = r.get("heuristic")
             if isinstance(heur, dict):
                 cells[-1] += (f" [decide {heur['decide_calls']:.0f} calls, {heur['decided_calls']:.0f} own, "
