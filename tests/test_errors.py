@@ -263,10 +263,21 @@ def test_end_of_file(tmp_path: Path, run_cli: RunCli) -> None:
     assert result.err.startswith(f"{d}:{len(lines)}:{len(lines[-1]) + 1}: error: unexpected end of file")
 
 
-def test_empty_file(tmp_path: Path, run_cli: RunCli) -> None:
-    d = write(tmp_path / "domain.pddl", "; nothing here\n")
+@pytest.mark.parametrize("text", ["; nothing here\n", "", "\n  \n"])
+def test_empty_file(tmp_path: Path, run_cli: RunCli, text: str) -> None:
+    d = write(tmp_path / "domain.pddl", text)
     result = run_cli("check", d)
-    assert result.code == 2 and "unexpected end of file" in result.err and "Traceback" not in result.err
+    assert result.code == 2 and "Traceback" not in result.err and result.out == ""
+    assert result.err.startswith(f"{d}:1:1: error: the file has no domain (it is empty or only comments); "
+                                 "expected '(define (domain NAME) ...)'")
+
+
+def test_empty_problem_file(tmp_path: Path, run_cli: RunCli) -> None:
+    d = write(tmp_path / "domain.pddl", domain())
+    p = write(tmp_path / "p01.pddl", "")
+    result = run_cli("solve", d, p)
+    assert result.code == 2 and "Traceback" not in result.err
+    assert f"{p}:1:1: error: the file has no problem (it is empty or only comments)" in result.err
 
 
 def test_missing_file(tmp_path: Path, run_cli: RunCli) -> None:
