@@ -436,7 +436,7 @@ class _Run:
         self.learned = self.driver.learned
         self.post = options.post_level
         self.restarts = 0
-        pre_checks = options.levels(Level.PRE)
+        not_pre = sorted(set(task.checks) - set(options.levels(Level.PRE)))
         encodable = (pairs.restrict(task) if strategy.pairs else pairs.Pairing.identity(task)).task
         """The task with the ground actions no reachable state allows left out (pairs.py)."""
         pre_start = time.perf_counter()
@@ -446,7 +446,7 @@ class _Run:
             progress(f"asp: precomputed {sum(len(v) for v in pre_true.values())} true pre instances")
         probed = probe_checks(task, options, strategy.probe_pure)
         self.forall = (options.satisficing and not options.parallel and strategy.satisficing.forall
-                       and satisficing.serialisable(task, sorted(set(task.checks) - set(pre_checks)))
+                       and satisficing.serialisable(task, not_pre)
                        is None)
         """--satisficing: sequential plans from ∀-step horizons, serialised (satisficing.py)."""
         encoded = dataclasses.replace(options, parallel=True) if self.forall else options
@@ -475,8 +475,7 @@ class _Run:
         """SymK's length bound, computed beside the loop (oracle.py); None: not for this run."""
         if (strategy.length_oracle and options.horizon is None and not options.parallel and not options.satisficing
                 and oracle_off(task) is None):
-            delay = strategy.length_oracle_after_checked if set(task.checks) - set(pre_checks) \
-                else strategy.length_oracle_after
+            delay = strategy.length_oracle_after_checked if not_pre else strategy.length_oracle_after
             self.oracle = LengthOracle(encodable, delay, progress, deadline.remaining())
 
     # ---------------------------------------------------------------- the horizon loop
@@ -524,7 +523,7 @@ class _Run:
                     self.progress(f"asp: horizon {h} proven empty: below SymK's bound {oracle.bound}")
                     continue
                 source = _Source(self, session)
-                hinted = self._hint(session, h)
+                self._hint(session, h)
                 try:
                     if session.symmetry is not None and session.symmetry.on and not self._exists(session):
                         pass  # proven empty: not even a plan in the canonical order
@@ -536,8 +535,7 @@ class _Run:
                     self.unsat_s += time.perf_counter() - started
                     continue
                 finally:
-                    if hinted is not None:
-                        hinted.unhint()
+                    session.unhint()  # a no-op without a hint
                     session = source.session
                 self._log_horizon(session, h, started)
                 self._report(h)
@@ -569,9 +567,8 @@ class _Run:
     def oracle_bound(self) -> int | None:
         return self.oracle.bound if self.oracle is not None else None
 
-    def _hint(self, session: _Session, h: int) -> _Session | None:
-        """At the horizon of SymK's plan, one plan wanted: give clasp that plan as its first decisions; the
-        session, or None.
+    def _hint(self, session: _Session, h: int) -> None:
+        """At the horizon of SymK's plan, one plan wanted: give clasp that plan as its first decisions.
 
         Only the order of clasp's decisions changes (a domain heuristic), not the program: the horizon's
         models, and so its plans, are the same with and without the hint (``Strategy.length_oracle_hint``).
@@ -582,13 +579,11 @@ class _Run:
         oracle = self.oracle
         if (oracle is None or not self.strategy.length_oracle_hint or oracle.bound != h
                 or self.options.plan_cap != 1):
-            return None
+            return
         plan = oracle.outcome.plan
-        if not plan or not session.hint(plan):
-            return None
-        oracle.outcome.hinted = True
-        self.progress(f"asp: horizon {h}: SymK's plan of the task with checks optimistic is clasp's first guess")
-        return session
+        if plan and session.hint(plan):
+            oracle.outcome.hinted = True
+            self.progress(f"asp: horizon {h}: SymK's plan of the task with checks optimistic is clasp's first guess")
 
     def _satisficing(self) -> SolveResult:
         """--satisficing: the first feasible plan on one control over a schedule of horizons (satisficing.py)."""
@@ -856,9 +851,8 @@ def _set_heuristic(ctl: clingo.Control, values: list[str] | None) -> list[str]:
     clasp reads the option again at the next solve call (a multi-shot control keeps its program and
     what it learned); with ``--parallel-mode`` each thread's solver has its own entry.
     """
-    solvers = ctl.configuration.solver
-    count = len(solvers)  # type: ignore[arg-type]
-    configs = [solvers[i] for i in range(count)] if count else [solvers]  # type: ignore[index]
+    solvers = ctl.configuration.solver  # an array, one entry per thread
+    configs = [solvers[i] for i in range(len(solvers))]  # type: ignore[arg-type,index]
     old = [str(c.heuristic) for c in configs]  # type: ignore[union-attr]
     for i, c in enumerate(configs):
         if values is None:

@@ -283,22 +283,12 @@ def plan_outcome(text: str, compiled: Any, writer: Any) -> Outcome:
 
 
 def read_plan(text: str, compiled: Any, writer: Any) -> tuple[m.PlanStep, ...]:
-    """A plan file of Fast Downward's format (``(name arg ...)`` lines, ``;`` comments) as steps of the task.
+    """A plan file of Fast Downward's format as steps of the task: the search backend's reader
+    (:func:`attachplan.search.backend.plan_from_str`, the writer's names) and the compilation's way back
+    (:meth:`attachplan.search.up_compile.Compiled.plan_back`)."""
+    from attachplan.search.backend import plan_from_str
 
-    Names go back through the writer's renaming (``get_item_named``; Fast Downward writes them in lower
-    case) and the compilation's (``Compiled.names``).  The compilation of a task with no knowledge has no
-    auxiliary action (those come only with interpreted functions), so every line is a step.
-    """
-    steps = []
-    for line in text.splitlines():
-        line = line.strip()
-        if not line.startswith("("):
-            continue
-        name, *args = line.strip("()").split()
-        action = compiled.names.back("action", writer.get_item_named(name.lower()).name)
-        steps.append(m.PlanStep(action, tuple(compiled.names.back("object", writer.get_item_named(a.lower()).name)
-                                             for a in args)))
-    return tuple(steps)
+    return tuple(compiled.plan_back(plan_from_str(compiled.problem, text, writer.get_item_named)).actions)
 
 
 __all__ = ["LengthOracle", "Outcome", "driver", "plan_outcome", "read_plan", "reason_off", "write_pddl", "SEARCH"]

@@ -76,6 +76,24 @@ plan that contains them: the all-plans set would differ from the asp backend's."
 # ---------------------------------------------------------------- engine plumbing
 
 
+def plan_from_str(problem: Any, plan_str: str, get_item_named: Any) -> Any:
+    """A plan file of Fast Downward's format (``(action obj ...)`` lines in the writer's names, ``;``
+    comments) as a UP ``SequentialPlan`` of ``problem``; ``get_item_named``: the PDDL writer's."""
+    from unified_planning.plans import ActionInstance, SequentialPlan
+
+    em = problem.environment.expression_manager
+    actions = []
+    for line in plan_str.splitlines():
+        line = line.split(";", 1)[0].strip()
+        if not line.startswith("("):
+            continue
+        parts = line.strip("()").split()
+        action = get_item_named(parts[0].lower())
+        args = tuple(em.ObjectExp(get_item_named(a.lower())) for a in parts[1:])
+        actions.append(ActionInstance(action, args))
+    return SequentialPlan(actions, problem.environment)
+
+
 def fast_plan_parsing(engine: Any) -> Any:
     """Make a UP PDDL engine parse its plans without building a PDDLReader per plan.
 
@@ -85,21 +103,6 @@ def fast_plan_parsing(engine: Any) -> Any:
     the engine thread parses every plan still buffered in the pipe.  Plans
     are lines ``(action obj ...)`` in the writer's names, so a split suffices.
     """
-    from unified_planning.plans import ActionInstance, SequentialPlan
-
-    def plan_from_str(problem: Any, plan_str: str, get_item_named: Any) -> Any:
-        em = problem.environment.expression_manager
-        actions = []
-        for line in plan_str.splitlines():
-            line = line.split(";", 1)[0].strip()
-            if not line.startswith("("):
-                continue
-            parts = line.strip("()").split()
-            action = get_item_named(parts[0].lower())
-            args = tuple(em.ObjectExp(get_item_named(a.lower())) for a in parts[1:])
-            actions.append(ActionInstance(action, args))
-        return SequentialPlan(actions, problem.environment)
-
     if hasattr(engine, "_plan_from_str"):
         engine._plan_from_str = plan_from_str
     private_sas_file(engine)
