@@ -22,7 +22,9 @@ sat-no-projection (the default and the satisficing mode with the state-determine
 kept, attachplan/asp/projection.py); no-pairs (the default with the ground actions that need an
 unreachable pair of state-variable values kept, attachplan/asp/pairs.py); no-oracle (the default
 without SymK's length bound, attachplan/asp/oracle.py), jumpy-no-oracle, no-hint (the default with
-SymK's bound but without its plan as clasp's first decisions at that horizon).
+SymK's bound but without its plan as clasp's first decisions at that horizon); no-counting (the
+default without the operator-counting bound, attachplan/asp/counting.py), no-probe (with it, but
+without the satisficing probe at that bound).
 A satisficing cell gives the plan's length L, and "shortest" when the schedule proved it.
 """
 
@@ -82,6 +84,8 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
         "no-oracle": DEFAULT.with_(length_oracle=False),
         "jumpy-no-oracle": DEFAULT.with_(clasp=("--configuration=jumpy",), length_oracle=False),
         "no-hint": DEFAULT.with_(length_oracle_hint=False),
+        "no-counting": DEFAULT.with_(counting_bound=False),
+        "no-probe": DEFAULT.with_(counting_probe_s=0.0),
     }
     from attachplan.attachments import KnowledgeBase, bind_checks
     from attachplan.checker import load_task
@@ -96,7 +100,7 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
     out = {"status": str(r.status), "horizon": r.horizon, "seconds": round(deadline.elapsed(), 2),
            "bound": r.extra.get("relaxed_bound"), "dbound": r.extra.get("distance_bound"),
            "unsat_s": r.extra.get("time_unsat_s"),
-           "oracle": r.extra.get("length_oracle")}
+           "oracle": r.extra.get("length_oracle"), "counting": r.extra.get("counting_bound")}
     if sat:
         figures = r.extra["satisficing"]
         out.update(bound=figures["lower_bound"], shortest=figures["shortest"], found_at=figures["horizon"])
@@ -150,6 +154,12 @@ def main() -> int:
                 answer = oracle["length"] if oracle["status"] == "plan" else oracle["status"]
                 cells[-1] += (f" [SymK {answer}" + (f", {oracle['seconds']:.1f} s" if "seconds" in oracle else "")
                               + (", hinted" if oracle.get("hinted") else "") + "]")
+            counting = r.get("counting")
+            if isinstance(counting, dict) and counting.get("bound") is not None:
+                probe = counting.get("probe") or {}
+                cells[-1] += (f" [counting {counting['bound']}" + (
+                    f", probe {probe['length']} in {probe['seconds']:.1f} s" if probe else "")
+                    + (", hinted" if probe.get("hinted") else "") + "]")
             heur = r.get("heuristic")
             if isinstance(heur, dict):
                 cells[-1] += (f" [decide {heur['decide_calls']:.0f} calls, {heur['decided_calls']:.0f} own, "

@@ -40,6 +40,7 @@ import clingo
 from attachplan import model as m
 from attachplan.asp import invariants, pairs, satisficing
 from attachplan.asp.compile import Program, compile_program, config_for, precompute
+from attachplan.asp.counting import CountingBound
 from attachplan.asp.distance import GoalDistance
 from attachplan.asp.names import NameMap
 from attachplan.asp.oracle import LengthOracle
@@ -50,6 +51,7 @@ from attachplan.asp.projection import Projection, project
 from attachplan.asp.propagator import CheckPropagator
 from attachplan.asp.strategy import DEFAULT, NAIVE, Strategy
 from attachplan.asp.symmetry import Symmetry, reason_off
+from attachplan.asp.watch import Watcher
 from attachplan.attachments import KnowledgeBase
 from attachplan.driver import Candidate, CandidateLimit, Lesson, PostDriver
 from attachplan.errors import UsageError
@@ -332,7 +334,7 @@ class _Session:
         assumptions: list[int] = []
         if prop is not None and self.run.strategy.eager_pure:
             assumptions = prop.unneeded_false(self.ctl)
-        oracle = self.run.oracle
+        watchers = self.run.watchers
         try:
             for _ in range(2):  # a second time only after an interrupt clingo kept from before (oracle.py)
                 yielded = False
@@ -340,8 +342,7 @@ class _Session:
                 # clingo prepares the program for clasp inside solve(), deaf to interrupts: in a worker
                 # (_native); the search answers them, so its models are taken here, synchronously (an
                 # asynchronous handle costs ~25 µs more per model, measured)
-                with deadline.interrupting(self.ctl.interrupt), \
-                        oracle.watching(self.horizon, self.ctl) if oracle else contextlib.nullcontext(), \
+                with deadline.interrupting(self.ctl.interrupt), _watching(watchers, self.horizon, self.ctl), \
                         self._native(lambda: self.ctl.solve(yield_=True, assumptions=assumptions),
                                      "clasp-prepare", grace=GRACE) as handle:
                     for model in handle:
@@ -359,7 +360,7 @@ class _Session:
         if deadline.expired():
             raise _Interrupted
         if result.interrupted:
-            if until is None and oracle is not None and oracle.refutes(self.horizon):
+            if until is None and any(w.refutes(self.horizon) for w in watchers):
                 raise _Refuted
             raise _SliceOver if until is not None else _Interrupted
 
@@ -367,14 +368,23 @@ class _Session:
                         until: float | None) -> bool:
         """Whether an interrupted solve call was stopped by an interrupt clingo kept from the call before.
 
-        The oracle interrupts a call when its bound refutes the horizon (oracle.py, ``watching``); one that
-        arrives just after a call ended stays for the next.  Nothing else can have stopped a call that
-        yielded no model, before the deadline and outside a --satisficing slice, on a horizon the bound does
-        not refute.
+        A bound beside the loop interrupts a call when it refutes the horizon (watch.py, ``watching``); one
+        that arrives just after a call ended stays for the next.  Nothing else can have stopped a call that
+        yielded no model, before the deadline and outside a --satisficing slice, on a horizon no bound
+        refutes.
         """
-        oracle = self.run.oracle
-        return (result.interrupted and oracle is not None and until is None and not yielded
-                and not deadline.expired() and not oracle.refutes(self.horizon))
+        watchers = self.run.watchers
+        return (result.interrupted and bool(watchers) and until is None and not yielded
+                and not deadline.expired() and not any(w.refutes(self.horizon) for w in watchers))
+
+
+@contextlib.contextmanager
+def _watching(watchers: Sequence[Watcher], horizon: int, ctl: clingo.Control) -> Iterator[None]:
+    """Every bound beside the loop watches the solve call of ``horizon`` (watch.py)."""
+    with contextlib.ExitStack() as stack:
+        for w in watchers:
+            stack.enter_context(w.watching(horizon, ctl))
+        yield
 
 
 class _Heartbeat:
@@ -477,6 +487,17 @@ class _Run:
                 and oracle_off(task) is None):
             delay = strategy.length_oracle_after_checked if not_pre else strategy.length_oracle_after
             self.oracle = LengthOracle(encodable, delay, progress, deadline.remaining())
+        self.counting: CountingBound | None = None
+        """The operator-counting bound, computed beside the loop (counting.py); None: not for this run."""
+        if (strategy.counting_bound and options.horizon is None and not options.parallel and not options.satisficing
+                and not not_pre):
+            self.counting = CountingBound(task, strategy.counting_after, progress)
+        self.watchers = [w for w in (self.oracle, self.counting) if w is not None]
+        """The bounds that may interrupt a solve call (watch.py)."""
+        self.probe: dict[str, object] | None = None
+        """The satisficing probe's figures (``Strategy.counting_probe_s``); None: no probe."""
+        self.probe_plan: m.Plan | None = None
+        """The probe's plan when it is longer than the bound: clasp's first guess at the horizon of its length."""
 
     # ---------------------------------------------------------------- the horizon loop
     def execute(self) -> SolveResult:
@@ -494,6 +515,13 @@ class _Run:
             oracle.start()
             if self.strategy.length_oracle_wait:
                 oracle.join(self.deadline.remaining())
+        counting = self.counting
+        if counting is not None:
+            counting.start()
+            if self.strategy.counting_wait:
+                counting.join(self.deadline.remaining())
+        jumped = False
+        """Whether the counting bound refuted a horizon the loop had reached (then the probe may run)."""
         try:
             for h in range(first, last + 1):
                 if self.deadline.expired():
@@ -519,9 +547,17 @@ class _Run:
                         self.progress(f"asp: horizon {h} proven empty: the goal distance is at least {lb}")
                         continue
                     self.distance_bound = h
+                if counting is not None and counting.refutes(h):
+                    self.progress(f"asp: horizon {h} proven empty: below the operator-counting bound {counting.bound}")
+                    jumped = True
+                    continue
                 if oracle is not None and oracle.refutes(h):
                     self.progress(f"asp: horizon {h} proven empty: below SymK's bound {oracle.bound}")
                     continue
+                if (jumped and counting is not None and counting.bound == h and self.probe is None
+                        and self.options.plan_cap == 1 and self._probe(h)):
+                    horizon, status = h, Status.SOLVED
+                    break
                 source = _Source(self, session)
                 self._hint(session, h)
                 try:
@@ -530,7 +566,9 @@ class _Run:
                     elif not self.plans:  # (with one plan wanted, _exists may have found it)
                         self.driver.round(source)
                 except _Refuted:
-                    self.progress(f"asp: horizon {h} proven empty: below SymK's bound {self.oracle_bound()}"
+                    refuter = next(w for w in self.watchers if w.refutes(h))
+                    jumped = jumped or refuter is counting
+                    self.progress(f"asp: horizon {h} proven empty: below {refuter.name} {refuter.bound}"
                                   f" (its solve call stopped after {time.perf_counter() - started:.1f} s)")
                     self.unsat_s += time.perf_counter() - started
                     continue
@@ -560,15 +598,72 @@ class _Run:
             if oracle is not None:
                 oracle.stop()
                 self.result.extra["length_oracle"] = oracle.outcome.as_json()
+            if counting is not None:
+                counting.stop()
+                self.result.extra["counting_bound"] = {**counting.as_json(), "probe": self.probe}
         if session.symmetry is not None:
             self.result.extra["symmetry_clauses"] = session.symmetry.clauses
         return self._finish(status, horizon, message)
+
+    def _probe(self, bound: int) -> bool:
+        """One plan wanted: ``--satisficing``'s search for a few seconds (``Strategy.counting_probe_s``).
+
+        A feasible plan of ``bound`` actions is a shortest plan (every plan has at least ``bound``); it is
+        simulated with the real checks again and kept, and True returned.  A longer one is kept as the
+        hint for the horizon of its length (:meth:`_hint`).  Once SymK has answered, its bound and plan
+        supersede the probe's: it does not start, or it stops.
+        """
+        oracle = self.oracle
+        remaining = self.deadline.remaining()
+        budget = self.strategy.counting_probe_s if remaining is None else min(self.strategy.counting_probe_s,
+                                                                              0.1 * remaining)
+        if budget <= 0 or (oracle is not None and oracle.answered):
+            return False
+        started = time.perf_counter()
+        sub_deadline = Deadline(budget)
+        options = dataclasses.replace(self.options, satisficing=True, plans=1, timeout=budget)
+        sub = _Run(self.task, self.kb, options, quiet, sub_deadline, self.strategy)
+        over = threading.Event()
+
+        def until_symk_answers() -> None:
+            while oracle is not None and not over.wait(POLL_S):
+                if oracle.answered:
+                    sub_deadline.stop("SymK answered")
+                    return
+
+        threading.Thread(target=until_symk_answers, name="attachplan-probe-watch", daemon=True).start()
+        try:
+            with self.deadline.interrupting(lambda: sub_deadline.stop(self.deadline.reason(), self.deadline.signal)):
+                found = sub.execute()
+        finally:
+            over.set()
+        plan = found.plans[0] if found.plans else None
+        length = len(plan.actions) if plan is not None else None
+        self.probe = {"budget_s": round(budget, 3), "seconds": round(time.perf_counter() - started, 4),
+                      "length": length, "shortest": length == bound, "stopped": sub_deadline.stopped}
+        if self.deadline.expired():
+            raise _Interrupted
+        if plan is None:
+            why = "SymK answered first" if sub_deadline.stopped else f"within {budget:.1f} s"
+            self.progress(f"asp: no satisficing plan ({why}); the loop goes on at horizon {bound}")
+            return False
+        if length != bound:
+            self.probe_plan = plan
+            self.progress(f"asp: a satisficing plan of {length} actions, above the bound {bound}: the loop goes on "
+                          f"at horizon {bound}")
+            return False
+        self.driver.consider(plan)
+        if not self.plans:  # (cannot happen: the probe's plan was simulated with the same checks)
+            return False
+        self.progress(f"asp: a satisficing plan of {bound} actions, the operator-counting bound: it is a shortest plan")
+        return True
 
     def oracle_bound(self) -> int | None:
         return self.oracle.bound if self.oracle is not None else None
 
     def _hint(self, session: _Session, h: int) -> None:
-        """At the horizon of SymK's plan, one plan wanted: give clasp that plan as its first decisions.
+        """At the horizon of SymK's plan (or of the probe's, :meth:`_probe`), one plan wanted: give clasp that
+        plan as its first decisions.
 
         Only the order of clasp's decisions changes (a domain heuristic), not the program: the horizon's
         models, and so its plans, are the same with and without the hint (``Strategy.length_oracle_hint``).
@@ -576,14 +671,21 @@ class _Run:
         when the hinted atoms are decided first throughout (transport p01, all plans: 9 536 within 150 s
         with the hint, all 10 000 in 87 s without; docs/asp-scaling.md).
         """
-        oracle = self.oracle
-        if (oracle is None or not self.strategy.length_oracle_hint or oracle.bound != h
-                or self.options.plan_cap != 1):
+        if self.options.plan_cap != 1:
             return
-        plan = oracle.outcome.plan
-        if plan and session.hint(plan):
-            oracle.outcome.hinted = True
-            self.progress(f"asp: horizon {h}: SymK's plan of the task with checks optimistic is clasp's first guess")
+        oracle = self.oracle
+        if oracle is not None and self.strategy.length_oracle_hint and oracle.bound == h:
+            plan = oracle.outcome.plan
+            if plan and session.hint(plan):
+                oracle.outcome.hinted = True
+                self.progress(f"asp: horizon {h}: SymK's plan of the task with checks optimistic is clasp's "
+                              "first guess")
+                return
+        probe = self.probe_plan
+        if probe is not None and len(probe.actions) == h and session.hint(probe.actions):
+            assert self.probe is not None
+            self.probe["hinted"] = True
+            self.progress(f"asp: horizon {h}: the satisficing plan is clasp's first guess")
 
     def _satisficing(self) -> SolveResult:
         """--satisficing: the first feasible plan on one control over a schedule of horizons (satisficing.py)."""

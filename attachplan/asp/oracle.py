@@ -34,12 +34,13 @@ import sys
 import tempfile
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
 from attachplan import model as m
+from attachplan.asp.watch import Watcher
 from attachplan.task import Task, effect_conditions, iter_subformulas
 
 SEARCH = "sym_bd(max_tr_time=1000)"
@@ -110,19 +111,20 @@ def driver() -> str | None:
     return str(get_resource_path())
 
 
-class LengthOracle:
+class LengthOracle(Watcher):
     """SymK's shortest plan length of ``task`` with every check optimistic, computed in the background."""
 
+    name = "SymK's bound"
+
     def __init__(self, task: Task, delay: float, report: Callable[[str], None], limit: float | None = None):
+        super().__init__()
         self.task, self.delay, self.report = task, delay, report
         self.limit = limit
         """Seconds SymK may take in all (its driver's ``--overall-time-limit``), None: no limit.  The
         child is killed when the run ends; the limit also ends it should this process die first."""
         self.outcome = Outcome()
         self._stop = threading.Event()
-        self._lock = threading.Lock()
         self._child: subprocess.Popen[bytes] | None = None
-        self._watched: tuple[int, Any] | None = None
         self._thread = threading.Thread(target=self._work, name="attachplan-length-oracle", daemon=True)
 
     # ---------------------------------------------------------------- the loop's side
@@ -149,6 +151,11 @@ class LengthOracle:
         return self.outcome.length if self.outcome.status == "plan" else None
 
     @property
+    def answered(self) -> bool:
+        """SymK has a plan, or proved there is none."""
+        return self.outcome.status in ("plan", "unsolvable")
+
+    @property
     def unsolvable(self) -> bool:
         """SymK proved that the task has no plan even with every check optimistic."""
         return self.outcome.status == "unsolvable"
@@ -157,25 +164,6 @@ class LengthOracle:
         """Whether ``horizon`` is known to have no feasible plan."""
         b = self.bound
         return self.unsolvable or (b is not None and b > horizon)
-
-    @contextlib.contextmanager
-    def watching(self, horizon: int, ctl: Any) -> Iterator[None]:
-        """While clasp solves ``horizon`` on ``ctl``: interrupt it as soon as the oracle refutes the horizon.
-
-        An interrupt that comes just after the solve call returned is kept by
-        clingo for the next call, which then returns interrupted at once: the
-        caller tells the two apart with :meth:`refutes` and solves that
-        horizon again (backend.py, ``_Session.models``).
-        """
-        with self._lock:
-            self._watched = (horizon, ctl)
-            if self.refutes(horizon):
-                ctl.interrupt()
-        try:
-            yield
-        finally:
-            with self._lock:
-                self._watched = None
 
     # ---------------------------------------------------------------- the oracle's thread
     def _work(self) -> None:
@@ -193,11 +181,8 @@ class LengthOracle:
         finally:
             shutil.rmtree(folder, ignore_errors=True)
         outcome.seconds = time.perf_counter() - started
-        with self._lock:
+        with self.publishing():
             self.outcome = outcome
-            watched = self._watched
-            if watched is not None and self.refutes(watched[0]):
-                watched[1].interrupt()
         if self._stop.is_set():
             return
         if outcome.status == "plan":

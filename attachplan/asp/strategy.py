@@ -57,6 +57,23 @@ class Strategy:
     """Leave out of the encoding the ground actions whose precondition pairs the values of two state
     variables that are never true together (pairs.py: manipulation's arm ends, always on adjacent cells);
     the plans are the same."""
+    counting_bound: bool = True
+    """Sequential shortest plans, every check at pre: the operator-counting lower bound (counting.py: state
+    equation and LM-cut landmarks in an integer program, checks optimistic), computed beside the loop; the
+    horizons below it are skipped, and a solve call proving one of them empty is stopped when it arrives.
+    Not with a check at int or a post level: the bound then ignores that check and, measured on legged
+    (1-7 against H* 11-25) and manipulation (grounding and the program: 10-30 s), does not pay."""
+    counting_after: float = 1.0
+    """Seconds the loop runs alone before the counting bound is computed (in a thread): importing SciPy alone
+    takes most of a second, which the many tasks solved within one never pay."""
+    counting_probe_s: float = 5.0
+    """With one plan wanted, when the counting bound L refuted a horizon the loop had reached: at most this
+    many seconds (and a tenth of the time left) of ``--satisficing``'s search at horizon L.  A feasible plan
+    of L actions is then a shortest plan, and the loop stops (childsnack p01: L = H* = 21, which the loop's
+    own search at 21 does not reach in 60 s).  A longer plan is clasp's first guess at the horizon of its
+    length, as SymK's is.  0: no probe."""
+    counting_wait: bool = False
+    """Wait for the counting bound before the first horizon (tests and benchmarks of the bound itself)."""
     length_oracle: bool = True
     """Sequential shortest plans: run SymK's optimal search on the task with every check optimistic beside the
     horizon loop (oracle.py); its plan length is a lower bound on H*, so the horizons below it are skipped,
@@ -100,5 +117,5 @@ EAGER = DEFAULT.with_(probe_pure=False)
 """The default before the probe: pure int instances evaluated after each grounding call (docs/asp-scaling.md §2)."""
 NAIVE = Strategy(eager_pure=False, probe_pure=False, lower_bound=False, earliest=False, symmetry=False,
                  invariants=False, distance=False, project_params=False,
-                 pairs=False, length_oracle=False)
+                 pairs=False, length_oracle=False, counting_bound=False)
 """The linear loop from horizon 0 with lazily evaluated pure checks (before issue 16)."""

@@ -1,0 +1,443 @@
+"""An operator-counting lower bound on the length of a sequential plan (issue 16).
+
+Pommerening, Röger, Helmert and Bonet, "LP-based heuristics for cost-optimal
+planning" (ICAPS 2014): give every ground action ``a`` a variable ``x_a``, the
+number of times a plan applies it, and collect linear constraints that the
+counts of *every* plan satisfy.  The minimum of ``sum x_a`` under them (an
+integer program, solved by HiGHS through SciPy) is a lower bound on the number
+of actions of any plan, so no horizon below it can have a sequential plan.
+Two families of constraints, both from the task with every check optimistic
+(a check only removes plans, so the bound holds for every level):
+
+- **Net change** (the state equation, Bonet 2013; van den Briel et al. 2007):
+  for a fluent atom ``f``, one application of ``a`` changes its truth value by
+  at most ``up_a(f)`` and by at least ``down_a(f)`` (each in -1, 0, +1, read
+  off the precondition, the effects and the at-most-one groups of
+  groups.py).  The total change of a plan is its final value minus the
+  initial one, so ``sum up_a(f) x_a >= min_final(f) - init(f)`` and
+  ``sum down_a(f) x_a <= max_final(f) - init(f)``, the final value bounded by
+  the goal's top-level literals.  It counts what the delete relaxation
+  cannot: childsnack's six children need six sandwiches made, put on a tray
+  and served, 18 actions, where the relaxation needs one sandwich.
+- **Landmarks** (LM-cut, Helmert and Domshlak 2009): each cut of the delete
+  relaxation is a set of actions one of which every plan applies, so
+  ``sum_{a in cut} x_a >= 1``.  A conditional effect is its own relaxed
+  operator (precondition and condition); a cut of those names their actions,
+  one of which every plan still applies.  The net change constraints ignore
+  conditions that are only read (prevail conditions); the landmarks add them:
+  childsnack's three tables each need a tray moved there, 3 more, so 21 = H*.
+
+The bound is on the number of actions, so it bounds sequential horizons only
+(a ∀-step step can hold many actions).  Negative, disjunctive and quantified
+preconditions and goals are dropped, which only weakens the constraints.
+The LM-cut loop and the integer program each have a time budget; a cut found
+is a landmark whatever the budget, and HiGHS's dual bound stays a bound when
+the budget stops it (the LP relaxation's optimum is taken if it is higher).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import threading
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+
+from attachplan import model as m
+from attachplan.asp.watch import Watcher
+from attachplan.grounding import GTRUE, GAnd, GFormula, GLit, GroundOperator, ground
+from attachplan.groups import Group, find_group
+from attachplan.task import Task
+
+LMCUT_S = 2.0
+"""Seconds the LM-cut loop may run (its cuts so far are landmarks all the same)."""
+MILP_S = 3.0
+"""Seconds HiGHS may spend on the integer program."""
+MAX_OPERATORS = 20_000
+"""Larger tasks get no bound: building the program would cost more than the horizons it saves."""
+TOLERANCE = 1e-4
+"""Solver values are rounded up after subtracting this (HiGHS's feasibility tolerance is 1e-7)."""
+
+
+@dataclass
+class Bound:
+    """What :func:`counting_bound` found (``extra.counting_bound`` in the statistics)."""
+
+    bound: int | None = None
+    """At least this many actions in every plan; None: no bound (see ``status``)."""
+    status: str = "ok"
+    """``ok``; ``too-large``; ``no-goal`` (the relaxation does not reach the goal); ``infeasible`` (no
+    counts satisfy the constraints, so there is no plan: left to the loop to prove); ``failed``."""
+    lp: float | None = None
+    """The LP relaxation's optimum."""
+    landmarks: int = 0
+    constraints: int = 0
+    operators: int = 0
+    seconds: float = 0.0
+    milp_optimal: bool = False
+
+    def as_json(self) -> dict[str, object]:
+        return {"bound": self.bound, "status": self.status, "lp": None if self.lp is None else round(self.lp, 4),
+                "landmarks": self.landmarks, "constraints": self.constraints, "operators": self.operators,
+                "milp_optimal": self.milp_optimal, "seconds": round(self.seconds, 4)}
+
+
+def _literals(f: GFormula) -> Iterable[GLit]:
+    """The top-level literals of a ground NNF formula (a conjunction's literal conjuncts)."""
+    if isinstance(f, GLit):
+        yield f
+    elif isinstance(f, GAnd):
+        for g in f.args:
+            if isinstance(g, GLit):
+                yield g
+
+
+@dataclass
+class _Mutex:
+    """At-most-one groups (groups.py): ``f`` is false whenever another atom of its partition is true."""
+
+    task: Task
+    groups: dict[str, Group | None] = field(default_factory=dict)
+
+    def group(self, pred: str) -> Group | None:
+        if pred not in self.groups:
+            self.groups[pred] = find_group(self.task, pred)
+        return self.groups[pred]
+
+    def excludes(self, true: Iterable[m.GroundAtom], f: m.GroundAtom) -> bool:
+        """Whether one of the ``true`` atoms rules ``f`` out."""
+        grp = self.group(f[0])
+        if grp is None:
+            return False
+        part = grp.partition(f)
+        return any(g[0] == f[0] and g != f and grp.partition(g) == part for g in true)
+
+
+def _changes(op: GroundOperator, mutex: _Mutex) -> dict[m.GroundAtom, tuple[int, int]]:
+    """For every atom the operator may change or reads: (most, least) change of its value in one application."""
+    sure_add = set().union(*(e.adds for e in op.effects if e.condition == GTRUE))
+    sure_del = set().union(*(e.dels for e in op.effects if e.condition == GTRUE))
+    may_add = set().union(*(e.adds for e in op.effects))
+    may_del = set().union(*(e.dels for e in op.effects))
+    out: dict[m.GroundAtom, tuple[int, int]] = {}
+    for f in may_add | may_del:
+        before_true = f in op.pre_pos
+        before_false = f in op.pre_neg or mutex.excludes(op.pre_pos, f)
+        if f in may_add:
+            up = 0 if before_true else 1
+        else:
+            up = -1 if f in sure_del and before_true else 0
+        if f in sure_add:
+            down = 1 if before_false else 0
+        elif f in may_del:
+            down = 0 if before_false else -1
+        else:
+            down = 0
+        out[f] = (up, down)
+    return out
+
+
+# ---------------------------------------------------------------- LM-cut on the delete relaxation
+
+
+@dataclass
+class _Relaxed:
+    """Delete-relaxed operators (one per operator and effect with adds), over fact indices."""
+
+    owner: list[int] = field(default_factory=list)
+    pre: list[list[int]] = field(default_factory=list)
+    add: list[list[int]] = field(default_factory=list)
+
+
+def _relax(ops: tuple[GroundOperator, ...], index: dict[m.GroundAtom, int]) -> _Relaxed:
+    r = _Relaxed()
+
+    def fact(a: m.GroundAtom) -> int:
+        return index.setdefault(a, len(index))
+
+    for i, op in enumerate(ops):
+        pre = [fact(a) for a in sorted(op.pre_pos)]
+        uncond = {fact(a) for e in op.effects if e.condition == GTRUE for a in sorted(e.adds)}
+        if uncond:
+            r.owner.append(i)
+            r.pre.append(pre)
+            r.add.append(sorted(uncond))
+        for e in op.effects:
+            if e.condition != GTRUE and e.adds:
+                cond = sorted(fact(lit.atom) for lit in _literals(e.condition) if lit.positive)
+                r.owner.append(i)
+                r.pre.append(sorted(set(pre) | set(cond)))
+                r.add.append(sorted(fact(a) for a in sorted(e.adds)))
+    return r
+
+
+def lmcut(ops: tuple[GroundOperator, ...], init: Iterable[m.GroundAtom], goal: Iterable[m.GroundAtom],
+          budget_s: float = LMCUT_S) -> list[frozenset[int]] | None:
+    """The cuts LM-cut finds (unit costs), as sets of operator indices; None: the goal is unreachable.
+
+    Helmert and Domshlak (ICAPS 2009): h_max with the current costs, each operator's precondition of
+    highest h_max as its supporter, the facts that reach the goal over zero-cost supporters (the goal
+    zone); the cut is every operator whose supporter is reachable from the initial state without
+    entering the goal zone and that adds a fact of the zone.  Its cheapest cost is taken off every
+    operator of the cut, until h_max(goal) is 0 or the budget is spent.
+    """
+    goal = sorted(set(goal))  # the order breaks h_max ties: the cuts, and so the bound, are the same every run
+    index: dict[m.GroundAtom, int] = {}
+    r = _relax(ops, index)
+    start_fact = len(index)  # an artificial fact: true initially, the precondition of operators with none
+    goal_fact = start_fact + 1
+    init_facts = {index[a] for a in init if a in index} | {start_fact}
+    goal_facts = [index[a] for a in goal if a in index]
+    if len(goal_facts) < len(set(goal)) - len(set(goal) & set(init)):
+        return None  # a goal atom no operator adds and the initial state lacks
+    goal_facts = [f for f in goal_facts if f not in init_facts]
+    if not goal_facts:
+        return []
+    n_ops = len(r.owner)
+    pre = [p if p else [start_fact] for p in r.pre] + [goal_facts]
+    add = r.add + [[goal_fact]]
+    owner = r.owner + [-1]
+    cost = [1] * n_ops + [0]
+    n_facts = goal_fact + 1
+    pre_of: list[list[int]] = [[] for _ in range(n_facts)]
+    for o, ps in enumerate(pre):
+        for p in ps:
+            pre_of[p].append(o)
+    adders_of: list[list[int]] = [[] for _ in range(n_facts)]
+    for o, adds in enumerate(add):
+        for f in adds:
+            adders_of[f].append(o)
+    cuts: list[frozenset[int]] = []
+    deadline = time.perf_counter() + budget_s
+    inf = math.inf
+    while time.perf_counter() < deadline:
+        # h_max (generalised Dijkstra) and each operator's supporter
+        h = [inf] * n_facts
+        unsat = [len(ps) for ps in pre]
+        hop = [0.0] * len(pre)
+        queue = [(0.0, f) for f in init_facts]
+        for f in init_facts:
+            h[f] = 0.0
+        heapq.heapify(queue)
+        while queue:
+            d, f = heapq.heappop(queue)
+            if d > h[f]:
+                continue
+            for o in pre_of[f]:
+                unsat[o] -= 1
+                if d > hop[o]:
+                    hop[o] = d
+                if unsat[o] == 0:
+                    nd = hop[o] + cost[o]
+                    for g in add[o]:
+                        if nd < h[g]:
+                            h[g] = nd
+                            heapq.heappush(queue, (nd, g))
+        if h[goal_fact] == inf:
+            return None
+        if h[goal_fact] == 0:
+            break
+        reached = [unsat[o] == 0 for o in range(len(pre))]
+        supporter = [max(ps, key=h.__getitem__) if reached[o] else -1 for o, ps in enumerate(pre)]
+        # the goal zone: facts with a zero-cost supported path to the goal
+        zone = [False] * n_facts
+        zone[goal_fact] = True
+        stack = [goal_fact]
+        while stack:
+            f = stack.pop()
+            for o in adders_of[f]:
+                if reached[o] and cost[o] == 0:
+                    s = supporter[o]
+                    if not zone[s]:
+                        zone[s] = True
+                        stack.append(s)
+        # facts reached from the initial state without entering the zone; the cut around them
+        before = [False] * n_facts
+        stack = [f for f in init_facts if not zone[f]]
+        for f in stack:
+            before[f] = True
+        cut: set[int] = set()
+        while stack:
+            f = stack.pop()
+            for o in pre_of[f]:
+                if not reached[o] or supporter[o] != f:
+                    continue
+                for g in add[o]:
+                    if zone[g]:
+                        cut.add(o)
+                    elif not before[g]:
+                        before[g] = True
+                        stack.append(g)
+        if not cut:  # cannot happen while h_max(goal) > 0; stop rather than loop
+            break
+        least = min(cost[o] for o in cut)
+        for o in cut:
+            cost[o] -= least
+        cuts.append(frozenset(owner[o] for o in cut if owner[o] >= 0))
+    return cuts
+
+
+# ---------------------------------------------------------------- the integer program
+
+
+def counting_bound(task: Task, milp_s: float = MILP_S, lmcut_s: float = LMCUT_S) -> Bound:
+    """The operator-counting lower bound on the number of actions of any plan of ``task`` (checks optimistic)."""
+    started = time.perf_counter()
+    out = Bound()
+    try:
+        _solve(task, out, milp_s, lmcut_s)
+    finally:
+        out.seconds = time.perf_counter() - started
+    return out
+
+
+def _solve(task: Task, out: Bound, milp_s: float, lmcut_s: float) -> None:
+    import numpy as np
+    from scipy.optimize import Bounds, LinearConstraint, linprog, milp
+    from scipy.sparse import csr_array, vstack
+
+    grounding = ground(task)
+    ops = grounding.operators
+    out.operators = len(ops)
+    if not grounding.goal_reachable:
+        out.status = "no-goal"
+        return
+    if len(ops) > MAX_OPERATORS:
+        out.status = "too-large"
+        return
+    init = task.fluent_init
+    goal_lits = list(_literals(grounding.goal))
+    must = {lit.atom for lit in goal_lits if lit.positive}
+    never = {lit.atom for lit in goal_lits if not lit.positive}
+    mutex = _Mutex(task)
+    rows: list[dict[int, int]] = []
+    lo: list[float] = []
+    hi: list[float] = []
+    up: dict[m.GroundAtom, dict[int, int]] = {}
+    down: dict[m.GroundAtom, dict[int, int]] = {}
+    for i, op in enumerate(ops):
+        for f, (u, d) in _changes(op, mutex).items():
+            if u:
+                up.setdefault(f, {})[i] = u
+            if d:
+                down.setdefault(f, {})[i] = d
+    for f in sorted(set(up) | set(down) | must | never):
+        was = 1 if f in init else 0
+        need = (1 if f in must else 0) - was
+        row = up.get(f, {})
+        if need > 0 or any(c < 0 for c in row.values()):
+            if need > 0 and not any(c > 0 for c in row.values()):
+                out.status = "infeasible"
+                return
+            rows.append(row)
+            lo.append(need)
+            hi.append(math.inf)
+        room = (0 if f in never else 1) - was
+        row = down.get(f, {})
+        if room < 0 or any(c > 0 for c in row.values()):
+            rows.append(row)
+            lo.append(-math.inf)
+            hi.append(room)
+    cuts = lmcut(ops, init, must, lmcut_s)
+    if cuts is None:
+        out.status = "no-goal"
+        return
+    for cut in set(cuts):
+        rows.append(dict.fromkeys(cut, 1))
+        lo.append(1)
+        hi.append(math.inf)
+    out.landmarks = len(set(cuts))
+    out.constraints = len(rows)
+    if not ops:
+        out.bound = 0
+        return
+    data = [c for row in rows for c in row.values()]
+    cols = [i for row in rows for i in row]
+    ptr = np.cumsum([0] + [len(row) for row in rows])
+    matrix = csr_array((np.array(data, dtype=float), np.array(cols), ptr), shape=(len(rows), len(ops)))
+    objective = np.ones(len(ops))
+    lower, upper = np.array(lo, dtype=float), np.array(hi, dtype=float)
+    keep_hi, keep_lo = np.isfinite(upper), np.isfinite(lower)  # linprog takes <= rows: both sides
+    a = vstack([matrix[keep_hi], -matrix[keep_lo]]).tocsr()
+    b = np.concatenate([upper[keep_hi], -lower[keep_lo]])
+    lp = linprog(objective, A_ub=a, b_ub=b, bounds=(0, None), method="highs")
+    if lp.status == 2:
+        out.status = "infeasible"
+        return
+    if lp.status != 0:
+        out.status = "failed"
+        return
+    out.lp = float(lp.fun)
+    best = math.ceil(out.lp - TOLERANCE)
+    res = milp(objective, constraints=LinearConstraint(matrix, lower, upper), integrality=np.ones(len(ops)),
+               bounds=Bounds(0, np.inf), options={"time_limit": milp_s, "disp": False})
+    if res.status == 0 and res.fun is not None:
+        out.milp_optimal = True
+        best = max(best, math.ceil(float(res.fun) - TOLERANCE))
+    else:
+        dual = getattr(res, "mip_dual_bound", None)
+        if dual is not None and math.isfinite(dual):
+            best = max(best, math.ceil(float(dual) - TOLERANCE))
+    out.bound = max(best, 0)
+
+
+class CountingBound(Watcher):
+    """:func:`counting_bound` in a background thread, after ``delay`` seconds (``Strategy.counting_after``).
+
+    The loop never waits for it: the many tasks it solves within a second pay nothing (importing SciPy
+    alone takes most of a second), and on a slow one the bound interrupts the solve call of a horizon it
+    refutes, as SymK's does (watch.py).
+    """
+
+    name = "the operator-counting bound"
+
+    def __init__(self, task: Task, delay: float, report: Callable[[str], None]):
+        super().__init__()
+        self.task, self.delay, self.report = task, delay, report
+        self.found: Bound | None = None
+        """The result, once computed."""
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._work, name="attachplan-counting-bound", daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def join(self, timeout: float | None = None) -> Bound | None:
+        self._thread.join(timeout)
+        return self.found
+
+    def stop(self) -> None:
+        """The run is over: a bound computed from now on is not reported."""
+        self._stop.set()
+
+    @property
+    def bound(self) -> int | None:
+        found = self.found
+        return found.bound if found is not None else None
+
+    def refutes(self, horizon: int) -> bool:
+        b = self.bound
+        return b is not None and b > horizon
+
+    def as_json(self) -> dict[str, object]:
+        if self.found is not None:
+            return self.found.as_json()
+        return {"bound": None, "status": "not started" if not self._thread.is_alive() else "running"}
+
+    def _work(self) -> None:
+        if self._stop.wait(self.delay):
+            return
+        try:
+            found = counting_bound(self.task)
+        except Exception as exc:  # noqa: BLE001 - a failed bound only means no bound
+            found = Bound(status=f"failed: {type(exc).__name__}: {exc}")
+        with self.publishing():
+            self.found = found
+        if self._stop.is_set():
+            return
+        if found.bound is None:
+            self.report(f"asp: no operator-counting bound ({found.status}, {found.seconds:.2f} s)")
+        else:
+            self.report(f"asp: every plan has at least {found.bound} actions (operator counting: state equation "
+                        f"and {found.landmarks} LM-cut landmarks, checks optimistic; {found.seconds:.2f} s)")

@@ -1,0 +1,281 @@
+"""The operator-counting bound (attachplan/asp/counting.py) and the satisficing probe at the bound.
+
+The bound is a claim about every plan, so it is checked against exact
+shortest lengths: a breadth-first search written here over random
+propositional tasks (negative preconditions and goals, conditional effects),
+and the proven H* of the vendored IPC problems.  The values themselves are
+exact artefacts (the integer program's optimum with deterministic cuts).  In
+the horizon loop it must change nothing but the work: the same plans with
+and without it, each re-validated.
+"""
+
+from __future__ import annotations
+
+import random
+from collections import deque
+from pathlib import Path
+
+import pytest
+from conftest import ipc_files
+from test_asp_scale import solve_validated
+
+from attachplan.asp import backend
+from attachplan.asp.backend import solve_with
+from attachplan.asp.counting import Bound, CountingBound, _changes, _Mutex, counting_bound, lmcut
+from attachplan.asp.strategy import DEFAULT
+from attachplan.attachments import KnowledgeBase, bind_checks
+from attachplan.checker import load_task
+from attachplan.grounding import ground
+from attachplan.semantics import Semantics
+from attachplan.solving import Deadline, SolveOptions, Status, parse_modes, quiet
+from attachplan.validate import validate_plan
+
+ROOT = Path(__file__).resolve().parent.parent
+DATA = Path(__file__).parent / "data"
+NO_ORACLE = DEFAULT.with_(length_oracle=False, counting_after=0.0, counting_wait=True)
+NO_COUNTING = NO_ORACLE.with_(counting_bound=False)
+
+# p01's counting bound and its proven shortest length (test_asp_ipc.py; barman's and fridge's H* are unknown)
+IPC_BOUNDS = {
+    "barman-opt14-strips": (32, None), "blocks": (18, 34), "briefcaseworld": (1, 1),
+    "childsnack-opt14-strips": (21, 21), "depot": (9, 10), "driverlog": (7, 7), "elevators-opt11-strips": (15, 17),
+    "ferry": (16, 18), "floortile-opt11-strips": (14, 23), "fridge": (5, None), "gripper": (9, 11),
+    "hiking-opt14-strips": (5, 11), "logistics00": (23, 26), "miconic": (3, 4), "miconic-simpleadl": (3, 4),
+    "rovers": (8, 10), "satellite": (8, 9), "storage": (3, 3), "termes-opt18": (22, 66),
+    "tidybot-opt11-strips": (4, 4), "tpp": (4, 5), "transport-opt11-strips": (9, 17), "tyreworld": (19, 19),
+    "visitall-opt11-strips": (3, 3), "zenotravel": (1, 1),
+}
+
+
+@pytest.mark.parametrize("domain", sorted(IPC_BOUNDS))
+def test_the_bound_on_each_ipc_first_problem(domain: str) -> None:
+    bound, hstar = IPC_BOUNDS[domain]
+    found = counting_bound(load_task(*ipc_files(domain)))
+    assert (found.status, found.bound) == ("ok", bound)
+    assert hstar is None or found.bound <= hstar
+
+
+def test_childsnack_counts_what_the_relaxation_cannot() -> None:
+    task = load_task(*ipc_files("childsnack-opt14-strips"))
+    found = counting_bound(task)
+    # six children: a sandwich made, put on a tray and served each (18); a tray moved to each of three tables
+    assert (found.bound, found.lp, found.milp_optimal) == (21, 21.0, True)
+    ops = ground(task).operators
+    cuts = lmcut(ops, task.fluent_init, [("served", f"child{i}") for i in range(1, 7)])
+    assert cuts is not None
+    moves = [{str(ops[i].action) for i in cut} for cut in cuts if all(ops[i].action.name == "move_tray" for i in cut)]
+    assert sorted(sorted(c)[0] for c in moves) == ["(move_tray tray1 kitchen table1)",
+                                                   "(move_tray tray1 kitchen table2)",
+                                                   "(move_tray tray1 kitchen table3)"]
+
+
+# ---------------------------------------------------------------- the changes one action can make
+
+CHANGES = """(define (domain changes)
+  (:predicates (p) (q) (r) (s) (at ?x) (spot ?x))
+  (:action act
+    :parameters ()
+    :precondition (and (p) (not (q)) (at a))
+    :effect (and (not (p)) (q) (not (r)) (when (s) (r)) (when (s) (not (s))) (not (at a)) (at b))))
+"""
+
+
+def test_each_atom_gets_its_most_and_least_change(tmp_path: Path) -> None:
+    (tmp_path / "d.pddl").write_text(CHANGES)
+    (tmp_path / "p.pddl").write_text("(define (problem c) (:domain changes) (:objects a b)"
+                                     " (:init (p) (at a) (s)) (:goal (and (q))))")
+    task = load_task(tmp_path / "d.pddl", tmp_path / "p.pddl")
+    (op,) = ground(task).operators
+    assert _changes(op, _Mutex(task)) == {
+        ("p",): (-1, -1),  # required true, deleted
+        ("q",): (1, 1),  # required false, added
+        ("r",): (1, -1),  # deleted unless the condition adds it back: either way
+        ("s",): (0, -1),  # a conditional delete
+        ("at", "a"): (-1, -1),
+        ("at", "b"): (1, 1),  # at is an at-most-one group: at(a) true rules at(b) out
+    }
+
+
+# ---------------------------------------------------------------- random propositional tasks against BFS
+
+N_ATOMS = 5
+
+
+def _literal(rng: random.Random, atoms: int) -> tuple[int, bool]:
+    return rng.randrange(atoms), rng.random() < 0.7
+
+
+def _random_task(rng: random.Random) -> tuple[str, str, list[dict[str, object]], set[int], list[tuple[int, bool]]]:
+    actions: list[dict[str, object]] = []
+    for i in range(rng.randint(2, 6)):
+        pre = dict(_literal(rng, N_ATOMS) for _ in range(rng.randint(0, 2)))
+        adds = {rng.randrange(N_ATOMS) for _ in range(rng.randint(0, 2))}
+        dels = {rng.randrange(N_ATOMS) for _ in range(rng.randint(0, 2))} - adds
+        when = []
+        if rng.random() < 0.4:
+            cond = dict([_literal(rng, N_ATOMS)])
+            when.append((cond, {rng.randrange(N_ATOMS)}, {rng.randrange(N_ATOMS)}))
+        actions.append({"name": f"a{i}", "pre": pre, "adds": adds, "dels": dels, "when": when})
+    init = {i for i in range(N_ATOMS) if rng.random() < 0.4}
+    goal = list(dict(_literal(rng, N_ATOMS) for _ in range(rng.randint(1, 3))).items())
+
+    def lits(d: dict[int, bool]) -> str:
+        return " ".join(f"(p{a})" if v else f"(not (p{a}))" for a, v in d.items())
+
+    def effect(adds: set[int], dels: set[int]) -> str:
+        return " ".join([f"(p{a})" for a in sorted(adds)] + [f"(not (p{a}))" for a in sorted(dels)])
+
+    text = ["(define (domain rand) (:requirements :adl)",
+            " (:predicates " + " ".join(f"(p{i})" for i in range(N_ATOMS)) + ")"]
+    for a in actions:
+        whens = " ".join(f"(when (and {lits(c)}) (and {effect(ad, de)}))" for c, ad, de in a["when"])  # type: ignore
+        text.append(f" (:action {a['name']} :parameters () :precondition (and {lits(a['pre'])})"  # type: ignore
+                    f" :effect (and {effect(a['adds'], a['dels'])} {whens}))")  # type: ignore
+    text.append(")")
+    problem = ("(define (problem r) (:domain rand) (:init " + " ".join(f"(p{i})" for i in sorted(init))
+               + ") (:goal (and " + lits(dict(goal)) + ")))")
+    return "\n".join(text), problem, actions, init, goal
+
+
+def _shortest(actions: list[dict[str, object]], init: set[int], goal: list[tuple[int, bool]]) -> int | None:
+    """Breadth-first search with PDDL's semantics: conditions in the old state, deletes, then adds."""
+    def holds(state: frozenset[int], lits: dict[int, bool]) -> bool:
+        return all((a in state) == v for a, v in lits.items())
+
+    start = frozenset(init)
+    seen = {start: 0}
+    queue = deque([start])
+    while queue:
+        state = queue.popleft()
+        if holds(state, dict(goal)):
+            return seen[state]
+        for a in actions:
+            if not holds(state, a["pre"]):  # type: ignore[arg-type]
+                continue
+            adds, dels = set(a["adds"]), set(a["dels"])  # type: ignore[call-overload]
+            for cond, ad, de in a["when"]:  # type: ignore[attr-defined]
+                if holds(state, cond):
+                    adds |= ad
+                    dels |= de
+            nxt = frozenset((state - dels) | adds)
+            if nxt not in seen:
+                seen[nxt] = seen[state] + 1
+                queue.append(nxt)
+    return None
+
+
+def test_the_bound_never_exceeds_the_shortest_length_of_random_tasks(tmp_path: Path) -> None:
+    rng = random.Random(16)
+    tight = solvable = 0
+    for k in range(120):
+        domain, problem, actions, init, goal = _random_task(rng)
+        (tmp_path / "d.pddl").write_text(domain)
+        (tmp_path / "p.pddl").write_text(problem)
+        task = load_task(tmp_path / "d.pddl", tmp_path / "p.pddl")
+        found = counting_bound(task)
+        shortest = _shortest(actions, init, goal)
+        if shortest is None:
+            continue
+        solvable += 1
+        assert found.status == "ok" and found.bound is not None, (k, domain, problem)
+        assert found.bound <= shortest, (k, found.as_json(), shortest, domain, problem)
+        tight += found.bound == shortest
+    assert solvable >= 60 and tight >= solvable // 2  # a real test: most tasks solvable, the bound often exact
+
+
+# ---------------------------------------------------------------- in the horizon loop
+
+
+def _one(domain: Path, problem: Path, strategy: object, modes: tuple[str, ...] = ()) -> tuple[object, object]:
+    task = load_task(domain, problem)
+    kb = KnowledgeBase(task, bind_checks(task))
+    options = SolveOptions(modes=parse_modes(list(modes), task), plans=1)
+    result = solve_with(task, kb, options, quiet, Deadline(None), strategy)  # type: ignore[arg-type]
+    sem = Semantics(task)
+    for plan in result.plans:
+        assert sem.simulate(plan, lambda n, a, s: kb.holds(n, a, s)).ok
+        assert validate_plan(task, plan, kb).feasible
+    return result, task
+
+
+def test_childsnack_is_solved_by_the_probe_at_the_bound() -> None:
+    result, _ = _one(*ipc_files("childsnack-opt14-strips"), NO_ORACLE.with_(counting_probe_s=120))
+    assert (result.status, result.horizon, len(result.plans[0].actions)) == (Status.SOLVED, 21, 21)  # type: ignore
+    figures = result.extra["counting_bound"]  # type: ignore[attr-defined]
+    assert (figures["bound"], figures["probe"]["length"], figures["probe"]["shortest"]) == (21, 21, True)
+    assert "horizons" not in result.extra  # type: ignore[attr-defined]  # no horizon was solved
+
+
+def test_a_longer_probe_plan_is_the_first_guess_at_its_horizon() -> None:
+    # gripper p01: bound 9, H* 11; the probe's plan has 11 actions, so it is the hint at horizon 11
+    result, _ = _one(*ipc_files("gripper"), NO_ORACLE.with_(counting_probe_s=120))
+    figures = result.extra["counting_bound"]  # type: ignore[attr-defined]
+    assert (result.status, result.horizon) == (Status.SOLVED, 11)  # type: ignore[attr-defined]
+    assert (figures["bound"], figures["probe"]["length"], figures["probe"].get("hinted")) == (9, 11, True)
+    assert [h["h"] for h in result.extra["horizons"]] == [9, 10, 11]  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize("domain", ["driverlog", "depot", "storage"])
+def test_all_plans_are_the_same_with_and_without_the_bound(domain: str) -> None:
+    with_bound = solve_validated(*ipc_files(domain), [], NO_ORACLE)
+    without = solve_validated(*ipc_files(domain), [], NO_COUNTING)
+    assert with_bound.horizon == without.horizon and with_bound.status is Status.SOLVED
+    assert {str(p) for p in with_bound.plans} == {str(p) for p in without.plans}
+    assert with_bound.extra["counting_bound"]["probe"] is None  # all plans: no probe
+    first = with_bound.extra["horizons"][0]["h"]
+    assert first == IPC_BOUNDS[domain][0] and "counting_bound" not in without.extra
+
+
+def test_no_bound_with_a_check_at_int_and_the_same_plans_at_pre() -> None:
+    # checks in conditional effects: at pre the bound counts those effects as possible, and holds
+    lamp = DATA / "asp_when"
+    at_int = solve_validated(lamp / "domain.pddl", lamp / "p01.pddl", ["int"], NO_ORACLE)
+    assert "counting_bound" not in at_int.extra
+    at_pre = solve_validated(lamp / "domain.pddl", lamp / "p01.pddl", ["pre"], NO_ORACLE)
+    assert (at_pre.extra["counting_bound"]["status"], at_pre.extra["counting_bound"]["bound"]) == ("ok", 3)
+    assert at_pre.horizon == at_int.horizon == 3 and len(at_int.plans) == 2
+    assert {str(p) for p in at_int.plans} == {str(p) for p in at_pre.plans}
+
+
+# ---------------------------------------------------------------- beside the loop (watch.py)
+
+
+class FakeControl:
+    def __init__(self) -> None:
+        self.interrupts = 0
+
+    def interrupt(self) -> None:
+        self.interrupts += 1
+
+
+def test_the_bound_interrupts_the_solve_call_of_a_lower_horizon() -> None:
+    counting = CountingBound(load_task(*ipc_files("gripper")), 0.0, lambda _: None)
+    below, at = FakeControl(), FakeControl()
+    with counting.watching(8, below):
+        counting.start()
+        counting.join()  # the bound (9) arrives while horizon 8 is being solved
+    with counting.watching(9, at):
+        pass
+    assert (counting.bound, below.interrupts, at.interrupts) == (9, 1, 0)
+
+
+def test_a_bound_stopped_before_its_delay_never_starts() -> None:
+    counting = CountingBound(load_task(*ipc_files("gripper")), 30.0, lambda _: None)
+    counting.start()
+    counting.stop()
+    assert counting.join(5.0) is None and counting.as_json() == {"bound": None, "status": "not started"}
+
+
+def test_a_solve_call_the_counting_bound_interrupted_is_refuted() -> None:
+    task = load_task(*ipc_files("gripper"))
+    kb = KnowledgeBase(task, bind_checks(task))
+    run = backend._Run(task, kb, SolveOptions(modes=parse_modes([], task), plans=1), quiet, Deadline(None),
+                       DEFAULT.with_(length_oracle_after=3600.0))
+    assert run.counting is not None and run.watchers == [run.oracle, run.counting]
+    run.counting.found = Bound(bound=9)
+    session = backend._Session(run)
+    session.extend(8)
+    with pytest.raises(backend._Refuted):
+        list(session.models(run.deadline))
+    session.extend(9)  # horizon 9 is not refuted: solved (gripper has no plan of 9 steps)
+    assert list(session.models(run.deadline)) == []
