@@ -25,7 +25,7 @@ from attachplan.asp.counting import Bound, CountingBound, _changes, _Mutex, coun
 from attachplan.asp.strategy import DEFAULT
 from attachplan.attachments import KnowledgeBase, bind_checks
 from attachplan.checker import load_task
-from attachplan.grounding import ground
+from attachplan.grounding import GLit, ground
 from attachplan.semantics import Semantics
 from attachplan.solving import Deadline, SolveOptions, Status, parse_modes, quiet
 from attachplan.validate import validate_plan
@@ -38,10 +38,10 @@ NO_COUNTING = NO_ORACLE.with_(counting_bound=False)
 # p01's counting bound and its proven shortest length (test_asp_ipc.py; barman's and fridge's H* are unknown)
 IPC_BOUNDS = {
     "barman-opt14-strips": (32, None), "blocks": (18, 34), "briefcaseworld": (1, 1),
-    "childsnack-opt14-strips": (21, 21), "depot": (9, 10), "driverlog": (7, 7), "elevators-opt11-strips": (15, 17),
-    "ferry": (16, 18), "floortile-opt11-strips": (14, 23), "fridge": (5, None), "gripper": (9, 11),
-    "hiking-opt14-strips": (5, 11), "logistics00": (23, 26), "miconic": (3, 4), "miconic-simpleadl": (3, 4),
-    "rovers": (8, 10), "satellite": (8, 9), "storage": (3, 3), "termes-opt18": (22, 66),
+    "childsnack-opt14-strips": (21, 21), "depot": (10, 10), "driverlog": (7, 7), "elevators-opt11-strips": (15, 17),
+    "ferry": (16, 18), "floortile-opt11-strips": (16, 23), "fridge": (70, None), "gripper": (9, 11),
+    "hiking-opt14-strips": (5, 11), "logistics00": (24, 26), "miconic": (3, 4), "miconic-simpleadl": (3, 4),
+    "rovers": (10, 10), "satellite": (8, 9), "storage": (3, 3), "termes-opt18": (22, 66),
     "tidybot-opt11-strips": (4, 4), "tpp": (4, 5), "transport-opt11-strips": (9, 17), "tyreworld": (19, 19),
     "visitall-opt11-strips": (3, 3), "zenotravel": (1, 1),
 }
@@ -61,12 +61,27 @@ def test_childsnack_counts_what_the_relaxation_cannot() -> None:
     # six children: a sandwich made, put on a tray and served each (18); a tray moved to each of three tables
     assert (found.bound, found.lp, found.milp_optimal) == (21, 21.0, True)
     ops = ground(task).operators
-    cuts = lmcut(ops, task.fluent_init, [("served", f"child{i}") for i in range(1, 7)])
+    cuts = lmcut(ops, task.fluent_init, [GLit(("served", f"child{i}")) for i in range(1, 7)], negative=False)
     assert cuts is not None
     moves = [{str(ops[i].action) for i in cut} for cut in cuts if all(ops[i].action.name == "move_tray" for i in cut)]
     assert sorted(sorted(c)[0] for c in moves) == ["(move_tray tray1 kitchen table1)",
                                                    "(move_tray tray1 kitchen table2)",
                                                    "(move_tray tray1 kitchen table3)"]
+
+
+def test_fridge_needs_the_facts_that_atoms_are_false() -> None:
+    # a compressor is attached only to a fridge with none, and removed only with its screws loose and
+    # the fridge off: the relaxation sees that only with "false" as facts of their own (5 without them)
+    task = load_task(*ipc_files("fridge"))
+    ops = ground(task).operators
+    goal = [GLit(("attached", f"c{i}-1", f"f{i}")) for i in range(5)]
+    plain = lmcut(ops, task.fluent_init, goal, negative=False)
+    rich = lmcut(ops, task.fluent_init, goal, negative=True)
+    assert plain is not None and rich is not None and (len(plain), len(rich)) == (5, 65)
+    loosen = [c for c in rich if {ops[i].action.name for i in c} == {"unfasten"}]
+    assert len(loosen) == 50  # each screw of each old compressor
+    # the state equation adds a start for each fridge stopped: 5 stops, 50 unfastens, 5 removals, 5 attaches, 5 starts
+    assert counting_bound(task).bound == 70
 
 
 # ---------------------------------------------------------------- the changes one action can make
@@ -115,7 +130,9 @@ def _random_task(rng: random.Random) -> tuple[str, str, list[dict[str, object]],
         if rng.random() < 0.4:
             cond = dict([_literal(rng, N_ATOMS)])
             when.append((cond, {rng.randrange(N_ATOMS)}, {rng.randrange(N_ATOMS)}))
-        actions.append({"name": f"a{i}", "pre": pre, "adds": adds, "dels": dels, "when": when})
+        alternatives = [dict([_literal(rng, N_ATOMS), _literal(rng, N_ATOMS)]) for _ in range(2)] \
+            if rng.random() < 0.3 else []
+        actions.append({"name": f"a{i}", "pre": pre, "adds": adds, "dels": dels, "when": when, "or": alternatives})
     init = {i for i in range(N_ATOMS) if rng.random() < 0.4}
     goal = list(dict(_literal(rng, N_ATOMS) for _ in range(rng.randint(1, 3))).items())
 
@@ -129,7 +146,9 @@ def _random_task(rng: random.Random) -> tuple[str, str, list[dict[str, object]],
             " (:predicates " + " ".join(f"(p{i})" for i in range(N_ATOMS)) + ")"]
     for a in actions:
         whens = " ".join(f"(when (and {lits(c)}) (and {effect(ad, de)}))" for c, ad, de in a["when"])  # type: ignore
-        text.append(f" (:action {a['name']} :parameters () :precondition (and {lits(a['pre'])})"  # type: ignore
+        ors = " ".join(f"(and {lits(d)})" for d in a["or"])  # type: ignore[attr-defined]
+        disjunction = f"(or {ors})" if ors else ""
+        text.append(f" (:action {a['name']} :parameters () :precondition (and {lits(a['pre'])} {disjunction})"  # type: ignore
                     f" :effect (and {effect(a['adds'], a['dels'])} {whens}))")  # type: ignore
     text.append(")")
     problem = ("(define (problem r) (:domain rand) (:init " + " ".join(f"(p{i})" for i in sorted(init))
@@ -152,6 +171,8 @@ def _shortest(actions: list[dict[str, object]], init: set[int], goal: list[tuple
         for a in actions:
             if not holds(state, a["pre"]):  # type: ignore[arg-type]
                 continue
+            if a["or"] and not any(holds(state, d) for d in a["or"]):  # type: ignore[attr-defined]
+                continue
             adds, dels = set(a["adds"]), set(a["dels"])  # type: ignore[call-overload]
             for cond, ad, de in a["when"]:  # type: ignore[attr-defined]
                 if holds(state, cond):
@@ -167,7 +188,7 @@ def _shortest(actions: list[dict[str, object]], init: set[int], goal: list[tuple
 def test_the_bound_never_exceeds_the_shortest_length_of_random_tasks(tmp_path: Path) -> None:
     rng = random.Random(16)
     tight = solvable = 0
-    for k in range(120):
+    for k in range(160):
         domain, problem, actions, init, goal = _random_task(rng)
         (tmp_path / "d.pddl").write_text(domain)
         (tmp_path / "p.pddl").write_text(problem)

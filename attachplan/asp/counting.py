@@ -26,10 +26,17 @@ Two families of constraints, both from the task with every check optimistic
   one of which every plan still applies.  The net change constraints ignore
   conditions that are only read (prevail conditions); the landmarks add them:
   childsnack's three tables each need a tray moved there, 3 more, so 21 = H*.
+  LM-cut runs on two relaxations, each with two ways to break ties, and the
+  program takes every cut: the plain one (positive top-level preconditions),
+  and one where "f is false" is a fact of its own, added by the actions that
+  delete ``f``, and a disjunctive precondition gives one relaxed operator per
+  alternative (fridge: a compressor is removed only with its screws loose,
+  70 instead of 5).  Which cuts LM-cut finds depends on its ties, and the
+  bound with them (barman p01: 32 or 15).
 
 The bound is on the number of actions, so it bounds sequential horizons only
-(a ∀-step step can hold many actions).  Negative, disjunctive and quantified
-preconditions and goals are dropped, which only weakens the constraints.
+(a ∀-step step can hold many actions).  What the constraints cannot express
+(nested quantifiers, disjunctive goals) is dropped, which only weakens them.
 The LM-cut loop and the integer program each have a time budget; a cut found
 is a landmark whatever the budget, and HiGHS's dual bound stays a bound when
 the budget stops it (the LP relaxation's optimum is taken if it is higher).
@@ -46,12 +53,12 @@ from dataclasses import dataclass, field
 
 from attachplan import model as m
 from attachplan.asp.watch import Watcher
-from attachplan.grounding import GTRUE, GAnd, GFormula, GLit, GroundOperator, ground
+from attachplan.grounding import GTRUE, GAnd, GEffect, GFormula, GLit, GOr, GroundOperator, ground
 from attachplan.groups import Group, find_group
 from attachplan.task import Task
 
-LMCUT_S = 2.0
-"""Seconds the LM-cut loop may run (its cuts so far are landmarks all the same)."""
+LMCUT_S = 4.0
+"""Seconds the four LM-cut runs may take in all (the cuts found so far are landmarks all the same)."""
 MILP_S = 3.0
 """Seconds HiGHS may spend on the integer program."""
 MAX_OPERATORS = 20_000
@@ -150,47 +157,114 @@ class _Relaxed:
     add: list[list[int]] = field(default_factory=list)
 
 
-def _relax(ops: tuple[GroundOperator, ...], index: dict[m.GroundAtom, int]) -> _Relaxed:
+NOT = "\u00ac"
+"""``(NOT, *f)`` is the fact "f is false" of the relaxation (no PDDL predicate has that name)."""
+MAX_DISJUNCTS = 16
+"""A precondition with more alternatives than this keeps only its conjunctive part in the relaxation."""
+
+
+def negated(a: m.GroundAtom) -> m.GroundAtom:
+    return (NOT, *a)
+
+
+def _options(rest: tuple[GFormula, ...]) -> list[list[GLit]]:
+    """The alternatives of a precondition's complex conjuncts, each a list of literals (DNF, capped).
+
+    A disjunction's disjunct contributes its top-level literals (what lies deeper is dropped, which only
+    weakens the relaxation); more than :data:`MAX_DISJUNCTS` alternatives in all: one, empty.
+    """
+    out: list[list[GLit]] = [[]]
+    for r in rest:
+        choices = [list(_literals(d)) for d in r.args] if isinstance(r, GOr) else [list(_literals(r))]
+        if not choices:
+            continue  # (an empty disjunction: static simplification leaves none in a relevant action)
+        out = [o + c for o in out for c in choices]
+        if len(out) > MAX_DISJUNCTS:
+            return [[]]
+    return out
+
+
+def _negations(ops: tuple[GroundOperator, ...], goal: Iterable[GLit]) -> set[m.GroundAtom]:
+    """The atoms whose falsity some precondition, effect condition or the goal requires."""
+    out = {lit.atom for lit in goal if not lit.positive}
+    for op in ops:
+        out |= op.pre_neg
+        out |= {lit.atom for option in _options(op.pre_rest) for lit in option if not lit.positive}
+        out |= {lit.atom for e in op.effects for lit in _literals(e.condition) if not lit.positive}
+    return out
+
+
+def _relax(ops: tuple[GroundOperator, ...], index: dict[m.GroundAtom, int], negations: set[m.GroundAtom],
+           rich: bool) -> _Relaxed:
+    """One relaxed operator per operator, alternative of its precondition (``rich``) and effect with adds.
+
+    ``f`` false is a fact of its own for the atoms in ``negations``, added by the operators that delete
+    ``f``: every plan is still a relaxed plan (each state's true atoms and false negated atoms are facts
+    of the relaxed state it reaches), so every cut is still a landmark of the task.
+    """
     r = _Relaxed()
 
-    def fact(a: m.GroundAtom) -> int:
-        return index.setdefault(a, len(index))
+    def facts(atoms: Iterable[m.GroundAtom]) -> list[int]:
+        """Indices in the atoms' order (which breaks LM-cut's ties between equal h_max values)."""
+        return [index.setdefault(a, len(index)) for a in sorted(set(atoms))]
+
+    def lits(ls: Iterable[GLit]) -> set[m.GroundAtom]:
+        return {lit.atom if lit.positive else negated(lit.atom) for lit in ls
+                if lit.positive or lit.atom in negations}
+
+    def adds(e: GEffect) -> set[m.GroundAtom]:
+        return set(e.adds) | {negated(a) for a in e.dels if a in negations}
 
     for i, op in enumerate(ops):
-        pre = [fact(a) for a in sorted(op.pre_pos)]
-        uncond = {fact(a) for e in op.effects if e.condition == GTRUE for a in sorted(e.adds)}
-        if uncond:
-            r.owner.append(i)
-            r.pre.append(pre)
-            r.add.append(sorted(uncond))
+        base = set(op.pre_pos) | lits(GLit(a, False) for a in op.pre_neg)
+        uncond: set[m.GroundAtom] = set()
         for e in op.effects:
-            if e.condition != GTRUE and e.adds:
-                cond = sorted(fact(lit.atom) for lit in _literals(e.condition) if lit.positive)
+            if e.condition == GTRUE:
+                uncond |= adds(e)
+        if uncond:
+            for option in _options(op.pre_rest) if rich else [[]]:
                 r.owner.append(i)
-                r.pre.append(sorted(set(pre) | set(cond)))
-                r.add.append(sorted(fact(a) for a in sorted(e.adds)))
+                r.pre.append(facts(base | lits(option)))
+                r.add.append(facts(uncond))
+        for e in op.effects:
+            if e.condition != GTRUE:
+                more = adds(e)
+                if more:
+                    r.owner.append(i)
+                    r.pre.append(facts(base | lits(_literals(e.condition))))
+                    r.add.append(facts(more))
     return r
 
 
-def lmcut(ops: tuple[GroundOperator, ...], init: Iterable[m.GroundAtom], goal: Iterable[m.GroundAtom],
-          budget_s: float = LMCUT_S) -> list[frozenset[int]] | None:
+def lmcut(ops: tuple[GroundOperator, ...], init: Iterable[m.GroundAtom], goal: Iterable[GLit],
+          budget_s: float = LMCUT_S, negative: bool = True, last: bool = False) -> list[frozenset[int]] | None:
     """The cuts LM-cut finds (unit costs), as sets of operator indices; None: the goal is unreachable.
 
     Helmert and Domshlak (ICAPS 2009): h_max with the current costs, each operator's precondition of
     highest h_max as its supporter, the facts that reach the goal over zero-cost supporters (the goal
     zone); the cut is every operator whose supporter is reachable from the initial state without
     entering the goal zone and that adds a fact of the zone.  Its cheapest cost is taken off every
-    operator of the cut, until h_max(goal) is 0 or the budget is spent.
+    operator of the cut, until h_max(goal) is 0 or the budget is spent.  ``negative``: with the facts
+    "f is false" and the alternatives of disjunctive preconditions (:func:`_relax`); else only the
+    positive top-level preconditions.  ``last``: of preconditions with equal h_max, the last is the
+    supporter (else the first); the cuts differ, and so does the bound they give.
     """
-    goal = sorted(set(goal))  # the order breaks h_max ties: the cuts, and so the bound, are the same every run
+    goal = list(goal)
+    negations = _negations(ops, goal) if negative else set()
+    if not negative:
+        goal = [lit for lit in goal if lit.positive]
+    init = set(init)
+    init |= {negated(a) for a in negations if a not in init}
+    # the order breaks h_max ties: the cuts, and so the bound, are the same every run
+    goals = sorted({lit.atom if lit.positive else negated(lit.atom) for lit in goal})
     index: dict[m.GroundAtom, int] = {}
-    r = _relax(ops, index)
+    r = _relax(ops, index, negations, negative)
     start_fact = len(index)  # an artificial fact: true initially, the precondition of operators with none
     goal_fact = start_fact + 1
     init_facts = {index[a] for a in init if a in index} | {start_fact}
-    goal_facts = [index[a] for a in goal if a in index]
-    if len(goal_facts) < len(set(goal)) - len(set(goal) & set(init)):
-        return None  # a goal atom no operator adds and the initial state lacks
+    goal_facts = [index[a] for a in goals if a in index]
+    if len(goal_facts) < len(goals) - len(set(goals) & init):
+        return None  # a goal literal no operator makes true and the initial state lacks
     goal_facts = [f for f in goal_facts if f not in init_facts]
     if not goal_facts:
         return []
@@ -239,7 +313,8 @@ def lmcut(ops: tuple[GroundOperator, ...], init: Iterable[m.GroundAtom], goal: I
         if h[goal_fact] == 0:
             break
         reached = [unsat[o] == 0 for o in range(len(pre))]
-        supporter = [max(ps, key=h.__getitem__) if reached[o] else -1 for o, ps in enumerate(pre)]
+        supporter = [max(reversed(ps) if last else ps, key=h.__getitem__) if reached[o] else -1
+                     for o, ps in enumerate(pre)]
         # the goal zone: facts with a zero-cost supported path to the goal
         zone = [False] * n_facts
         zone[goal_fact] = True
@@ -339,10 +414,16 @@ def _solve(task: Task, out: Bound, milp_s: float, lmcut_s: float) -> None:
             rows.append(row)
             lo.append(-math.inf)
             hi.append(room)
-    cuts = lmcut(ops, init, must, lmcut_s)
-    if cuts is None:
-        out.status = "no-goal"
-        return
+    # the cuts of both relaxations, each with both ways to break ties: any one may give the highest optimum
+    # (fridge p01: 70 with negated facts and alternatives, 5 without; barman p01: 32 or 15, by the ties)
+    cuts: list[frozenset[int]] = []
+    for negative in (False, True):
+        for last in (False, True):
+            found = lmcut(ops, init, goal_lits, lmcut_s / 4, negative=negative, last=last)
+            if found is None:
+                out.status = "no-goal"
+                return
+            cuts += found
     for cut in set(cuts):
         rows.append(dict.fromkeys(cut, 1))
         lo.append(1)
