@@ -75,7 +75,8 @@ class Bound:
     """At least this many actions in every plan; None: no bound (see ``status``)."""
     status: str = "ok"
     """``ok``; ``too-large``; ``no-goal`` (the relaxation does not reach the goal); ``infeasible`` (no
-    counts satisfy the constraints, so there is no plan: left to the loop to prove); ``failed``."""
+    counts satisfy the constraints, so there is no plan: left to the loop to prove); ``cancelled`` (the
+    run ended first); ``failed``."""
     lp: float | None = None
     """The LP relaxation's optimum."""
     landmarks: int = 0
@@ -356,18 +357,23 @@ def lmcut(ops: tuple[GroundOperator, ...], init: Iterable[m.GroundAtom], goal: I
 # ---------------------------------------------------------------- the integer program
 
 
-def counting_bound(task: Task, milp_s: float = MILP_S, lmcut_s: float = LMCUT_S) -> Bound:
-    """The operator-counting lower bound on the number of actions of any plan of ``task`` (checks optimistic)."""
+def counting_bound(task: Task, milp_s: float = MILP_S, lmcut_s: float = LMCUT_S,
+                   cancelled: Callable[[], bool] = lambda: False) -> Bound:
+    """The operator-counting lower bound on the number of actions of any plan of ``task`` (checks optimistic).
+
+    ``cancelled`` is asked between the stages (grounding, each LM-cut run, the programs): once it says
+    True, the bound is given up (status ``cancelled``).
+    """
     started = time.perf_counter()
     out = Bound()
     try:
-        _solve(task, out, milp_s, lmcut_s)
+        _solve(task, out, milp_s, lmcut_s, cancelled)
     finally:
         out.seconds = time.perf_counter() - started
     return out
 
 
-def _solve(task: Task, out: Bound, milp_s: float, lmcut_s: float) -> None:
+def _solve(task: Task, out: Bound, milp_s: float, lmcut_s: float, cancelled: Callable[[], bool]) -> None:
     import numpy as np
     from scipy.optimize import Bounds, LinearConstraint, linprog, milp
     from scipy.sparse import csr_array, vstack
@@ -375,6 +381,9 @@ def _solve(task: Task, out: Bound, milp_s: float, lmcut_s: float) -> None:
     grounding = ground(task)
     ops = grounding.operators
     out.operators = len(ops)
+    if cancelled():
+        out.status = "cancelled"
+        return
     if not grounding.goal_reachable:
         out.status = "no-goal"
         return
@@ -420,6 +429,9 @@ def _solve(task: Task, out: Bound, milp_s: float, lmcut_s: float) -> None:
     for negative in (False, True):
         for last in (False, True):
             found = lmcut(ops, init, goal_lits, lmcut_s / 4, negative=negative, last=last)
+            if cancelled():
+                out.status = "cancelled"
+                return
             if found is None:
                 out.status = "no-goal"
                 return
@@ -510,7 +522,7 @@ class CountingBound(Watcher):
         if self._stop.wait(self.delay):
             return
         try:
-            found = counting_bound(self.task)
+            found = counting_bound(self.task, cancelled=self._stop.is_set)
         except Exception as exc:  # noqa: BLE001 - a failed bound only means no bound
             found = Bound(status=f"failed: {type(exc).__name__}: {exc}")
         with self.publishing():
