@@ -300,3 +300,14 @@ def test_a_solve_call_the_counting_bound_interrupted_is_refuted() -> None:
         list(session.models(run.deadline))
     session.extend(9)  # horizon 9 is not refuted: solved (gripper has no plan of 9 steps)
     assert list(session.models(run.deadline)) == []
+
+
+def test_a_bound_above_the_horizon_limit_ends_the_run_unsolvable() -> None:
+    task = load_task(*ipc_files("childsnack-opt14-strips"))
+    kb = KnowledgeBase(task, bind_checks(task))
+    options = SolveOptions(modes=parse_modes([], task), plans=1, max_horizon=15)
+    result = solve_with(task, kb, options, quiet, Deadline(None), NO_ORACLE)
+    assert result.status is Status.UNSOLVABLE and not result.plans
+    assert result.message == ("no feasible plan up to horizon 15: every plan has at least 21 actions "
+                              "(operator counting, checks optimistic)")
+    assert "horizons" not in result.extra  # not one horizon solved

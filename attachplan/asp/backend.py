@@ -531,6 +531,10 @@ class _Run:
                         "the task has no plan with its checks optimistic" if oracle.unsolvable else
                         f"the task with its checks optimistic needs {oracle.bound} steps") + " (SymK)")
                     break
+                if counting is not None and counting.refutes(last):
+                    message = (f"no feasible plan up to horizon {last}: every plan has at least {counting.bound} "
+                               "actions (operator counting, checks optimistic)")
+                    break
                 started = time.perf_counter()
                 session.extend(h)
                 if self.strategy.lower_bound and self.bound is None:
