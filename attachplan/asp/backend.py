@@ -635,7 +635,8 @@ class _Run:
                     sub_deadline.stop("SymK answered")
                     return
 
-        threading.Thread(target=until_symk_answers, name="attachplan-probe-watch", daemon=True).start()
+        if oracle is not None:
+            threading.Thread(target=until_symk_answers, name="attachplan-probe-watch", daemon=True).start()
         try:
             with self.deadline.interrupting(lambda: sub_deadline.stop(self.deadline.reason(), self.deadline.signal)):
                 found = sub.execute()
@@ -645,6 +646,12 @@ class _Run:
         length = len(plan.actions) if plan is not None else None
         self.probe = {"budget_s": round(budget, 3), "seconds": round(time.perf_counter() - started, 4),
                       "length": length, "shortest": length == bound, "stopped": sub_deadline.stopped}
+        if plan is not None and length == bound:
+            self.driver.consider(plan)  # (kept even if the run's time is up: it is a shortest plan)
+            if self.plans:
+                self.progress(f"asp: a satisficing plan of {bound} actions, the operator-counting bound: it is a "
+                              "shortest plan")
+                return True
         if self.deadline.expired():
             raise _Interrupted
         if plan is None:
@@ -655,15 +662,7 @@ class _Run:
             self.probe_plan = plan
             self.progress(f"asp: a satisficing plan of {length} actions, above the bound {bound}: the loop goes on "
                           f"at horizon {bound}")
-            return False
-        self.driver.consider(plan)
-        if not self.plans:  # (cannot happen: the probe's plan was simulated with the same checks)
-            return False
-        self.progress(f"asp: a satisficing plan of {bound} actions, the operator-counting bound: it is a shortest plan")
-        return True
-
-    def oracle_bound(self) -> int | None:
-        return self.oracle.bound if self.oracle is not None else None
+        return False
 
     def _hint(self, session: _Session, h: int) -> None:
         """At the horizon of SymK's plan (or of the probe's, :meth:`_probe`), one plan wanted: give clasp that
