@@ -72,7 +72,11 @@ def _clean(exc: AttachplanError, text: str) -> None:
     rendered = exc.render()
     assert "error:" in rendered
     if exc.span is not None and exc.span.line > 0:
-        assert exc.span.line <= max(text.count("\n") + 1, 1)
+        # a mutated problem can also be wrong where the (unmutated) domain uses one of its objects:
+        # tyreworld's actions name `wrench`, which only the problem declares
+        assert exc.span.file == "<fuzz>" or Path(exc.span.file).exists(), exc.span
+        if exc.span.file == "<fuzz>":
+            assert exc.span.line <= max(text.count("\n") + 1, 1)
 
 
 FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -131,3 +135,15 @@ def test_mutate_changes_text() -> None:
     text = "(define (domain d) (:predicates (p)))"
     assert mutate(text, [("delete", 0, 0)]) == "define (domain d) (:predicates (p)))"
     assert mutate(text, [("swap", 1, 3)]) != text
+
+
+def test_an_object_the_domain_uses_and_the_problem_lacks_is_shown_where_the_domain_uses_it(tmp_path: Path) -> None:
+    domain, original = ipc_files("tyreworld")
+    problem = tmp_path / "p01.pddl"
+    problem.write_text(original.read_text().replace("wrench jack pump - tool", "jack pump - tool"))
+    info = check_domain(read_domain(domain))
+    with pytest.raises(AttachplanError) as caught:
+        check_problem(info, parse_problem(problem.read_text(), str(problem)))
+    span = caught.value.span
+    assert span is not None and (span.file, span.line, span.column) == (str(domain), 51, 26)
+    assert "undeclared object or constant 'wrench'" in caught.value.render()
