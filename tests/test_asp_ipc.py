@@ -81,13 +81,23 @@ def test_ipc_shorter_horizon_is_unsolvable() -> None:
     assert status is Status.UNSOLVABLE and not plans
 
 
+# the slow ones' H* where known (SymK, or the counting bound and a plan of its length); above 40, the bound
+# that proves it (termes: SymK's 66; fridge: the operator-counting bound 70)
+SLOW_HSTAR = {"blocks": 34, "tyreworld": 19, "logistics00": 26, "floortile-opt11-strips": 23,
+              "elevators-opt11-strips": 17, "childsnack-opt14-strips": 21, "transport-opt11-strips": 17}
+ABOVE_40 = {"termes-opt18", "fridge"}
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("domain", SLOW)
 def test_ipc_first_problem_slow(domain: str) -> None:
-    status, plans, _ = solve_p01(domain, 40, 300)
-    assert status in (Status.SOLVED, Status.LIMIT)
+    status, plans, horizon = solve_p01(domain, 40, 300)
+    if domain in ABOVE_40:  # proven: no plan of at most 40 steps (unless the bound is late)
+        assert status in (Status.UNSOLVABLE, Status.LIMIT) and not plans
+    else:
+        assert status in (Status.SOLVED, Status.LIMIT)
     if status is Status.SOLVED:
-        assert len(plans) == 1
+        assert len(plans) == 1 and horizon == SLOW_HSTAR.get(domain, horizon)
 
 
 PARALLEL = {"gripper": 7, "depot": 5, "driverlog": 6, "logistics00": 9}
