@@ -191,10 +191,31 @@ def ground(task: Task) -> Grounding:
     return cached
 
 
+def ground_within(task: Task, max_actions: int) -> Grounding | None:
+    """:func:`ground`, or None when the task has more than ``max_actions`` relevant ground actions.
+
+    The count comes from gringo's relaxed fixpoint, before the instantiation in Python that costs most
+    (organic-synthesis' first problem: about a minute); a task too large is not cached.
+    """
+    cached = _GROUNDED.get(task)
+    if cached is not None:
+        return cached if len(cached.actions) <= max_actions else None
+    with paused_gc():
+        program = RelaxedProgram(task, _pure_checks(task))
+        relaxed = _solve_relaxed(program.text(), program)
+        if len(relaxed[0]) > max_actions:
+            return None
+        cached = _GROUNDED[task] = _instantiate(task, *relaxed)
+    return cached
+
+
 def _ground(task: Task) -> Grounding:
     program = RelaxedProgram(task, _pure_checks(task))
-    text = program.text()
-    acts, atoms, goal_ok, needed = _solve_relaxed(text, program)
+    return _instantiate(task, *_solve_relaxed(program.text(), program))
+
+
+def _instantiate(task: Task, acts: list[GroundAction], atoms: set[GroundAtom], goal_ok: bool,
+                 needed: dict[str, frozenset[tuple[str, ...]]]) -> Grounding:
     grounder = _Instantiator(task, atoms)
     operators: list[GroundOperator] = []
     for ga in acts:

@@ -32,6 +32,7 @@ from attachplan.grounding import (
     applicable,
     apply,
     ground,
+    ground_within,
     holds,
     iter_checks,
 )
@@ -326,3 +327,12 @@ def test_relaxed_check_instances_are_the_groundings(tmp_path: Path) -> None:
     assert ("a", "b") not in kept  # (wide b) decides go(a, b) statically
     for problem in (HOP / "p1.pddl",):
         assert relaxed_check_instances(load_task(HOP / "domain.pddl", problem)) == dict(_hop()[1].check_instances)
+
+
+def test_ground_within_a_limit_counts_before_it_instantiates() -> None:
+    task = load_task(*ipc_files("gripper"))  # a fresh task: nothing cached
+    assert ground_within(task, 10) is None  # gripper p01 has 36 relevant ground actions
+    full = ground_within(task, 36)
+    assert full is not None and len(full.actions) == 36
+    assert ground(task) is full  # cached once it is built
+    assert ground_within(task, 35) is None  # (a cached grounding over the limit is still too large)

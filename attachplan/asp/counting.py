@@ -53,7 +53,7 @@ from dataclasses import dataclass, field
 
 from attachplan import model as m
 from attachplan.asp.watch import Watcher
-from attachplan.grounding import GTRUE, GAnd, GEffect, GFormula, GLit, GOr, GroundOperator, ground
+from attachplan.grounding import GTRUE, GAnd, GEffect, GFormula, GLit, GOr, GroundOperator, ground_within
 from attachplan.groups import Group, find_group
 from attachplan.task import Task
 
@@ -378,7 +378,10 @@ def _solve(task: Task, out: Bound, milp_s: float, lmcut_s: float, cancelled: Cal
     from scipy.optimize import Bounds, LinearConstraint, linprog, milp
     from scipy.sparse import csr_array, vstack
 
-    grounding = ground(task)
+    grounding = ground_within(task, MAX_OPERATORS)
+    if grounding is None:
+        out.status = "too-large"
+        return
     ops = grounding.operators
     out.operators = len(ops)
     if cancelled():
@@ -386,9 +389,6 @@ def _solve(task: Task, out: Bound, milp_s: float, lmcut_s: float, cancelled: Cal
         return
     if not grounding.goal_reachable:
         out.status = "no-goal"
-        return
-    if len(ops) > MAX_OPERATORS:
-        out.status = "too-large"
         return
     init = task.fluent_init
     goal_lits = list(_literals(grounding.goal))
