@@ -26,6 +26,8 @@ Variants (attachplan.asp.strategy):
               values two state variables never take together (pairs.py; manipulation's arm ends)
   no-oracle   default without SymK's length bound computed beside the loop (oracle.py)
   no-hint     default with SymK's bound but without its plan as clasp's first decisions at that horizon
+  no-counting default without the operator-counting bound (counting.py) and its satisficing probe
+  no-probe    default with the counting bound but without the probe at it
 
 A variant may end in ``+t2`` (``--threads 2``: clingo's parallel solving,
 compete mode) or ``+split2`` (two threads, ``--parallel-mode=2,split``), e.g.
@@ -57,7 +59,7 @@ from experiments.instances import ipc_dir
 ROOT = Path(__file__).resolve().parent.parent
 VARIANTS = ("naive", "eager-pure", "probe", "bound", "symmetry", "invariants", "eager", "default", "pre/int",
             "distance", "no-distance", "no-projection", "no-pairs", "no-oracle",
-            "no-hint")
+            "no-hint", "no-counting", "no-probe")
 
 
 def one(domain: str, problem: str, variant: str, plans: str, timeout: float, horizon: int | None = None) -> None:
@@ -89,6 +91,8 @@ def one(domain: str, problem: str, variant: str, plans: str, timeout: float, hor
         "no-pairs": DEFAULT.with_(pairs=False),
         "no-oracle": DEFAULT.with_(length_oracle=False),
         "no-hint": DEFAULT.with_(length_oracle_hint=False),
+        "no-counting": DEFAULT.with_(counting_bound=False),
+        "no-probe": DEFAULT.with_(counting_probe_s=0.0),
     }[variant]
     if suffix == "split2":  # threads=1 for attachplan: the propagator reads clingo's thread count itself
         strategy = strategy.with_(clasp=("--parallel-mode=2,split",))
