@@ -311,3 +311,20 @@ def test_a_bound_above_the_horizon_limit_ends_the_run_unsolvable() -> None:
     assert result.message == ("no feasible plan up to horizon 15: every plan has at least 21 actions "
                               "(operator counting, checks optimistic)")
     assert "horizons" not in result.extra  # not one horizon solved
+
+
+def test_a_stop_request_during_the_probe_ends_the_run() -> None:
+    # barman p01: bound 32, and the probe finds no plan in its budget; a stop 2 s in reaches the probe's search
+    import threading
+
+    task = load_task(*ipc_files("barman-opt14-strips"))
+    kb = KnowledgeBase(task, bind_checks(task))
+    deadline = Deadline(None)
+    timer = threading.Timer(2.0, deadline.stop, args=("stopped by the test",))
+    timer.start()
+    result = solve_with(task, kb, SolveOptions(modes=parse_modes([], task), plans=1), quiet, deadline,
+                        NO_ORACLE.with_(counting_probe_s=600.0))
+    timer.cancel()
+    assert result.status is Status.LIMIT and not result.plans
+    # the probe's budget was 600 s: it is the run's stop that ended it
+    assert result.extra["counting_bound"]["probe"]["stopped"] == "stopped by the test"
