@@ -314,13 +314,13 @@ def test_a_bound_above_the_horizon_limit_ends_the_run_unsolvable() -> None:
 
 
 def test_a_stop_request_during_the_probe_ends_the_run() -> None:
-    # barman p01: bound 32, and the probe finds no plan in its budget; a stop 2 s in reaches the probe's search
+    # barman p01: bound 32, and the probe finds no plan in 20 s; a stop 5 s in reaches the probe's search
     import threading
 
     task = load_task(*ipc_files("barman-opt14-strips"))
     kb = KnowledgeBase(task, bind_checks(task))
     deadline = Deadline(None)
-    timer = threading.Timer(2.0, deadline.stop, args=("stopped by the test",))
+    timer = threading.Timer(5.0, deadline.stop, args=("stopped by the test",))
     timer.start()
     result = solve_with(task, kb, SolveOptions(modes=parse_modes([], task), plans=1), quiet, deadline,
                         NO_ORACLE.with_(counting_probe_s=600.0))
