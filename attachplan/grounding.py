@@ -184,34 +184,31 @@ _GROUNDED: weakref.WeakKeyDictionary[Task, Grounding] = weakref.WeakKeyDictionar
 
 def ground(task: Task) -> Grounding:
     """Relevant ground actions, reachable fluent atoms and needed pure check instances (once per task)."""
-    cached = _GROUNDED.get(task)
-    if cached is None:
-        with paused_gc():
-            cached = _GROUNDED[task] = _ground(task)
-    return cached
+    grounding = ground_within(task, None)
+    assert grounding is not None  # (no limit)
+    return grounding
 
 
-def ground_within(task: Task, max_actions: int) -> Grounding | None:
+def ground_within(task: Task, max_actions: int | None) -> Grounding | None:
     """:func:`ground`, or None when the task has more than ``max_actions`` relevant ground actions.
 
     The count comes from gringo's relaxed fixpoint, before the instantiation in Python that costs most
     (organic-synthesis' first problem: about a minute); a task too large is not cached.
     """
     cached = _GROUNDED.get(task)
-    if cached is not None:
-        return cached if len(cached.actions) <= max_actions else None
-    with paused_gc():
-        program = RelaxedProgram(task, _pure_checks(task))
-        relaxed = _solve_relaxed(program.text(), program)
-        if len(relaxed[0]) > max_actions:
-            return None
-        cached = _GROUNDED[task] = _instantiate(task, *relaxed)
-    return cached
+    if cached is None:
+        with paused_gc():
+            program = RelaxedProgram(task, _pure_checks(task))
+            relaxed = _solve_relaxed(program.text(), program)
+            if max_actions is not None and len(relaxed[0]) > max_actions:
+                return None
+            cached = _GROUNDED[task] = _instantiate(task, *relaxed)
+    return cached if max_actions is None or len(cached.actions) <= max_actions else None
 
 
-def _ground(task: Task) -> Grounding:
-    program = RelaxedProgram(task, _pure_checks(task))
-    return _instantiate(task, *_solve_relaxed(program.text(), program))
+def conjuncts(f: GFormula) -> tuple[GFormula, ...]:
+    """The top-level conjuncts of a ground NNF formula."""
+    return f.args if isinstance(f, GAnd) else (f,)
 
 
 def _instantiate(task: Task, acts: list[GroundAction], atoms: set[GroundAtom], goal_ok: bool,
@@ -721,12 +718,11 @@ class _Instantiator:
             for cond, (adds, dels, costs) in groups.items()
             if adds or dels or any(costs)
         )
-        conjuncts = pre.args if isinstance(pre, GAnd) else (pre,)
         pos: list[GroundAtom] = []
         neg: list[GroundAtom] = []
         checks: list[GCheck] = []
         rest: list[GFormula] = []
-        for c in conjuncts:
+        for c in conjuncts(pre):
             if isinstance(c, GLit):
                 (pos if c.positive else neg).append(c.atom)
             elif isinstance(c, GCheck):

@@ -256,11 +256,11 @@ _COMMENT = re.compile(r";[^\n]*")
 
 def _syntax_error(exc: UnexpectedInput, text: str, file: str, start: str) -> PDDLSyntaxError:
     if isinstance(exc, UnexpectedEOF) or (isinstance(exc, UnexpectedToken) and exc.token.type == "$END"):
-        lines = text.splitlines() or [""]
-        span = Span(file, len(lines), len(lines[-1]) + 1)
         if not _COMMENT.sub("", text).strip():
             return PDDLSyntaxError(f"the file has no {start} (it is empty or only comments); expected "
                                    f"'(define ({start} NAME) ...)'", Span(file, 1, 1), text)
+        lines = text.splitlines() or [""]
+        span = Span(file, len(lines), len(lines[-1]) + 1)
         return PDDLSyntaxError(f"unexpected end of file (a ')' missing?) in {start}", span, text)
     span = Span(file, exc.line if exc.line > 0 else 1, exc.column if exc.column > 0 else 1)
     if isinstance(exc, UnexpectedToken):

@@ -21,7 +21,7 @@ from test_asp_scale import solve_validated
 
 from attachplan.asp import backend
 from attachplan.asp.backend import solve_with
-from attachplan.asp.counting import Bound, CountingBound, _changes, _Mutex, counting_bound, lmcut
+from attachplan.asp.counting import Bound, CountingBound, _changes, counting_bound, lmcut
 from attachplan.asp.strategy import DEFAULT
 from attachplan.attachments import KnowledgeBase, bind_checks
 from attachplan.checker import load_task
@@ -101,7 +101,7 @@ def test_each_atom_gets_its_most_and_least_change(tmp_path: Path) -> None:
                                      " (:init (p) (at a) (s)) (:goal (and (q))))")
     task = load_task(tmp_path / "d.pddl", tmp_path / "p.pddl")
     (op,) = ground(task).operators
-    assert _changes(op, _Mutex(task)) == {
+    assert _changes(op, task) == {
         ("p",): (-1, -1),  # required true, deleted
         ("q",): (1, 1),  # required false, added
         ("r",): (1, -1),  # deleted unless the condition adds it back: either way

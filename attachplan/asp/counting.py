@@ -53,8 +53,8 @@ from dataclasses import dataclass, field
 
 from attachplan import model as m
 from attachplan.asp.watch import Watcher
-from attachplan.grounding import GTRUE, GAnd, GEffect, GFormula, GLit, GOr, GroundOperator, ground_within
-from attachplan.groups import Group, find_group
+from attachplan.grounding import GTRUE, GEffect, GFormula, GLit, GOr, GroundOperator, conjuncts, ground_within
+from attachplan.groups import find_group
 from attachplan.task import Task
 
 LMCUT_S = 4.0
@@ -91,38 +91,22 @@ class Bound:
                 "milp_optimal": self.milp_optimal, "seconds": round(self.seconds, 4)}
 
 
-def _literals(f: GFormula) -> Iterable[GLit]:
-    """The top-level literals of a ground NNF formula (a conjunction's literal conjuncts)."""
-    if isinstance(f, GLit):
-        yield f
-    elif isinstance(f, GAnd):
-        for g in f.args:
-            if isinstance(g, GLit):
-                yield g
+def _literals(f: GFormula) -> list[GLit]:
+    """The top-level literals of a ground NNF formula (its literal conjuncts)."""
+    return [c for c in conjuncts(f) if isinstance(c, GLit)]
 
 
-@dataclass
-class _Mutex:
-    """At-most-one groups (groups.py): ``f`` is false whenever another atom of its partition is true."""
-
-    task: Task
-    groups: dict[str, Group | None] = field(default_factory=dict)
-
-    def group(self, pred: str) -> Group | None:
-        if pred not in self.groups:
-            self.groups[pred] = find_group(self.task, pred)
-        return self.groups[pred]
-
-    def excludes(self, true: Iterable[m.GroundAtom], f: m.GroundAtom) -> bool:
-        """Whether one of the ``true`` atoms rules ``f`` out."""
-        grp = self.group(f[0])
-        if grp is None:
-            return False
-        part = grp.partition(f)
-        return any(g[0] == f[0] and g != f and grp.partition(g) == part for g in true)
+def _excluded(task: Task, true: Iterable[m.GroundAtom], f: m.GroundAtom) -> bool:
+    """Whether one of the ``true`` atoms rules ``f`` out: another atom of its at-most-one group's partition
+    (groups.py; ``find_group`` caches its answer per task)."""
+    grp = find_group(task, f[0])
+    if grp is None:
+        return False
+    part = grp.partition(f)
+    return any(g[0] == f[0] and g != f and grp.partition(g) == part for g in true)
 
 
-def _changes(op: GroundOperator, mutex: _Mutex) -> dict[m.GroundAtom, tuple[int, int]]:
+def _changes(op: GroundOperator, task: Task) -> dict[m.GroundAtom, tuple[int, int]]:
     """For every atom the operator may change or reads: (most, least) change of its value in one application."""
     sure_add = set().union(*(e.adds for e in op.effects if e.condition == GTRUE))
     sure_del = set().union(*(e.dels for e in op.effects if e.condition == GTRUE))
@@ -131,7 +115,7 @@ def _changes(op: GroundOperator, mutex: _Mutex) -> dict[m.GroundAtom, tuple[int,
     out: dict[m.GroundAtom, tuple[int, int]] = {}
     for f in may_add | may_del:
         before_true = f in op.pre_pos
-        before_false = f in op.pre_neg or mutex.excludes(op.pre_pos, f)
+        before_false = f in op.pre_neg or _excluded(task, op.pre_pos, f)
         if f in may_add:
             up = 0 if before_true else 1
         else:
@@ -185,19 +169,20 @@ def _options(rest: tuple[GFormula, ...]) -> list[list[GLit]]:
     return out
 
 
-def _negations(ops: tuple[GroundOperator, ...], goal: Iterable[GLit]) -> set[m.GroundAtom]:
+def _negations(ops: tuple[GroundOperator, ...], options: list[list[list[GLit]]],
+               goal: Iterable[GLit]) -> set[m.GroundAtom]:
     """The atoms whose falsity some precondition, effect condition or the goal requires."""
     out = {lit.atom for lit in goal if not lit.positive}
-    for op in ops:
+    for op, alternatives in zip(ops, options):
         out |= op.pre_neg
-        out |= {lit.atom for option in _options(op.pre_rest) for lit in option if not lit.positive}
+        out |= {lit.atom for option in alternatives for lit in option if not lit.positive}
         out |= {lit.atom for e in op.effects for lit in _literals(e.condition) if not lit.positive}
     return out
 
 
 def _relax(ops: tuple[GroundOperator, ...], index: dict[m.GroundAtom, int], negations: set[m.GroundAtom],
-           rich: bool) -> _Relaxed:
-    """One relaxed operator per operator, alternative of its precondition (``rich``) and effect with adds.
+           options: list[list[list[GLit]]]) -> _Relaxed:
+    """One relaxed operator per operator, alternative of its precondition (``options``) and effect with adds.
 
     ``f`` false is a fact of its own for the atoms in ``negations``, added by the operators that delete
     ``f``: every plan is still a relaxed plan (each state's true atoms and false negated atoms are facts
@@ -216,14 +201,14 @@ def _relax(ops: tuple[GroundOperator, ...], index: dict[m.GroundAtom, int], nega
     def adds(e: GEffect) -> set[m.GroundAtom]:
         return set(e.adds) | {negated(a) for a in e.dels if a in negations}
 
-    for i, op in enumerate(ops):
+    for i, (op, alternatives) in enumerate(zip(ops, options)):
         base = set(op.pre_pos) | lits(GLit(a, False) for a in op.pre_neg)
         uncond: set[m.GroundAtom] = set()
         for e in op.effects:
             if e.condition == GTRUE:
                 uncond |= adds(e)
         if uncond:
-            for option in _options(op.pre_rest) if rich else [[]]:
+            for option in alternatives:
                 r.owner.append(i)
                 r.pre.append(facts(base | lits(option)))
                 r.add.append(facts(uncond))
@@ -239,7 +224,13 @@ def _relax(ops: tuple[GroundOperator, ...], index: dict[m.GroundAtom, int], nega
 
 def lmcut(ops: tuple[GroundOperator, ...], init: Iterable[m.GroundAtom], goal: Iterable[GLit],
           budget_s: float = LMCUT_S, negative: bool = True, last: bool = False) -> list[frozenset[int]] | None:
-    """The cuts LM-cut finds (unit costs), as sets of operator indices; None: the goal is unreachable.
+    """The cuts LM-cut finds (unit costs), as sets of operator indices; None: the goal is unreachable
+    (:class:`_LMCut` on one relaxation, one way of breaking ties)."""
+    return _LMCut(ops, init, goal, negative).cuts(budget_s, last)
+
+
+class _LMCut:
+    """LM-cut on one delete relaxation of the operators, prepared once for any number of runs.
 
     Helmert and Domshlak (ICAPS 2009): h_max with the current costs, each operator's precondition of
     highest h_max as its supporter, the facts that reach the goal over zero-cost supporters (the goal
@@ -247,111 +238,122 @@ def lmcut(ops: tuple[GroundOperator, ...], init: Iterable[m.GroundAtom], goal: I
     entering the goal zone and that adds a fact of the zone.  Its cheapest cost is taken off every
     operator of the cut, until h_max(goal) is 0 or the budget is spent.  ``negative``: with the facts
     "f is false" and the alternatives of disjunctive preconditions (:func:`_relax`); else only the
-    positive top-level preconditions.  ``last``: of preconditions with equal h_max, the last is the
-    supporter (else the first); the cuts differ, and so does the bound they give.
+    positive top-level preconditions.
     """
-    goal = list(goal)
-    negations = _negations(ops, goal) if negative else set()
-    if not negative:
-        goal = [lit for lit in goal if lit.positive]
-    init = set(init)
-    init |= {negated(a) for a in negations if a not in init}
-    # the order breaks h_max ties: the cuts, and so the bound, are the same every run
-    goals = sorted({lit.atom if lit.positive else negated(lit.atom) for lit in goal})
-    index: dict[m.GroundAtom, int] = {}
-    r = _relax(ops, index, negations, negative)
-    start_fact = len(index)  # an artificial fact: true initially, the precondition of operators with none
-    goal_fact = start_fact + 1
-    init_facts = {index[a] for a in init if a in index} | {start_fact}
-    goal_facts = [index[a] for a in goals if a in index]
-    if len(goal_facts) < len(goals) - len(set(goals) & init):
-        return None  # a goal literal no operator makes true and the initial state lacks
-    goal_facts = [f for f in goal_facts if f not in init_facts]
-    if not goal_facts:
-        return []
-    n_ops = len(r.owner)
-    pre = [p if p else [start_fact] for p in r.pre] + [goal_facts]
-    add = r.add + [[goal_fact]]
-    owner = r.owner + [-1]
-    cost = [1] * n_ops + [0]
-    n_facts = goal_fact + 1
-    pre_of: list[list[int]] = [[] for _ in range(n_facts)]
-    for o, ps in enumerate(pre):
-        for p in ps:
-            pre_of[p].append(o)
-    adders_of: list[list[int]] = [[] for _ in range(n_facts)]
-    for o, adds in enumerate(add):
-        for f in adds:
-            adders_of[f].append(o)
-    cuts: list[frozenset[int]] = []
-    deadline = time.perf_counter() + budget_s
-    inf = math.inf
-    while time.perf_counter() < deadline:
-        # h_max (generalised Dijkstra) and each operator's supporter
-        h = [inf] * n_facts
-        unsat = [len(ps) for ps in pre]
-        hop = [0.0] * len(pre)
-        queue = [(0.0, f) for f in init_facts]
-        for f in init_facts:
-            h[f] = 0.0
-        heapq.heapify(queue)
-        while queue:
-            d, f = heapq.heappop(queue)
-            if d > h[f]:
-                continue
-            for o in pre_of[f]:
-                unsat[o] -= 1
-                if d > hop[o]:
-                    hop[o] = d
-                if unsat[o] == 0:
-                    nd = hop[o] + cost[o]
-                    for g in add[o]:
-                        if nd < h[g]:
-                            h[g] = nd
-                            heapq.heappush(queue, (nd, g))
-        if h[goal_fact] == inf:
+
+    def __init__(self, ops: tuple[GroundOperator, ...], init: Iterable[m.GroundAtom], goal: Iterable[GLit],
+                 negative: bool):
+        goal = list(goal)
+        options: list[list[list[GLit]]] = [_options(op.pre_rest) if negative else [[]] for op in ops]
+        negations = _negations(ops, options, goal) if negative else set()
+        if not negative:
+            goal = [lit for lit in goal if lit.positive]
+        start = set(init)
+        start |= {negated(a) for a in negations if a not in start}
+        # the order breaks h_max ties: the cuts, and so the bound, are the same every run
+        goals = sorted({lit.atom if lit.positive else negated(lit.atom) for lit in goal})
+        index: dict[m.GroundAtom, int] = {}
+        r = _relax(ops, index, negations, options)
+        start_fact = len(index)  # an artificial fact: true initially, the precondition of operators with none
+        self.goal_fact = start_fact + 1
+        self.init_facts = {index[a] for a in start if a in index} | {start_fact}
+        goal_facts = [index[a] for a in goals if a in index]
+        self.unreachable = len(goal_facts) < len(goals) - len(set(goals) & start)
+        """A goal literal no operator makes true and the initial state lacks."""
+        self.goal_facts = [f for f in goal_facts if f not in self.init_facts]
+        self.pre = [p if p else [start_fact] for p in r.pre] + [self.goal_facts]
+        self.add = r.add + [[self.goal_fact]]
+        self.owner = r.owner + [-1]
+        n_facts = self.goal_fact + 1
+        self.pre_of: list[list[int]] = [[] for _ in range(n_facts)]
+        for o, ps in enumerate(self.pre):
+            for p in ps:
+                self.pre_of[p].append(o)
+        self.adders_of: list[list[int]] = [[] for _ in range(n_facts)]
+        for o, adds in enumerate(self.add):
+            for f in adds:
+                self.adders_of[f].append(o)
+
+    def cuts(self, budget_s: float, last: bool) -> list[frozenset[int]] | None:
+        """One run.  ``last``: of preconditions with equal h_max, the last is the supporter (else the
+        first); the cuts differ, and so does the bound they give."""
+        if self.unreachable:
             return None
-        if h[goal_fact] == 0:
-            break
-        reached = [unsat[o] == 0 for o in range(len(pre))]
-        supporter = [max(reversed(ps) if last else ps, key=h.__getitem__) if reached[o] else -1
-                     for o, ps in enumerate(pre)]
-        # the goal zone: facts with a zero-cost supported path to the goal
-        zone = [False] * n_facts
-        zone[goal_fact] = True
-        stack = [goal_fact]
-        while stack:
-            f = stack.pop()
-            for o in adders_of[f]:
-                if reached[o] and cost[o] == 0:
-                    s = supporter[o]
-                    if not zone[s]:
-                        zone[s] = True
-                        stack.append(s)
-        # facts reached from the initial state without entering the zone; the cut around them
-        before = [False] * n_facts
-        stack = [f for f in init_facts if not zone[f]]
-        for f in stack:
-            before[f] = True
-        cut: set[int] = set()
-        while stack:
-            f = stack.pop()
-            for o in pre_of[f]:
-                if not reached[o] or supporter[o] != f:
+        if not self.goal_facts:
+            return []
+        pre, add, owner, pre_of, adders_of = self.pre, self.add, self.owner, self.pre_of, self.adders_of
+        init_facts, goal_fact = self.init_facts, self.goal_fact
+        cost = [1] * (len(pre) - 1) + [0]
+        n_facts = goal_fact + 1
+        cuts: list[frozenset[int]] = []
+        deadline = time.perf_counter() + budget_s
+        inf = math.inf
+        while time.perf_counter() < deadline:
+            # h_max (generalised Dijkstra) and each operator's supporter
+            h = [inf] * n_facts
+            unsat = [len(ps) for ps in pre]
+            hop = [0.0] * len(pre)
+            queue = [(0.0, f) for f in init_facts]
+            for f in init_facts:
+                h[f] = 0.0
+            heapq.heapify(queue)
+            while queue:
+                d, f = heapq.heappop(queue)
+                if d > h[f]:
                     continue
-                for g in add[o]:
-                    if zone[g]:
-                        cut.add(o)
-                    elif not before[g]:
-                        before[g] = True
-                        stack.append(g)
-        if not cut:  # cannot happen while h_max(goal) > 0; stop rather than loop
-            break
-        least = min(cost[o] for o in cut)
-        for o in cut:
-            cost[o] -= least
-        cuts.append(frozenset(owner[o] for o in cut if owner[o] >= 0))
-    return cuts
+                for o in pre_of[f]:
+                    unsat[o] -= 1
+                    if d > hop[o]:
+                        hop[o] = d
+                    if unsat[o] == 0:
+                        nd = hop[o] + cost[o]
+                        for g in add[o]:
+                            if nd < h[g]:
+                                h[g] = nd
+                                heapq.heappush(queue, (nd, g))
+            if h[goal_fact] == inf:
+                return None
+            if h[goal_fact] == 0:
+                break
+            reached = [unsat[o] == 0 for o in range(len(pre))]
+            supporter = [max(reversed(ps) if last else ps, key=h.__getitem__) if reached[o] else -1
+                         for o, ps in enumerate(pre)]
+            # the goal zone: facts with a zero-cost supported path to the goal
+            zone = [False] * n_facts
+            zone[goal_fact] = True
+            stack = [goal_fact]
+            while stack:
+                f = stack.pop()
+                for o in adders_of[f]:
+                    if reached[o] and cost[o] == 0:
+                        s = supporter[o]
+                        if not zone[s]:
+                            zone[s] = True
+                            stack.append(s)
+            # facts reached from the initial state without entering the zone; the cut around them
+            before = [False] * n_facts
+            stack = [f for f in init_facts if not zone[f]]
+            for f in stack:
+                before[f] = True
+            cut: set[int] = set()
+            while stack:
+                f = stack.pop()
+                for o in pre_of[f]:
+                    if not reached[o] or supporter[o] != f:
+                        continue
+                    for g in add[o]:
+                        if zone[g]:
+                            cut.add(o)
+                        elif not before[g]:
+                            before[g] = True
+                            stack.append(g)
+            if not cut:  # cannot happen while h_max(goal) > 0; stop rather than loop
+                break
+            least = min(cost[o] for o in cut)
+            for o in cut:
+                cost[o] -= least
+            cuts.append(frozenset(owner[o] for o in cut if owner[o] >= 0))
+        return cuts
 
 
 # ---------------------------------------------------------------- the integer program
@@ -394,14 +396,13 @@ def _solve(task: Task, out: Bound, milp_s: float, lmcut_s: float, cancelled: Cal
     goal_lits = list(_literals(grounding.goal))
     must = {lit.atom for lit in goal_lits if lit.positive}
     never = {lit.atom for lit in goal_lits if not lit.positive}
-    mutex = _Mutex(task)
     rows: list[dict[int, int]] = []
     lo: list[float] = []
     hi: list[float] = []
     up: dict[m.GroundAtom, dict[int, int]] = {}
     down: dict[m.GroundAtom, dict[int, int]] = {}
     for i, op in enumerate(ops):
-        for f, (u, d) in _changes(op, mutex).items():
+        for f, (u, d) in _changes(op, task).items():
             if u:
                 up.setdefault(f, {})[i] = u
             if d:
@@ -425,22 +426,23 @@ def _solve(task: Task, out: Bound, milp_s: float, lmcut_s: float, cancelled: Cal
             hi.append(room)
     # the cuts of both relaxations, each with both ways to break ties: any one may give the highest optimum
     # (fridge p01: 70 with negated facts and alternatives, 5 without; barman p01: 32 or 15, by the ties)
-    cuts: list[frozenset[int]] = []
+    cuts: dict[frozenset[int], None] = {}  # (a set in the order found)
     for negative in (False, True):
+        relaxation = _LMCut(ops, init, goal_lits, negative)
         for last in (False, True):
-            found = lmcut(ops, init, goal_lits, lmcut_s / 4, negative=negative, last=last)
+            found = relaxation.cuts(lmcut_s / 4, last)
             if cancelled():
                 out.status = "cancelled"
                 return
             if found is None:
                 out.status = "no-goal"
                 return
-            cuts += found
-    for cut in set(cuts):
+            cuts.update(dict.fromkeys(found))
+    for cut in cuts:
         rows.append(dict.fromkeys(cut, 1))
         lo.append(1)
         hi.append(math.inf)
-    out.landmarks = len(set(cuts))
+    out.landmarks = len(cuts)
     out.constraints = len(rows)
     if not ops:
         out.bound = 0
@@ -508,10 +510,6 @@ class CountingBound(Watcher):
     def bound(self) -> int | None:
         found = self.found
         return found.bound if found is not None else None
-
-    def refutes(self, horizon: int) -> bool:
-        b = self.bound
-        return b is not None and b > horizon
 
     def as_json(self) -> dict[str, object]:
         if self.found is not None:

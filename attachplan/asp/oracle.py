@@ -162,8 +162,7 @@ class LengthOracle(Watcher):
 
     def refutes(self, horizon: int) -> bool:
         """Whether ``horizon`` is known to have no feasible plan."""
-        b = self.bound
-        return self.unsolvable or (b is not None and b > horizon)
+        return self.unsolvable or super().refutes(horizon)
 
     # ---------------------------------------------------------------- the oracle's thread
     def _work(self) -> None:

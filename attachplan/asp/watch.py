@@ -31,8 +31,9 @@ class Watcher:
         raise NotImplementedError
 
     def refutes(self, horizon: int) -> bool:
-        """Whether ``horizon`` is known to have no feasible plan."""
-        raise NotImplementedError
+        """Whether ``horizon`` is known to have no feasible plan: it is below the bound."""
+        b = self.bound
+        return b is not None and b > horizon
 
     @contextlib.contextmanager
     def watching(self, horizon: int, ctl: Any) -> Iterator[None]:
