@@ -86,7 +86,7 @@ class SolveOptions:
     """Number of feasible plans wanted; None means all (of length H*)."""
     max_plans: int = 10000
     horizon: int | None = None
-    max_horizon: int = 100
+    max_horizon: int = 1000
     parallel: bool = False
     timeout: float | None = None
     engine: str | None = None

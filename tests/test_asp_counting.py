@@ -12,6 +12,7 @@ and without it, each re-validated.
 from __future__ import annotations
 
 import random
+import time
 from collections import deque
 from pathlib import Path
 
@@ -21,7 +22,8 @@ from test_asp_scale import solve_validated
 
 from attachplan.asp import backend
 from attachplan.asp.backend import solve_with
-from attachplan.asp.counting import Bound, CountingBound, _changes, counting_bound, lmcut
+from attachplan.asp.counting import Bound, CountingBound, _changes, _literals, _options, counting_bound, lmcut
+from attachplan.asp.h2 import landmarks, reachable_pairs
 from attachplan.asp.strategy import DEFAULT
 from attachplan.attachments import KnowledgeBase, bind_checks
 from attachplan.checker import load_task
@@ -37,12 +39,12 @@ NO_COUNTING = NO_ORACLE.with_(counting_bound=False)
 
 # p01's counting bound and its proven shortest length (test_asp_ipc.py; barman's and fridge's H* are unknown)
 IPC_BOUNDS = {
-    "barman-opt14-strips": (32, None), "blocks": (18, 34), "briefcaseworld": (1, 1),
+    "barman-opt14-strips": (32, None), "blocks": (22, 34), "briefcaseworld": (1, 1),
     "childsnack-opt14-strips": (21, 21), "depot": (10, 10), "driverlog": (7, 7), "elevators-opt11-strips": (15, 17),
-    "ferry": (16, 18), "floortile-opt11-strips": (16, 23), "fridge": (70, None), "gripper": (9, 11),
-    "hiking-opt14-strips": (5, 11), "logistics00": (24, 26), "miconic": (3, 4), "miconic-simpleadl": (3, 4),
-    "rovers": (10, 10), "satellite": (8, 9), "storage": (3, 3), "termes-opt18": (22, 66),
-    "tidybot-opt11-strips": (4, 4), "tpp": (4, 5), "transport-opt11-strips": (9, 17), "tyreworld": (19, 19),
+    "ferry": (16, 18), "floortile-opt11-strips": (16, 23), "fridge": (120, None), "gripper": (9, 11),
+    "hiking-opt14-strips": (10, 11), "logistics00": (25, 26), "miconic": (4, 4), "miconic-simpleadl": (3, 4),
+    "rovers": (10, 10), "satellite": (9, 9), "storage": (3, 3), "termes-opt18": (25, 66),
+    "tidybot-opt11-strips": (4, 4), "tpp": (5, 5), "transport-opt11-strips": (9, 17), "tyreworld": (19, 19),
     "visitall-opt11-strips": (3, 3), "zenotravel": (1, 1),
 }
 
@@ -81,7 +83,20 @@ def test_fridge_needs_the_facts_that_atoms_are_false() -> None:
     loosen = [c for c in rich if {ops[i].action.name for i in c} == {"unfasten"}]
     assert len(loosen) == 50  # each screw of each old compressor
     # the state equation adds a start for each fridge stopped: 5 stops, 50 unfastens, 5 removals, 5 attaches, 5 starts
-    assert counting_bound(task).bound == 70
+    assert counting_bound(task, pairs_s=0).bound == 70
+
+
+def test_fridge_fastens_every_screw_again_by_the_landmarks_of_pairs() -> None:
+    # "s fastened while the new compressor is attached" holds at the end, and only fasten(s) makes it
+    # true (attaching needs s loose): 50 fastens more, 120 = 5 x (stop, 10 unfasten, remove, attach,
+    # 10 fasten, start)
+    task = load_task(*ipc_files("fridge"))
+    ops = ground(task).operators
+    found = counting_bound(task)
+    assert (found.bound, found.milp_optimal) == (120, True)
+    singles = sorted(str(ops[i].action) for lm in found.pair_landmarks if len(lm) == 1 for i in lm)
+    fastens = [a for a in singles if a.startswith("(fasten ")]
+    assert fastens == sorted(f"(fasten s{f}-{s})" for f in range(5) for s in range(10))
 
 
 # ---------------------------------------------------------------- the changes one action can make
@@ -202,6 +217,69 @@ def test_the_bound_never_exceeds_the_shortest_length_of_random_tasks(tmp_path: P
         assert found.bound <= shortest, (k, found.as_json(), shortest, domain, problem)
         tight += found.bound == shortest
     assert solvable >= 60 and tight >= solvable // 2  # a real test: most tasks solvable, the bound often exact
+
+
+def _states(actions: list[dict[str, object]], init: set[int]) -> set[frozenset[int]]:
+    """Every reachable state (the same successor function as :func:`_shortest`)."""
+    seen = {frozenset(init)}
+    queue = deque(seen)
+    while queue:
+        state = queue.popleft()
+        for nxt in _successors(actions, state):
+            if nxt not in seen:
+                seen.add(nxt)
+                queue.append(nxt)
+    return seen
+
+
+def _successors(actions: list[dict[str, object]], state: frozenset[int]) -> list[frozenset[int]]:
+    def holds(lits: dict[int, bool]) -> bool:
+        return all((a in state) == v for a, v in lits.items())
+
+    out = []
+    for a in actions:
+        if not holds(a["pre"]) or (a["or"] and not any(holds(d) for d in a["or"])):  # type: ignore
+            continue
+        adds, dels = set(a["adds"]), set(a["dels"])  # type: ignore[call-overload]
+        for cond, ad, de in a["when"]:  # type: ignore[attr-defined]
+            if holds(cond):
+                adds |= ad
+                dels |= de
+        out.append(frozenset((state - dels) | adds))
+    return out
+
+
+def test_h2_and_the_landmarks_of_pairs_hold_in_random_tasks(tmp_path: Path) -> None:
+    # stage 1: every pair of literals of every reachable state is an h^2-reachable pair; stage 2: every
+    # landmark is a set of actions without which the task has no plan
+    rng = random.Random(2)
+    landmarks_checked = mutexes = 0
+    for k in range(320):
+        domain, problem, actions, init, goal = _random_task(rng)
+        (tmp_path / "d.pddl").write_text(domain)
+        (tmp_path / "p.pddl").write_text(problem)
+        task = load_task(tmp_path / "d.pddl", tmp_path / "p.pddl")
+        grounding = ground(task)
+        ops = grounding.operators
+        goal_lits = _literals(grounding.goal)  # (static atoms simplified away, as counting.py does)
+        pairs = reachable_pairs(ops, [_options(op.pre_rest) for op in ops], task.fluent_init, goal_lits,
+                                time.perf_counter() + 10)
+        assert pairs is not None and pairs.complete
+        lits = [(atom, value) for atom, value in pairs.index]
+        seen_pairs = set()
+        for state in _states(actions, init):
+            true = [pairs.index[lit] for lit in lits if (int(lit[0][0][1:]) in state) == lit[1]]
+            seen_pairs |= {(p, q) for p in true for q in true}
+            assert all(pairs.reach[p, q] for p in true for q in true), (k, domain, problem, sorted(state))
+        mutexes += sum(1 for p in range(len(lits)) for q in range(len(lits)) if not pairs.reach[p, q])
+        if _shortest(actions, init, goal) is None or not grounding.goal_reachable:
+            continue
+        for lm in landmarks(pairs, goal_lits, time.perf_counter() + 10):
+            names = {ops[i].action.name for i in lm}
+            rest = [a for a in actions if a["name"] not in names]
+            assert _shortest(rest, init, goal) is None, (k, sorted(names), domain, problem)
+            landmarks_checked += 1
+    assert landmarks_checked >= 80 and mutexes >= 1000  # a real test: both stages have much to say
 
 
 # ---------------------------------------------------------------- in the horizon loop
@@ -328,3 +406,27 @@ def test_a_stop_request_during_the_probe_ends_the_run() -> None:
     assert result.status is Status.LIMIT and not result.plans
     # the probe's budget was 600 s: it is the run's stop that ended it
     assert result.extra["counting_bound"]["probe"]["stopped"] == "stopped by the test"
+
+
+def test_the_probe_cap_admits_exactly_the_plans_of_at_most_that_many_actions() -> None:
+    # gripper p01: H* = 11.  --satisficing with a cap of 10 actions finds nothing on any horizon up to 7
+    # (∀-step steps: 7 hold a plan of 11 actions); with 11 it finds a plan of 11
+    task = load_task(*ipc_files("gripper"))
+    kb = KnowledgeBase(task, bind_checks(task))
+    options = SolveOptions(modes=parse_modes([], task), plans=1, satisficing=True, max_horizon=7)
+    lengths = []
+    for cap in (10, 11):
+        found = backend._Run(task, kb, options, quiet, Deadline(None), NO_ORACLE, action_cap=cap).execute()
+        for plan in found.plans:
+            assert validate_plan(task, plan, kb).feasible
+        lengths.append((found.status, [len(p.actions) for p in found.plans]))
+    assert lengths == [(Status.UNSOLVABLE, []), (Status.SOLVED, [11])]
+
+
+def test_fridge_is_solved_by_the_capped_probe_at_the_bound() -> None:
+    # bound 120 (the landmarks of pairs); clasp finds no plan at sequential horizon 120 in a minute, and
+    # the probe's first satisficing plan is longer; its second search, capped at 120 actions, finds one
+    result, _ = _one(*ipc_files("fridge"), DEFAULT.with_(length_oracle=False))
+    probe = result.extra["counting_bound"]["probe"]
+    assert result.status is Status.SOLVED and result.horizon == 120 and len(result.plans[0].actions) == 120
+    assert probe["shortest"] and probe["length"] == 120

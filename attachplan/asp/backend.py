@@ -123,6 +123,8 @@ class _Session:
         self.read_atoms: dict[int, dict[m.GroundAtom, int]] = {}
         self._heuristics: list[str] = []
         """The solvers' heuristics while a hint is on (:meth:`hint`), to restore."""
+        self._capped: set[int] = set()
+        """The horizons :meth:`_cap` capped."""
 
     def _log(self, code: clingo.MessageCode, message: str) -> None:
         self.messages.append(message)
@@ -145,6 +147,26 @@ class _Session:
             self.run.heuristic.horizon = horizon
         for t in range(self.horizon + 1):
             self.ctl.assign_external(clingo.Function("query", [clingo.Number(t)]), t == horizon)
+        if self.run.action_cap is not None and horizon not in self._capped:
+            self._cap(horizon, self.run.action_cap)
+
+    def _cap(self, horizon: int, cap: int) -> None:
+        """No model of ``horizon`` has more than ``cap`` actions (``_Run.action_cap``): a weight rule over
+        its steps' ``occurs`` atoms, true only with ``query(horizon)``."""
+        self._capped.add(horizon)
+        query = self.literal(clingo.Function("query", [clingo.Number(horizon)]))
+        lits: list[tuple[int, int]] = []
+        fixed = 0
+        for atom in self.ctl.symbolic_atoms.by_signature("occurs", 2):
+            if atom.symbol.arguments[1].number <= horizon:
+                if atom.is_fact:
+                    fixed += 1
+                else:
+                    lits.append((atom.literal, 1))
+        with self.ctl.backend() as b:
+            over = b.add_atom()
+            b.add_weight_rule([over], cap + 1 - fixed, lits)
+            b.add_rule([], [over] + ([query] if query else []))
 
     def ground_to(self, horizon: int) -> None:
         """Ground the steps up to ``horizon``."""
@@ -425,9 +447,12 @@ class _Run:
         progress: Progress,
         deadline: Deadline,
         strategy: Strategy = DEFAULT,
+        action_cap: int | None = None,
     ):
         self.task, self.kb, self.options, self.progress, self.deadline = task, kb, options, progress, deadline
         self.strategy = strategy
+        self.action_cap = action_cap
+        """--satisficing within the probe (:meth:`_probe`): no model has more actions than this."""
         self.bound: int | None = None
         """The relaxed lower bound: the first horizon whose goal atom the grounder derived."""
         self.distance_bound: int | None = None
@@ -614,8 +639,9 @@ class _Run:
 
         A feasible plan of ``bound`` actions is a shortest plan (every plan has at least ``bound``); it is
         simulated with the real checks again and kept, and True returned.  A longer one is kept as the
-        hint for the horizon of its length (:meth:`_hint`).  Once SymK has answered, its bound and plan
-        supersede the probe's: it does not start, or it stops.
+        hint for the horizon of its length (:meth:`_hint`), and the rest of the budget goes to a second
+        search whose models have at most ``bound`` actions (fridge: 130 actions first, then 120).  Once
+        SymK has answered, its bound and plan supersede the probe's: it does not start, or it stops.
         """
         oracle = self.oracle
         remaining = self.deadline.remaining()
@@ -624,9 +650,47 @@ class _Run:
         if budget <= 0 or (oracle is not None and oracle.answered):
             return False
         started = time.perf_counter()
+        plan, stopped = self._probe_search(budget, None)
+        length = len(plan.actions) if plan is not None else None
+        capped: int | None = None
+        left = budget - (time.perf_counter() - started)
+        if plan is not None and length != bound and stopped is None and left > 0:
+            shorter, stopped = self._probe_search(left, bound)
+            if shorter is not None:
+                capped = len(shorter.actions)
+                if capped == bound:
+                    plan, length = shorter, capped
+        self.probe = {"budget_s": round(budget, 3), "seconds": round(time.perf_counter() - started, 4),
+                      "length": length, "capped_length": capped, "shortest": length == bound, "stopped": stopped}
+        if plan is not None and length == bound:
+            self.driver.consider(plan)  # (kept even if the run's time is up: it is a shortest plan)
+            if self.plans:
+                self.progress(f"asp: a satisficing plan of {bound} actions, the operator-counting bound: it is a "
+                              "shortest plan")
+                return True
+        if self.deadline.expired():
+            raise _Interrupted
+        if plan is None:
+            why = "SymK answered first" if stopped else f"within {budget:.1f} s"
+            self.progress(f"asp: no satisficing plan ({why}); the loop goes on at horizon {bound}")
+            return False
+        if length != bound:
+            self.probe_plan = plan
+            self.progress(f"asp: a satisficing plan of {length} actions, above the bound {bound}, and none of "
+                          f"{bound} in the probe's {budget:.1f} s: the loop goes on at horizon {bound}")
+        return False
+
+    def _probe_search(self, budget: float, cap: int | None) -> tuple[m.Plan | None, str | None]:
+        """One ``--satisficing`` sub-run of the probe (at most ``cap`` actions); its plan, and why it was
+        stopped early (None: it was not)."""
+        oracle = self.oracle
         sub_deadline = Deadline(budget)
         options = dataclasses.replace(self.options, satisficing=True, plans=1, timeout=budget)
-        sub = _Run(self.task, self.kb, options, quiet, sub_deadline, self.strategy)
+        if cap is not None:
+            # a plan of at most `cap` actions has at most `cap` steps: its search need not ground more (its
+            # horizons are proven empty fast where no such plan exists, and gringo cannot be interrupted)
+            options = dataclasses.replace(options, max_horizon=min(options.max_horizon, cap))
+        sub = _Run(self.task, self.kb, options, quiet, sub_deadline, self.strategy, action_cap=cap)
         over = threading.Event()
 
         def until_symk_answers() -> None:
@@ -642,27 +706,7 @@ class _Run:
                 found = sub.execute()
         finally:
             over.set()
-        plan = found.plans[0] if found.plans else None
-        length = len(plan.actions) if plan is not None else None
-        self.probe = {"budget_s": round(budget, 3), "seconds": round(time.perf_counter() - started, 4),
-                      "length": length, "shortest": length == bound, "stopped": sub_deadline.stopped}
-        if plan is not None and length == bound:
-            self.driver.consider(plan)  # (kept even if the run's time is up: it is a shortest plan)
-            if self.plans:
-                self.progress(f"asp: a satisficing plan of {bound} actions, the operator-counting bound: it is a "
-                              "shortest plan")
-                return True
-        if self.deadline.expired():
-            raise _Interrupted
-        if plan is None:
-            why = "SymK answered first" if sub_deadline.stopped else f"within {budget:.1f} s"
-            self.progress(f"asp: no satisficing plan ({why}); the loop goes on at horizon {bound}")
-            return False
-        if length != bound:
-            self.probe_plan = plan
-            self.progress(f"asp: a satisficing plan of {length} actions, above the bound {bound}: the loop goes on "
-                          f"at horizon {bound}")
-        return False
+        return (found.plans[0] if found.plans else None), sub_deadline.stopped
 
     def _hint(self, session: _Session, h: int) -> None:
         """At the horizon of SymK's plan (or of the probe's, :meth:`_probe`), one plan wanted: give clasp that

@@ -6,7 +6,7 @@ number of times a plan applies it, and collect linear constraints that the
 counts of *every* plan satisfy.  The minimum of ``sum x_a`` under them (an
 integer program, solved by HiGHS through SciPy) is a lower bound on the number
 of actions of any plan, so no horizon below it can have a sequential plan.
-Two families of constraints, both from the task with every check optimistic
+Three families of constraints, all from the task with every check optimistic
 (a check only removes plans, so the bound holds for every level):
 
 - **Net change** (the state equation, Bonet 2013; van den Briel et al. 2007):
@@ -34,6 +34,12 @@ Two families of constraints, both from the task with every check optimistic
   70 instead of 5).  Which cuts LM-cut finds depends on its ties, and the
   bound with them (barman p01: 32 or 15).
 
+- **Landmarks of pairs of facts** (h2.py): what is only read, neither family
+  sees: fridge's screws are fastened again because ``start-fridge`` reads
+  them (120 = H* instead of 70).  h^2 mutexes, then a regression of the
+  goal's literals and pairs of literals through their achievers; each
+  landmark is a set of actions one of which every plan applies.
+
 The bound is on the number of actions, so it bounds sequential horizons only
 (a ∀-step step can hold many actions).  What the constraints cannot express
 (nested quantifiers, disjunctive goals) is dropped, which only weakens them.
@@ -52,6 +58,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 from attachplan import model as m
+from attachplan.asp.h2 import landmarks, reachable_pairs
 from attachplan.asp.watch import Watcher
 from attachplan.grounding import GTRUE, GEffect, GFormula, GLit, GOr, GroundOperator, conjuncts, ground_within
 from attachplan.groups import find_group
@@ -59,6 +66,8 @@ from attachplan.task import Task
 
 LMCUT_S = 4.0
 """Seconds the four LM-cut runs may take in all (the cuts found so far are landmarks all the same)."""
+PAIRS_S = 2.0
+"""Seconds h^2 and the regression of pairs of literals may take (h2.py; 0: none)."""
 MILP_S = 3.0
 """Seconds HiGHS may spend on the integer program."""
 MAX_OPERATORS = 20_000
@@ -84,11 +93,16 @@ class Bound:
     operators: int = 0
     seconds: float = 0.0
     milp_optimal: bool = False
+    pairs: str = "not run"
+    """What h2.py did: ``not run``, ``too-large or out of time``, or its landmarks and seconds."""
+    pair_landmarks: list[frozenset[int]] = field(default_factory=list, repr=False)
+    """The landmarks of pairs of literals (h2.py), as sets of operator indices."""
 
     def as_json(self) -> dict[str, object]:
         return {"bound": self.bound, "status": self.status, "lp": None if self.lp is None else round(self.lp, 4),
                 "landmarks": self.landmarks, "constraints": self.constraints, "operators": self.operators,
-                "milp_optimal": self.milp_optimal, "seconds": round(self.seconds, 4)}
+                "milp_optimal": self.milp_optimal, "seconds": round(self.seconds, 4),
+                "pair_landmarks": len(self.pair_landmarks), "pairs": self.pairs}
 
 
 def _literals(f: GFormula) -> list[GLit]:
@@ -360,7 +374,7 @@ class _LMCut:
 
 
 def counting_bound(task: Task, milp_s: float = MILP_S, lmcut_s: float = LMCUT_S,
-                   cancelled: Callable[[], bool] = lambda: False) -> Bound:
+                   cancelled: Callable[[], bool] = lambda: False, pairs_s: float | None = None) -> Bound:
     """The operator-counting lower bound on the number of actions of any plan of ``task`` (checks optimistic).
 
     ``cancelled`` is asked between the stages (grounding, each LM-cut run, the programs): once it says
@@ -369,13 +383,29 @@ def counting_bound(task: Task, milp_s: float = MILP_S, lmcut_s: float = LMCUT_S,
     started = time.perf_counter()
     out = Bound()
     try:
-        _solve(task, out, milp_s, lmcut_s, cancelled)
+        _solve(task, out, milp_s, lmcut_s, cancelled, PAIRS_S if pairs_s is None else pairs_s)
     finally:
         out.seconds = time.perf_counter() - started
     return out
 
 
-def _solve(task: Task, out: Bound, milp_s: float, lmcut_s: float, cancelled: Callable[[], bool]) -> None:
+def _pair_landmarks(ops: tuple[GroundOperator, ...], init: Iterable[m.GroundAtom], goal: list[GLit],
+                    budget_s: float, out: Bound) -> list[frozenset[int]]:
+    """The landmarks of pairs of literals (h2.py) within ``budget_s``; none if h^2 does not fit."""
+    started = time.perf_counter()
+    deadline = started + budget_s
+    options = [_options(op.pre_rest) for op in ops]
+    pairs = reachable_pairs(ops, options, init, goal, deadline)
+    if pairs is None:
+        out.pairs = "too-large or out of time"
+        return []
+    found = landmarks(pairs, goal, deadline)
+    out.pairs = f"{len(found)} landmarks, {time.perf_counter() - started:.2f} s"
+    return found
+
+
+def _solve(task: Task, out: Bound, milp_s: float, lmcut_s: float, cancelled: Callable[[], bool],
+           pairs_s: float = PAIRS_S) -> None:
     import numpy as np
     from scipy.optimize import Bounds, LinearConstraint, linprog, milp
     from scipy.sparse import csr_array, vstack
@@ -438,6 +468,12 @@ def _solve(task: Task, out: Bound, milp_s: float, lmcut_s: float, cancelled: Cal
                 out.status = "no-goal"
                 return
             cuts.update(dict.fromkeys(found))
+    if pairs_s > 0:
+        out.pair_landmarks = _pair_landmarks(ops, init, goal_lits, pairs_s, out)
+        if cancelled():
+            out.status = "cancelled"
+            return
+        cuts.update(dict.fromkeys(out.pair_landmarks))
     for cut in cuts:
         rows.append(dict.fromkeys(cut, 1))
         lo.append(1)
@@ -531,4 +567,5 @@ class CountingBound(Watcher):
             self.report(f"asp: no operator-counting bound ({found.status}, {found.seconds:.2f} s)")
         else:
             self.report(f"asp: every plan has at least {found.bound} actions (operator counting: state equation "
-                        f"and {found.landmarks} LM-cut landmarks, checks optimistic; {found.seconds:.2f} s)")
+                        f"and {found.landmarks} landmarks of LM-cut and of pairs of facts, checks optimistic; "
+                        f"{found.seconds:.2f} s)")

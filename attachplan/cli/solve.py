@@ -325,8 +325,8 @@ def add_parser(sub: Any) -> None:
         help="plan length: look only for plans of exactly H steps (default: the shortest feasible length)",
     )
     s.add_argument(
-        "--max-horizon", metavar="H", type=_positive_int, default=100,
-        help="give up (exit 10) when no feasible plan has at most H steps (default: 100)",
+        "--max-horizon", metavar="H", type=_positive_int, default=1000,  # (SolveOptions.max_horizon)
+        help="give up (exit 10) when no feasible plan has at most H steps (default: 1000)",
     )
     s.add_argument(
         "--parallel", action="store_true",
