@@ -28,6 +28,7 @@ Variants (attachplan.asp.strategy):
   no-hint     default with SymK's bound but without its plan as clasp's first decisions at that horizon
   no-counting default without the operator-counting bound (counting.py) and its satisficing probe
   no-probe    default with the counting bound but without the probe at it
+  no-h2       default with the counting bound but without its landmarks of pairs of facts (h2.py)
 
 A variant may end in ``+t2`` (``--threads 2``: clingo's parallel solving,
 compete mode) or ``+split2`` (two threads, ``--parallel-mode=2,split``), e.g.
@@ -59,7 +60,7 @@ from experiments.instances import ipc_dir
 ROOT = Path(__file__).resolve().parent.parent
 VARIANTS = ("naive", "eager-pure", "probe", "bound", "symmetry", "invariants", "eager", "default", "pre/int",
             "distance", "no-distance", "no-projection", "no-pairs", "no-oracle",
-            "no-hint", "no-counting", "no-probe")
+            "no-hint", "no-counting", "no-probe", "no-h2")
 
 
 def one(domain: str, problem: str, variant: str, plans: str, timeout: float, horizon: int | None = None) -> None:
@@ -93,6 +94,7 @@ def one(domain: str, problem: str, variant: str, plans: str, timeout: float, hor
         "no-hint": DEFAULT.with_(length_oracle_hint=False),
         "no-counting": DEFAULT.with_(counting_bound=False),
         "no-probe": DEFAULT.with_(counting_probe_s=0.0),
+        "no-h2": DEFAULT.with_(counting_pairs_s=0.0),
     }[variant]
     if suffix == "split2":  # threads=1 for attachplan: the propagator reads clingo's thread count itself
         strategy = strategy.with_(clasp=("--parallel-mode=2,split",))

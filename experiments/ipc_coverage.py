@@ -24,7 +24,8 @@ unreachable pair of state-variable values kept, attachplan/asp/pairs.py); no-ora
 without SymK's length bound, attachplan/asp/oracle.py), jumpy-no-oracle, no-hint (the default with
 SymK's bound but without its plan as clasp's first decisions at that horizon); no-counting (the
 default without the operator-counting bound, attachplan/asp/counting.py), no-probe (with it, but
-without the satisficing probe at that bound).
+without the satisficing probe at that bound), no-h2 (with it, but without its landmarks of pairs of
+facts, attachplan/asp/h2.py).
 A satisficing cell gives the plan's length L, and "shortest" when the schedule proved it.
 """
 
@@ -86,6 +87,7 @@ def one(domain: str, problem: str, strategy: str, timeout: float) -> None:
         "no-hint": DEFAULT.with_(length_oracle_hint=False),
         "no-counting": DEFAULT.with_(counting_bound=False),
         "no-probe": DEFAULT.with_(counting_probe_s=0.0),
+        "no-h2": DEFAULT.with_(counting_pairs_s=0.0),
     }
     from attachplan.attachments import KnowledgeBase, bind_checks
     from attachplan.checker import load_task

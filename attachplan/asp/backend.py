@@ -516,7 +516,7 @@ class _Run:
         """The operator-counting bound, computed beside the loop (counting.py); None: not for this run."""
         if (strategy.counting_bound and options.horizon is None and not options.parallel and not options.satisficing
                 and not not_pre):
-            self.counting = CountingBound(task, strategy.counting_after, progress)
+            self.counting = CountingBound(task, strategy.counting_after, progress, strategy.counting_pairs_s)
         self.watchers = [w for w in (self.oracle, self.counting) if w is not None]
         """The bounds that may interrupt a solve call (watch.py)."""
         self.probe: dict[str, object] | None = None

@@ -523,9 +523,9 @@ class CountingBound(Watcher):
 
     name = "the operator-counting bound"
 
-    def __init__(self, task: Task, delay: float, report: Callable[[str], None]):
+    def __init__(self, task: Task, delay: float, report: Callable[[str], None], pairs_s: float = PAIRS_S):
         super().__init__()
-        self.task, self.delay, self.report = task, delay, report
+        self.task, self.delay, self.report, self.pairs_s = task, delay, report, pairs_s
         self.found: Bound | None = None
         """The result, once computed."""
         self._stop = threading.Event()
@@ -556,7 +556,7 @@ class CountingBound(Watcher):
         if self._stop.wait(self.delay):
             return
         try:
-            found = counting_bound(self.task, cancelled=self._stop.is_set)
+            found = counting_bound(self.task, cancelled=self._stop.is_set, pairs_s=self.pairs_s)
         except Exception as exc:  # noqa: BLE001 - a failed bound only means no bound
             found = Bound(status=f"failed: {type(exc).__name__}: {exc}")
         with self.publishing():

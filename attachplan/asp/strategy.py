@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+from attachplan.asp.counting import PAIRS_S
 from attachplan.asp.satisficing import Schedule
 
 
@@ -59,7 +60,8 @@ class Strategy:
     the plans are the same."""
     counting_bound: bool = True
     """Sequential shortest plans, every check at pre: the operator-counting lower bound (counting.py: state
-    equation and LM-cut landmarks in an integer program, checks optimistic), computed beside the loop; the
+    equation, LM-cut landmarks and those of pairs of facts in an integer program, checks optimistic),
+    computed beside the loop; the
     horizons below it are skipped, and a solve call proving one of them empty is stopped when it arrives.
     Not with a check at int or a post level: the bound then ignores that check and, measured on legged
     (1-7 against H* 11-25) and manipulation (grounding and the program: 10-30 s), does not pay."""
@@ -72,6 +74,9 @@ class Strategy:
     of L actions is then a shortest plan, and the loop stops (childsnack p01: L = H* = 21, which the loop's
     own search at 21 does not reach in 60 s).  A longer plan is clasp's first guess at the horizon of its
     length, as SymK's is.  0: no probe."""
+    counting_pairs_s: float = PAIRS_S
+    """Seconds the counting bound may spend on the landmarks of pairs of facts (h2.py; fridge p01: 70
+    without, 120 = H* with them, in 0.15 s).  0: without them."""
     counting_wait: bool = False
     """Wait for the counting bound before the first horizon (tests and benchmarks of the bound itself)."""
     length_oracle: bool = True
