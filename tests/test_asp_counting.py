@@ -426,7 +426,13 @@ def test_the_probe_cap_admits_exactly_the_plans_of_at_most_that_many_actions() -
 def test_fridge_is_solved_by_the_capped_probe_at_the_bound() -> None:
     # bound 120 (the landmarks of pairs); clasp finds no plan at sequential horizon 120 in a minute, and
     # the probe's first satisficing plan is longer; its second search, capped at 120 actions, finds one
-    result, _ = _one(*ipc_files("fridge"), DEFAULT.with_(length_oracle=False))
+    task = load_task(*ipc_files("fridge"))
+    kb = KnowledgeBase(task, bind_checks(task))
+    # (a generous probe budget for a slow machine, and a deadline: the loop alone would not end)
+    result = solve_with(task, kb, SolveOptions(modes=parse_modes([], task), plans=1), quiet, Deadline(300),
+                        DEFAULT.with_(length_oracle=False, counting_probe_s=60.0))
+    for plan in result.plans:
+        assert validate_plan(task, plan, kb).feasible
     probe = result.extra["counting_bound"]["probe"]
     assert result.status is Status.SOLVED and result.horizon == 120 and len(result.plans[0].actions) == 120
     assert probe["shortest"] and probe["length"] == 120
