@@ -211,18 +211,16 @@ def landmarks(pairs: Pairs, goal: Iterable[GLit], deadline: float) -> list[froze
         common: set[int] | None = None
         for p in lm:
             for o in makers.get(p, ()):
-                rest = [q for q in lm if q not in o.makes]
-                if any(q in o.kills for q in rest):
-                    continue
-                before = o.pre + rest
-                if not all(fits(q, o.pre) for q in rest):
-                    continue
                 if not o.live:
                     continue
-                if not all(fits(q, o.sure) for q in lm if q not in o.sure):
+                rest = [q for q in lm if q not in o.makes]  # held before, and kept
+                if any(q in o.kills for q in rest) or not all(fits(q, o.pre) for q in rest):
                     continue
+                if not all(fits(q, o.sure) for q in lm if q not in o.sure):
+                    continue  # the state after would hold a mutex pair
                 owners.add(o.owner)
-                common = set(before) if common is None else common & set(before)
+                before = set(o.pre) | set(rest)
+                common = before if common is None else common & before
         if not owners:
             continue  # no achiever: no plan holds lm; the loop proves it
         found[frozenset(owners)] = None
