@@ -41,11 +41,10 @@ SLOW = ["blocks", "fridge", "tyreworld", "logistics00", "barman-opt14-strips", "
 
 
 def up_validate(domain: str, plan: m.Plan) -> bool:
-    from unified_planning.engines import SequentialPlanValidator
     from unified_planning.engines.results import ValidationResultStatus
     from unified_planning.io import PDDLReader
     from unified_planning.plans import ActionInstance, SequentialPlan
-    from unified_planning.shortcuts import get_environment
+    from unified_planning.shortcuts import PlanValidator, get_environment
 
     get_environment().credits_stream = None
     problem = PDDLReader().parse_problem(str(ipc_files(domain)[0]), str(ipc_files(domain)[1]))
@@ -54,7 +53,10 @@ def up_validate(domain: str, plan: m.Plan) -> bool:
     up_plan = SequentialPlan(
         [ActionInstance(actions[s.name], [objects[a] for a in s.args]) for s in plan.actions]
     )
-    result = SequentialPlanValidator().validate(problem, up_plan)
+    # (through the factory, as the other tests: a problem kind it is unsure of, action costs here, is a
+    # warning there, where the engine's own constructor makes it an error)
+    with PlanValidator(name="sequential_plan_validator") as validator:
+        result = validator.validate(problem, up_plan)
     return result.status == ValidationResultStatus.VALID
 
 
@@ -82,7 +84,7 @@ def test_ipc_shorter_horizon_is_unsolvable() -> None:
 
 
 # the slow ones' H* where known (SymK, or the counting bound and a plan of its length); above 40, the bound
-# that proves it (termes: SymK's 66; fridge: the operator-counting bound 70)
+# that proves it (termes: SymK's 66; fridge: the operator-counting bound 120 = H*)
 SLOW_HSTAR = {"blocks": 34, "tyreworld": 19, "logistics00": 26, "floortile-opt11-strips": 23,
               "elevators-opt11-strips": 17, "childsnack-opt14-strips": 21, "transport-opt11-strips": 17}
 ABOVE_40 = {"termes-opt18", "fridge"}
