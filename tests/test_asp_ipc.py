@@ -84,10 +84,11 @@ def test_ipc_shorter_horizon_is_unsolvable() -> None:
 
 
 # the slow ones' H* where known (SymK, or the counting bound and a plan of its length); above 40, the bound
-# that proves it (termes: SymK's 66; fridge: the operator-counting bound 120 = H*)
+# that proves it (termes: SymK's 66; fridge: the operator-counting bound 120 = H*; barman: the loop itself,
+# horizons 32 (the counting bound) to 40 proven empty in 74 s here, where Fast Downward's plan has 63 actions)
 SLOW_HSTAR = {"blocks": 34, "tyreworld": 19, "logistics00": 26, "floortile-opt11-strips": 23,
               "elevators-opt11-strips": 17, "childsnack-opt14-strips": 21, "transport-opt11-strips": 17}
-ABOVE_40 = {"termes-opt18", "fridge"}
+ABOVE_40 = {"termes-opt18", "fridge", "barman-opt14-strips"}
 
 
 @pytest.mark.slow
