@@ -172,32 +172,37 @@ def _random_task(rng: random.Random) -> tuple[str, str, list[dict[str, object]],
 
 
 def _shortest(actions: list[dict[str, object]], init: set[int], goal: list[tuple[int, bool]]) -> int | None:
-    """Breadth-first search with PDDL's semantics: conditions in the old state, deletes, then adds."""
-    def holds(state: frozenset[int], lits: dict[int, bool]) -> bool:
-        return all((a in state) == v for a, v in lits.items())
-
+    """Breadth-first search with PDDL's semantics (:func:`_successors`)."""
     start = frozenset(init)
     seen = {start: 0}
     queue = deque([start])
     while queue:
         state = queue.popleft()
-        if holds(state, dict(goal)):
+        if all((a in state) == v for a, v in goal):
             return seen[state]
-        for a in actions:
-            if not holds(state, a["pre"]):  # type: ignore[arg-type]
-                continue
-            if a["or"] and not any(holds(state, d) for d in a["or"]):  # type: ignore[attr-defined]
-                continue
-            adds, dels = set(a["adds"]), set(a["dels"])  # type: ignore[call-overload]
-            for cond, ad, de in a["when"]:  # type: ignore[attr-defined]
-                if holds(state, cond):
-                    adds |= ad
-                    dels |= de
-            nxt = frozenset((state - dels) | adds)
+        for nxt in _successors(actions, state):
             if nxt not in seen:
                 seen[nxt] = seen[state] + 1
                 queue.append(nxt)
     return None
+
+
+def _successors(actions: list[dict[str, object]], state: frozenset[int]) -> list[frozenset[int]]:
+    """The states the applicable actions reach: conditions in the old state, deletes, then adds."""
+    def holds(lits: dict[int, bool]) -> bool:
+        return all((a in state) == v for a, v in lits.items())
+
+    out = []
+    for a in actions:
+        if not holds(a["pre"]) or (a["or"] and not any(holds(d) for d in a["or"])):  # type: ignore
+            continue
+        adds, dels = set(a["adds"]), set(a["dels"])  # type: ignore[call-overload]
+        for cond, ad, de in a["when"]:  # type: ignore[attr-defined]
+            if holds(cond):
+                adds |= ad
+                dels |= de
+        out.append(frozenset((state - dels) | adds))
+    return out
 
 
 def test_the_bound_never_exceeds_the_shortest_length_of_random_tasks(tmp_path: Path) -> None:
@@ -230,23 +235,6 @@ def _states(actions: list[dict[str, object]], init: set[int]) -> set[frozenset[i
                 seen.add(nxt)
                 queue.append(nxt)
     return seen
-
-
-def _successors(actions: list[dict[str, object]], state: frozenset[int]) -> list[frozenset[int]]:
-    def holds(lits: dict[int, bool]) -> bool:
-        return all((a in state) == v for a, v in lits.items())
-
-    out = []
-    for a in actions:
-        if not holds(a["pre"]) or (a["or"] and not any(holds(d) for d in a["or"])):  # type: ignore
-            continue
-        adds, dels = set(a["adds"]), set(a["dels"])  # type: ignore[call-overload]
-        for cond, ad, de in a["when"]:  # type: ignore[attr-defined]
-            if holds(cond):
-                adds |= ad
-                dels |= de
-        out.append(frozenset((state - dels) | adds))
-    return out
 
 
 def test_h2_and_the_landmarks_of_pairs_hold_in_random_tasks(tmp_path: Path) -> None:
