@@ -654,7 +654,8 @@ class _Run:
         length = len(plan.actions) if plan is not None else None
         capped: int | None = None
         left = budget - (time.perf_counter() - started)
-        if plan is not None and length != bound and stopped is None and left > 0:
+        second = plan is not None and length != bound and stopped is None and left > 0
+        if second:
             shorter, stopped = self._probe_search(left, bound)
             if shorter is not None:
                 capped = len(shorter.actions)
@@ -676,8 +677,9 @@ class _Run:
             return False
         if length != bound:
             self.probe_plan = plan
-            self.progress(f"asp: a satisficing plan of {length} actions, above the bound {bound}, and none of "
-                          f"{bound} in the probe's {budget:.1f} s: the loop goes on at horizon {bound}")
+            none = f", and none of {bound} in the probe's {budget:.1f} s" if second else ""
+            self.progress(f"asp: a satisficing plan of {length} actions, above the bound {bound}{none}: the loop "
+                          f"goes on at horizon {bound}")
         return False
 
     def _probe_search(self, budget: float, cap: int | None) -> tuple[m.Plan | None, str | None]:
