@@ -256,9 +256,11 @@ class _LMCut:
     """
 
     def __init__(self, ops: tuple[GroundOperator, ...], init: Iterable[m.GroundAtom], goal: Iterable[GLit],
-                 negative: bool):
+                 negative: bool, alternatives: list[list[list[GLit]]] | None = None):
         goal = list(goal)
-        options: list[list[list[GLit]]] = [_options(op.pre_rest) if negative else [[]] for op in ops]
+        options: list[list[list[GLit]]] = (
+            [[[]] for _ in ops] if not negative
+            else alternatives if alternatives is not None else [_options(op.pre_rest) for op in ops])
         negations = _negations(ops, options, goal) if negative else set()
         if not negative:
             goal = [lit for lit in goal if lit.positive]
@@ -374,7 +376,7 @@ class _LMCut:
 
 
 def counting_bound(task: Task, milp_s: float = MILP_S, lmcut_s: float = LMCUT_S,
-                   cancelled: Callable[[], bool] = lambda: False, pairs_s: float | None = None) -> Bound:
+                   cancelled: Callable[[], bool] = lambda: False, pairs_s: float = PAIRS_S) -> Bound:
     """The operator-counting lower bound on the number of actions of any plan of ``task`` (checks optimistic).
 
     ``cancelled`` is asked between the stages (grounding, each LM-cut run, the programs): once it says
@@ -383,18 +385,17 @@ def counting_bound(task: Task, milp_s: float = MILP_S, lmcut_s: float = LMCUT_S,
     started = time.perf_counter()
     out = Bound()
     try:
-        _solve(task, out, milp_s, lmcut_s, cancelled, PAIRS_S if pairs_s is None else pairs_s)
+        _solve(task, out, milp_s, lmcut_s, cancelled, pairs_s)
     finally:
         out.seconds = time.perf_counter() - started
     return out
 
 
-def _pair_landmarks(ops: tuple[GroundOperator, ...], init: Iterable[m.GroundAtom], goal: list[GLit],
-                    budget_s: float, out: Bound) -> list[frozenset[int]]:
+def _pair_landmarks(ops: tuple[GroundOperator, ...], options: list[list[list[GLit]]], init: Iterable[m.GroundAtom],
+                    goal: list[GLit], budget_s: float, out: Bound) -> list[frozenset[int]]:
     """The landmarks of pairs of literals (h2.py) within ``budget_s``; none if h^2 does not fit."""
     started = time.perf_counter()
     deadline = started + budget_s
-    options = [_options(op.pre_rest) for op in ops]
     pairs = reachable_pairs(ops, options, init, goal, deadline)
     if pairs is None:
         out.pairs = "too-large or out of time"
@@ -405,7 +406,7 @@ def _pair_landmarks(ops: tuple[GroundOperator, ...], init: Iterable[m.GroundAtom
 
 
 def _solve(task: Task, out: Bound, milp_s: float, lmcut_s: float, cancelled: Callable[[], bool],
-           pairs_s: float = PAIRS_S) -> None:
+           pairs_s: float) -> None:
     import numpy as np
     from scipy.optimize import Bounds, LinearConstraint, linprog, milp
     from scipy.sparse import csr_array, vstack
@@ -456,9 +457,10 @@ def _solve(task: Task, out: Bound, milp_s: float, lmcut_s: float, cancelled: Cal
             hi.append(room)
     # the cuts of both relaxations, each with both ways to break ties: any one may give the highest optimum
     # (fridge p01: 70 with negated facts and alternatives, 5 without; barman p01: 32 or 15, by the ties)
+    alternatives = [_options(op.pre_rest) for op in ops]  # (of each precondition: the relaxations, the pairs)
     cuts: dict[frozenset[int], None] = {}  # (a set in the order found)
     for negative in (False, True):
-        relaxation = _LMCut(ops, init, goal_lits, negative)
+        relaxation = _LMCut(ops, init, goal_lits, negative, alternatives)
         for last in (False, True):
             found = relaxation.cuts(lmcut_s / 4, last)
             if cancelled():
@@ -469,7 +471,7 @@ def _solve(task: Task, out: Bound, milp_s: float, lmcut_s: float, cancelled: Cal
                 return
             cuts.update(dict.fromkeys(found))
     if pairs_s > 0:
-        out.pair_landmarks = _pair_landmarks(ops, init, goal_lits, pairs_s, out)
+        out.pair_landmarks = _pair_landmarks(ops, alternatives, init, goal_lits, pairs_s, out)
         if cancelled():
             out.status = "cancelled"
             return
