@@ -14,6 +14,7 @@ from __future__ import annotations
 import random
 import time
 from collections import deque
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -30,6 +31,7 @@ from attachplan.checker import load_task
 from attachplan.grounding import GLit, ground
 from attachplan.semantics import Semantics
 from attachplan.solving import Deadline, SolveOptions, Status, parse_modes, quiet
+from attachplan.task import Task
 from attachplan.validate import validate_plan
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -171,20 +173,24 @@ def _random_task(rng: random.Random) -> tuple[str, str, list[dict[str, object]],
     return "\n".join(text), problem, actions, init, goal
 
 
-def _shortest(actions: list[dict[str, object]], init: set[int], goal: list[tuple[int, bool]]) -> int | None:
-    """Breadth-first search with PDDL's semantics (:func:`_successors`)."""
+def _distances(actions: list[dict[str, object]], init: set[int]) -> dict[frozenset[int], int]:
+    """Every reachable state and its distance from ``init`` (breadth-first, :func:`_successors`)."""
     start = frozenset(init)
     seen = {start: 0}
     queue = deque([start])
     while queue:
         state = queue.popleft()
-        if all((a in state) == v for a, v in goal):
-            return seen[state]
         for nxt in _successors(actions, state):
             if nxt not in seen:
                 seen[nxt] = seen[state] + 1
                 queue.append(nxt)
-    return None
+    return seen
+
+
+def _shortest(actions: list[dict[str, object]], init: set[int], goal: list[tuple[int, bool]]) -> int | None:
+    """The shortest plan's length, with PDDL's semantics; None: no plan."""
+    lengths = [d for state, d in _distances(actions, init).items() if all((a in state) == v for a, v in goal)]
+    return min(lengths, default=None)
 
 
 def _successors(actions: list[dict[str, object]], state: frozenset[int]) -> list[frozenset[int]]:
@@ -205,14 +211,20 @@ def _successors(actions: list[dict[str, object]], state: frozenset[int]) -> list
     return out
 
 
-def test_the_bound_never_exceeds_the_shortest_length_of_random_tasks(tmp_path: Path) -> None:
-    rng = random.Random(16)
-    tight = solvable = 0
-    for k in range(160):
+def _loaded_tasks(seed: int, n: int, folder: Path) -> Iterator[tuple[int, str, str, Task, list[dict[str, object]],
+                                                                       set[int], list[tuple[int, bool]]]]:
+    """``n`` random tasks (:func:`_random_task`), each written to ``folder`` and loaded."""
+    rng = random.Random(seed)
+    for k in range(n):
         domain, problem, actions, init, goal = _random_task(rng)
-        (tmp_path / "d.pddl").write_text(domain)
-        (tmp_path / "p.pddl").write_text(problem)
-        task = load_task(tmp_path / "d.pddl", tmp_path / "p.pddl")
+        (folder / "d.pddl").write_text(domain)
+        (folder / "p.pddl").write_text(problem)
+        yield k, domain, problem, load_task(folder / "d.pddl", folder / "p.pddl"), actions, init, goal
+
+
+def test_the_bound_never_exceeds_the_shortest_length_of_random_tasks(tmp_path: Path) -> None:
+    tight = solvable = 0
+    for k, domain, problem, task, actions, init, goal in _loaded_tasks(16, 160, tmp_path):
         found = counting_bound(task)
         shortest = _shortest(actions, init, goal)
         if shortest is None:
@@ -224,40 +236,20 @@ def test_the_bound_never_exceeds_the_shortest_length_of_random_tasks(tmp_path: P
     assert solvable >= 60 and tight >= solvable // 2  # a real test: most tasks solvable, the bound often exact
 
 
-def _states(actions: list[dict[str, object]], init: set[int]) -> set[frozenset[int]]:
-    """Every reachable state (the same successor function as :func:`_shortest`)."""
-    seen = {frozenset(init)}
-    queue = deque(seen)
-    while queue:
-        state = queue.popleft()
-        for nxt in _successors(actions, state):
-            if nxt not in seen:
-                seen.add(nxt)
-                queue.append(nxt)
-    return seen
-
-
 def test_h2_and_the_landmarks_of_pairs_hold_in_random_tasks(tmp_path: Path) -> None:
     # stage 1: every pair of literals of every reachable state is an h^2-reachable pair; stage 2: every
     # landmark is a set of actions without which the task has no plan
-    rng = random.Random(2)
     landmarks_checked = mutexes = 0
-    for k in range(320):
-        domain, problem, actions, init, goal = _random_task(rng)
-        (tmp_path / "d.pddl").write_text(domain)
-        (tmp_path / "p.pddl").write_text(problem)
-        task = load_task(tmp_path / "d.pddl", tmp_path / "p.pddl")
+    for k, domain, problem, task, actions, init, goal in _loaded_tasks(2, 320, tmp_path):
         grounding = ground(task)
         ops = grounding.operators
         goal_lits = _literals(grounding.goal)  # (static atoms simplified away, as counting.py does)
         pairs = reachable_pairs(ops, [_options(op.pre_rest) for op in ops], task.fluent_init, goal_lits,
                                 time.perf_counter() + 10)
-        assert pairs is not None and pairs.complete
+        assert pairs is not None
         lits = [(atom, value) for atom, value in pairs.index]
-        seen_pairs = set()
-        for state in _states(actions, init):
+        for state in _distances(actions, init):
             true = [pairs.index[lit] for lit in lits if (int(lit[0][0][1:]) in state) == lit[1]]
-            seen_pairs |= {(p, q) for p in true for q in true}
             assert all(pairs.reach[p, q] for p in true for q in true), (k, domain, problem, sorted(state))
         mutexes += sum(1 for p in range(len(lits)) for q in range(len(lits)) if not pairs.reach[p, q])
         if _shortest(actions, init, goal) is None or not grounding.goal_reachable:

@@ -688,10 +688,6 @@ class _Run:
         oracle = self.oracle
         sub_deadline = Deadline(budget)
         options = dataclasses.replace(self.options, satisficing=True, plans=1, timeout=budget)
-        if cap is not None:
-            # a plan of at most `cap` actions has at most `cap` steps: its search need not ground more (its
-            # horizons are proven empty fast where no such plan exists, and gringo cannot be interrupted)
-            options = dataclasses.replace(options, max_horizon=min(options.max_horizon, cap))
         sub = _Run(self.task, self.kb, options, quiet, sub_deadline, self.strategy, action_cap=cap)
         over = threading.Event()
 
@@ -747,11 +743,16 @@ class _Run:
         report = satisficing.Report(schedule.kind, steps)
         horizons = _Horizons(self)
         status, message = Status.UNSOLVABLE, ""
+        last = opts.max_horizon
+        if self.action_cap is not None:
+            # a plan of at most `cap` actions has at most `cap` steps: no need to ground more (capped horizons
+            # are proven empty fast where no such plan exists, and gringo cannot be interrupted)
+            last = min(last, self.action_cap)
         try:
-            if satisficing.run(horizons, schedule, 0, opts.max_horizon, self.deadline, self.progress, report):
+            if satisficing.run(horizons, schedule, 0, last, self.deadline, self.progress, report):
                 status = Status.SOLVED
             else:
-                message = f"no feasible plan up to horizon {opts.max_horizon}"
+                message = f"no feasible plan up to horizon {last}"
         except (_Interrupted, RunStopped, CandidateLimit) as stop:
             status = Status.LIMIT
             reason = stop.reason if isinstance(stop, RunStopped) else str(stop) or self.deadline.reason()
@@ -768,7 +769,7 @@ class _Run:
                     plan = shorter
         self.result.extra["satisficing"] = report.as_json(None if plan is None else len(plan))
         self.result.extra["shortest"] = bool(self.result.extra["satisficing"]["shortest"])
-        horizon = len(plan) if plan is not None else (opts.max_horizon if status is Status.UNSOLVABLE else None)
+        horizon = len(plan) if plan is not None else (last if status is Status.UNSOLVABLE else None)
         return self._finish(status, horizon, message)
 
     def _feasible(self, plan: m.Plan) -> bool:

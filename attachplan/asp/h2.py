@@ -73,15 +73,13 @@ class _Op:
 
 @dataclass
 class Pairs:
-    """The h^2 fixpoint and the literals it is over (what :func:`landmarks` regresses in)."""
+    """The h^2 fixpoint, reached, and the literals it is over (what :func:`landmarks` regresses in)."""
 
     index: dict[Lit, int] = field(default_factory=dict)
     ops: list[_Op] = field(default_factory=list)
     reach: Any = None
     """numpy bool matrix: ``reach[p, q]`` iff literals p and q may hold together (``reach[p, p]``: p may hold)."""
     init: set[int] = field(default_factory=set)
-    complete: bool = False
-    """The fixpoint was reached within the budget (else no mutex may be read off it)."""
 
 
 def reachable_pairs(ops: tuple[GroundOperator, ...], options: list[list[list[GLit]]],
@@ -176,7 +174,6 @@ def reachable_pairs(ops: tuple[GroundOperator, ...], options: list[list[list[GLi
         rows = rows_of[k]
         o.live = bool(reach[np.ix_(rows, rows)].all()) if len(rows) else True
     out.reach = reach
-    out.complete = True
     return out
 
 
@@ -184,7 +181,7 @@ def landmarks(pairs: Pairs, goal: Iterable[GLit], deadline: float) -> list[froze
     """Disjunctive action landmarks (sets of operator indices) from regressing the goal's literals and
     pairs of literals through their achievers (the module's stage 2)."""
     reach, ix = pairs.reach, pairs.index
-    assert pairs.complete and reach is not None
+    assert reach is not None  # (only a fixpoint reached within the budget is returned)
     makers: dict[int, list[_Op]] = {}
     for o in pairs.ops:
         for p in o.makes:
