@@ -15,7 +15,7 @@ from __future__ import annotations
 import random
 import time
 from collections import deque
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -378,18 +378,35 @@ def test_a_bound_above_the_horizon_limit_ends_the_run_as_a_limit() -> None:
     assert "horizons" not in result.extra  # not one horizon solved
 
 
-def test_a_stop_request_during_the_probe_ends_the_run() -> None:
-    # barman p01: bound 32, and the probe finds no plan in 20 s; a stop 5 s in reaches the probe's search
-    import threading
+def test_a_stop_request_during_the_probe_ends_the_run(monkeypatch: pytest.MonkeyPatch) -> None:
+    # barman p01: bound 32, and the probe finds no plan in 20 s.  The run is asked to stop as soon as the
+    # probe's search is inside clasp (its first solve call), an event rather than a timer: the request must
+    # reach the probe's search through the run's deadline
+    import contextlib
 
     task = load_task(*ipc_files("barman-opt14-strips"))
     kb = KnowledgeBase(task, bind_checks(task))
     deadline = Deadline(None)
-    timer = threading.Timer(5.0, deadline.stop, args=("stopped by the test",))
-    timer.start()
+    entered: list[int] = []
+    original = backend._Run.satisficing_plan
+
+    def stopped_once_solving(run: backend._Run, sub: Deadline, cap: int | None) -> object:
+        inner = sub.interrupting
+
+        @contextlib.contextmanager
+        def interrupting(interrupt: Callable[[], None]) -> Iterator[None]:
+            with inner(interrupt):
+                entered.append(1)
+                deadline.stop("stopped by the test")
+                yield
+
+        sub.interrupting = interrupting  # type: ignore[method-assign]
+        return original(run, sub, cap)
+
+    monkeypatch.setattr(backend._Run, "satisficing_plan", stopped_once_solving)
     result = solve_with(task, kb, SolveOptions(modes=parse_modes([], task), plans=1), quiet, deadline,
                         NO_ORACLE.tuned("counting", probe_s=600.0))
-    timer.cancel()
+    assert entered  # the probe's search reached clasp
     assert result.status is Status.LIMIT and not result.plans
     # the probe's budget was 600 s: it is the run's stop that ended it
     assert result.extra["counting_bound"]["probe"]["stopped"] == "stopped by the test"
