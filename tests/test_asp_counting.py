@@ -432,8 +432,9 @@ def test_fridge_is_solved_by_the_capped_probe_at_the_bound() -> None:
     # the probe's first satisficing plan is longer; its second search, capped at 120 actions, finds one
     task = load_task(*ipc_files("fridge"))
     kb = KnowledgeBase(task, bind_checks(task))
-    # (a generous probe budget for a slow machine, and a deadline: the loop alone would not end)
-    result = solve_with(task, kb, SolveOptions(modes=parse_modes([], task), plans=1), quiet, Deadline(300),
+    # (a generous probe budget for a slow machine, and a deadline the probe's budget does not depend on: the
+    # probe gets at most a tenth of the time left, here 60 s of 1200; the loop alone would not end)
+    result = solve_with(task, kb, SolveOptions(modes=parse_modes([], task), plans=1), quiet, Deadline(1200),
                         DEFAULT.without("symk").tuned("counting", probe_s=60.0))
     for plan in result.plans:
         assert validate_plan(task, plan, kb).feasible

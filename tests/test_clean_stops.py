@@ -409,7 +409,8 @@ def test_a_check_stuck_in_native_code_does_not_ignore_sigterm(tmp_path: Path) ->
     out, err = proc.communicate(timeout=40)
     assert proc.returncode == 11, err
     data = _stats(stats)
-    assert data["status"] == "limit" and data["message"] == "interrupted by SIGTERM" and out == ""
+    assert data["status"] == "limit" and out == ""
+    assert data["message"] == "interrupted by SIGTERM while check (can-hop c2 c1) was running"  # (issue 29)
 
 
 @pytest.mark.parametrize("backend", ["search", "asp"])
