@@ -27,6 +27,16 @@ the shortest ∀-step plans of ``attachplan solve --parallel``
 (:mod:`experiments.forall_step`) and writes them on the header's second line
 and a ``pNN.parallel.plan``.
 
+``--search planner`` counts with attachplan itself instead (issue 31): each
+candidate is written to a temporary file and solved with
+``attachplan.solve(..., modes="int", plans="all", max_horizon=...)`` on the
+search backend, and an accepted instance is solved again on the asp backend,
+which must find the same H* and number of shortest plans (the header says
+so).  The checks are then evaluated lazily, as the planner's ``int`` does,
+instead of on every state the exact search closes: with the Go1's ``balanced``
+(about 3 ms a call) the exact search found no paper-size instance in 30
+minutes.  ``--candidate-timeout`` drops a candidate whose run takes longer.
+
 ``--checks legged_go1`` generates the real-quadruped variant instead
 (pddl/legged-go1/, the checks of ``domains/legged_go1.py``: the Go1's leg IK
 and its real centre of mass; needs the ``robots`` extra); the search, the
@@ -37,6 +47,8 @@ Usage::
 
     python experiments/generate_legged.py [--seed 2026] [--out pddl/legged] [--count 20]
     python experiments/generate_legged.py --checks legged_go1 --count 4 --max-length 7 --max-distance 2
+    python experiments/generate_legged.py --checks legged_go1 --search planner --first 5 --count 5 \
+        --obstacles 8 16 --min-distance 5 --max-distance 8 --min-length 14 --max-length 22
 
 It prints one line per instance: name, obstacles, distance, H*, number of
 shortest plans, states closed (and the same for parallel plans), seconds.
@@ -61,8 +73,10 @@ sys.path.insert(0, str(ROOT))
 
 import legged as light  # noqa: E402  (the light check module: its leg length bounds the near box)
 
+import attachplan  # noqa: E402
 from attachplan import KnowledgeBase, load_task  # noqa: E402
 from attachplan.attachments import bind_checks  # noqa: E402
+from attachplan.solving import Status  # noqa: E402
 from experiments import forall_step  # noqa: E402
 from experiments.exact_search import Solution, astar, breadth_first  # noqa: E402
 from experiments.instances import validate, validate_parallel, write_parallel_plan, write_plan  # noqa: E402
@@ -319,6 +333,55 @@ def solve(
     return astar(search.start, successors, search.is_goal, heuristic, max_length)
 
 
+PLANNER_BACKENDS = ("search", "asp")
+"""The planner's backends, in the order ``--search planner`` tries them: the first counts, the other verifies."""
+
+
+@dataclass(frozen=True)
+class Planner:
+    """``--search planner``: attachplan itself computes H* and the shortest plans (issue 31, item 1).
+
+    ``attachplan.solve(..., modes="int", plans="all")`` on the instance written to a temporary file, with the
+    domain's real checks: the lazy evaluation of a check (a few ms each for the real robots') instead of the
+    exact search's evaluation of every state it closes.
+    """
+
+    variant: Variant
+    backend: str = "search"
+    timeout: float | None = 600.0
+    """Seconds per candidate: a draw whose run hits the limit is dropped (printed), not written."""
+
+    @property
+    def domain(self) -> Path:
+        return ROOT / "pddl" / self.variant.domain / "domain.pddl"
+
+    def run(self, sc: Scenario, max_length: int, backend: str | None = None) -> attachplan.Outcome:
+        with tempfile.TemporaryDirectory(prefix="attachplan-generate-") as folder:
+            path = Path(folder) / "problem.pddl"
+            path.write_text(problem_text(sc, "a candidate", self.variant.domain, self.variant.box))
+            return attachplan.solve(self.domain, path, backend=backend or self.backend, modes="int", plans="all",
+                                    max_horizon=max_length, timeout=self.timeout)
+
+    def solve(self, sc: Scenario, max_length: int) -> Solution[SearchState] | None:
+        """H*, one shortest plan and the number of shortest plans, or None (no plan within ``max_length``)."""
+        out = self.run(sc, max_length)
+        if out.status is not Status.SOLVED or not out.plans:
+            if out.status is Status.LIMIT:
+                print(f"  {sc.name}: a candidate dropped: {out.message}", file=sys.stderr, flush=True)
+            return None
+        plan = tuple((a.name, *a.args) for a in out.plans[0].actions)
+        return Solution(len(plan), plan, len(out.plans), int(out.statistics.get("candidates_all") or 0))
+
+    def verify(self, sc: Scenario, sol: Solution[SearchState]) -> str | None:
+        """The other backend's ``--plans all`` on the instance: None if it finds the same H* and count."""
+        other = next(b for b in PLANNER_BACKENDS if b != self.backend)
+        out = self.run(sc, sol.length, other)
+        got = (len(out.plans[0].actions), len(out.plans)) if out.plans else None
+        if out.status is not Status.SOLVED or got != (sol.length, sol.count):
+            return f"{other} finds {got} ({out.status}: {out.message}), {self.backend} ({sol.length}, {sol.count})"
+        return None
+
+
 def stances(cm: Cell, occupied: frozenset[Cell], checks: Checks) -> list[tuple[Cell, ...]]:
     """Every balanced start stance at ``cm`` on free cells."""
     box = checks.box
@@ -353,6 +416,7 @@ def make_scenario(
     lengths: tuple[int, int],
     checks: Checks,
     method: str = "astar",
+    planner: Planner | None = None,
 ) -> tuple[Scenario, Solution[SearchState]]:
     """Draw scenarios until one's shortest plan length lies in ``lengths`` (inclusive)."""
     cells = [(x, y) for x in range(SIZE) for y in range(SIZE)]
@@ -366,7 +430,9 @@ def make_scenario(
         sc = Scenario(name, occupied, cm, rng.choice(options), rng.choice(goals))
         if sc.goal not in cm_distances(sc.cm, occupied) or not stances(sc.goal, occupied, checks):
             continue  # no plan: the CM cannot get there, or the robot cannot stand there
-        sol = solve(sc, checks, lengths[1], method=method)
+        if planner is not None and not checks.balanced(sc.cm, tuple(sc.feet)):
+            continue
+        sol = planner.solve(sc, lengths[1]) if planner is not None else solve(sc, checks, lengths[1], method=method)
         if sol is not None and sol.length >= lengths[0]:
             return sc, sol
 
@@ -403,8 +469,8 @@ def problem_text(sc: Scenario, note: str, domain: str = "legged", box: int = int
     return "\n".join(lines)
 
 
-DEFAULTS = {"checks": "legged", "first": 1, "count": 20, "obstacles": [0, 25], "min_distance": 1, "max_distance": 4,
-            "min_length": 3, "max_length": 13}
+DEFAULTS = {"checks": "legged", "search": "astar", "first": 1, "count": 20, "obstacles": [0, 25], "min_distance": 1,
+            "max_distance": 4, "min_length": 3, "max_length": 13}
 """The options that give pddl/legged/p01-p20 (a header names the ones that differ)."""
 
 
@@ -425,12 +491,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-distance", type=int, default=4, help="start-to-goal distance grows towards this")
     ap.add_argument("--parallel", action="store_true",
                     help="also prove the shortest ∀-step plans (attachplan solve --parallel)")
-    ap.add_argument("--search", choices=("astar", "bfs"), default="astar",
-                    help="the exact search (bfs: the original breadth-first search; same H* and counts)")
+    ap.add_argument("--search", choices=("astar", "bfs", "planner"), default="astar",
+                    help="how H* and the shortest plans are counted: the exact search (astar; bfs: the original "
+                         "breadth-first search; same H* and counts), or planner: attachplan solve --mode int "
+                         "--plans all on the search backend, verified by the asp backend's")
+    ap.add_argument("--candidate-timeout", type=float, default=600.0,
+                    help="--search planner: seconds per candidate instance (a candidate at the limit is dropped)")
     args = ap.parse_args(argv)
     variant = light_variant() if args.checks == "legged" else robot_variant(args.checks)
     started = time.perf_counter()
     checks = Checks(variant)
+    planner = Planner(variant, timeout=args.candidate_timeout) if args.search == "planner" else None
+    if planner is not None and args.parallel:
+        ap.error("--parallel needs the exact search (--search astar or bfs)")
     out = args.out if args.out is not None else ROOT / "pddl" / variant.domain
     rng = random.Random(args.seed)
     out.mkdir(parents=True, exist_ok=True)
@@ -451,11 +524,17 @@ def main(argv: list[str] | None = None) -> int:
         name = f"{variant.domain}-p{number:02d}"
         target = round(args.min_length + (args.max_length - args.min_length) * k / max(1, args.count - 1))
         lengths = (target - 1 if k else target, target + 1)
-        sc, sol = make_scenario(rng, name, n_obstacles, distance, lengths, checks, args.search)
+        sc, sol = make_scenario(rng, name, n_obstacles, distance, lengths, checks, args.search, planner)
         note = (
             f"generated by experiments/generate_legged.py{flag} --seed {args.seed}: {n_obstacles} occupied cells, "
             f"distance {distance}, shortest plan {sol.length} steps, {sol.count} shortest plans"
         )
+        if planner is not None:
+            disagreement = planner.verify(sc, sol)
+            if disagreement is not None:
+                print(f"{name}: the backends disagree: {disagreement}", file=sys.stderr)
+                return 1
+            note += " (attachplan --mode int --plans all, search and asp backends)"
         par = solve(sc, checks, sol.length, parallel=True, method=args.search) if args.parallel else None
         if par is not None:
             note += (

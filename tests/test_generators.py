@@ -105,6 +105,23 @@ def test_legged_astar_equals_breadth_first_search(legged_checks: legged.Checks, 
     assert solved >= 3
 
 
+def test_the_planner_counts_what_breadth_first_search_counts(legged_checks: legged.Checks) -> None:
+    """--search planner (issue 31): attachplan's own --plans all at int, on both backends, gives the brute-force
+    search's H* and number of shortest plans on small grids, and proves no plan within the bound alike."""
+    planner = legged.Planner(legged.light_variant(), timeout=300)
+    scenarios = legged_scenarios(legged_checks, 10, 2, 8)
+    brute = [(sc, legged.solve(sc, legged_checks, 10, method="bfs")) for sc in scenarios]
+    solved = [(sc, bfs) for sc, bfs in brute if bfs is not None][:3]
+    unsolved = [sc for sc, bfs in brute if bfs is None][:1]
+    assert len(solved) == 3 and unsolved
+    for sc, bfs in solved:
+        got = planner.solve(sc, 10)
+        assert got is not None and (got.length, got.count) == (bfs.length, bfs.count), sc
+        assert len(got.plan) == got.length
+        assert planner.verify(sc, got) is None  # the asp backend's --plans all: the same
+    assert planner.solve(unsolved[0], 10) is None
+
+
 def test_the_generator_reproduces_the_committed_headers(legged_checks: legged.Checks) -> None:
     """Regenerating p01-p04 with the A* search gives the committed problems, headers (H*, counts) included."""
     rng = random.Random(2026)
