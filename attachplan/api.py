@@ -52,6 +52,8 @@ class Outcome:
     """Why the run ended as it did (a limit, no plan within the bound), or ''."""
     warnings: list[str] = field(default_factory=list)
     """The warnings the command line prints on stderr (``FILE:LINE:COL: warning: ...``)."""
+    signal: int | None = None
+    """The signal (SIGINT, SIGTERM) that stopped the run, or None: a caller that solves in a loop stops too."""
 
     @property
     def text(self) -> str:
@@ -156,7 +158,7 @@ def solve(
         except RunStopped as exc:
             stats = stopped_statistics(Status.LIMIT, exc.reason, run.deadline.elapsed(), run.task, run.kb,
                                        run.options, args.backend)
-            return Outcome(Status.LIMIT, [], stats, errors.EXIT_LIMIT, exc.reason, run.warnings)
+            return Outcome(Status.LIMIT, [], stats, errors.EXIT_LIMIT, exc.reason, run.warnings, run.deadline.signal)
 
 
 def _quiet(message: str) -> None:
@@ -221,7 +223,7 @@ class _Run:
             stats["status"], stats["message"] = str(Status.LIMIT), message
         status = Status.LIMIT if signalled else result.status
         return Outcome(status, found, stats, exit_code(result.status, len(found), signalled), message,
-                       self.warnings)
+                       self.warnings, deadline.signal)
 
 
 __all__ = ["FoundPlan", "Outcome", "solve"]

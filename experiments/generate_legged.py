@@ -48,7 +48,7 @@ Usage::
     python experiments/generate_legged.py [--seed 2026] [--out pddl/legged] [--count 20]
     python experiments/generate_legged.py --checks legged_go1 --count 4 --max-length 7 --max-distance 2
     python experiments/generate_legged.py --checks legged_go1 --search planner --first 5 --count 5 \
-        --obstacles 8 16 --min-distance 5 --max-distance 8 --min-length 14 --max-length 22
+        --obstacles 8 16 --min-distance 3 --max-distance 4 --min-length 14 --max-length 20
 
 It prints one line per instance: name, obstacles, distance, H*, number of
 shortest plans, states closed (and the same for parallel plans), seconds.
@@ -364,11 +364,17 @@ class Planner:
 
     def solve(self, sc: Scenario, max_length: int) -> Solution[SearchState] | None:
         """H*, one shortest plan and the number of shortest plans, or None (no plan within ``max_length``)."""
+        began = time.perf_counter()
         out = self.run(sc, max_length)
+        seconds = time.perf_counter() - began
+        if out.signal is not None:
+            raise SystemExit(f"{sc.name}: {out.message}")
         if out.status is not Status.SOLVED or not out.plans:
-            if out.status is Status.LIMIT:
-                print(f"  {sc.name}: a candidate dropped: {out.message}", file=sys.stderr, flush=True)
+            why = f"dropped: {out.message}" if out.status is Status.LIMIT else f"no plan of at most {max_length} steps"
+            print(f"  {sc.name}: a candidate: {why} ({seconds:.1f} s)", file=sys.stderr, flush=True)
             return None
+        print(f"  {sc.name}: a candidate: H* {len(out.plans[0])}, {len(out.plans)} shortest plans ({seconds:.1f} s)",
+              file=sys.stderr, flush=True)
         plan = tuple((a.name, *a.args) for a in out.plans[0].actions)
         return Solution(len(plan), plan, len(out.plans), int(out.statistics.get("candidates_all") or 0))
 

@@ -112,6 +112,26 @@ def test_exit_codes_of_unsolvable_and_limit(tmp_path: Path) -> None:
     stopped = attachplan.solve(*MANIPULATION, timeout=1e-6)
     assert (stopped.status, stopped.exit_code, stopped.plans) == ("limit", 11, [])
     assert stopped.statistics["status"] == "limit" and list(stopped.statistics)[:len(STATS_KEYS)] == list(STATS_KEYS)
+    assert stopped.signal is None  # a limit, not a signal
+
+
+def test_a_signal_during_solve_is_the_outcomes_signal() -> None:
+    """SIGINT while solve runs (sent at its first progress message): a limit as on the command line, and the
+    outcome names the signal, so a program that solves in a loop can stop too."""
+    import os
+    import signal
+
+    sent: list[int] = []
+
+    def interrupt(message: str) -> None:
+        if not sent:
+            sent.append(signal.SIGINT)
+            os.kill(os.getpid(), signal.SIGINT)
+
+    stopped = attachplan.solve(*LEGGED, plans="all", progress=interrupt)
+    assert sent and stopped.signal == signal.SIGINT
+    assert (stopped.status, stopped.exit_code) == ("limit", 11)
+    assert stopped.message.startswith("interrupted by SIGINT") and stopped.statistics["message"] == stopped.message
 
 
 def test_bad_options_are_usage_errors() -> None:
