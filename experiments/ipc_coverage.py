@@ -60,6 +60,7 @@ from __future__ import annotations
 import argparse
 import ast
 import json
+import os
 import re
 import subprocess
 import sys
@@ -176,15 +177,23 @@ def one(domain: str, problem: str, strategy: str, timeout: float, memory_mb: flo
     from attachplan.checker import load_task
     from attachplan.errors import AttachplanError
     from attachplan.solving import Deadline
+    from attachplan.stopping import RunStopped, abandoned, guard
 
     deadline = Deadline(timeout)
     try:
-        task = load_task(domain, problem)
-    except AttachplanError as exc:
-        print(json.dumps({**unloadable(exc), "seconds": round(deadline.elapsed(), 2)}))
-        return
-    kb = KnowledgeBase(task, bind_checks(task))
-    print(json.dumps((search if strategy in SEARCH else asp)(task, kb, strategy, deadline)))
+        with guard(deadline):  # the command line's stop at the limit, in grounding too (not only where polled)
+            try:
+                task = load_task(domain, problem)
+            except AttachplanError as exc:
+                out = {**unloadable(exc), "seconds": round(deadline.elapsed(), 2)}
+            else:
+                out = (search if strategy in SEARCH else asp)(task, KnowledgeBase(task, bind_checks(task)),
+                                                              strategy, deadline)
+    except RunStopped as stop:
+        out = {"status": "limit", "seconds": round(deadline.elapsed(), 2), "message": stop.reason}
+    print(json.dumps(out), flush=True)
+    if abandoned():  # a grounding thread left behind at the stop: do not wait for it (as attachplan.cli.run)
+        os._exit(0)
 
 
 def asp(task: Any, kb: Any, strategy: str, deadline: Any) -> dict[str, object]:
