@@ -221,8 +221,49 @@ def test_name_map_is_injective_and_refuses_clashes() -> None:
     assert names.pddl("can_hop") == "can-hop"
     assert names.add("1st") == "n_1st"
     assert names.add("not") != "not"
+    assert names.add("t") == "t_"  # the program parts' parameter (see the test below)
     with pytest.raises(UsageError, match="both map"):
         names.add("can_hop")
+
+
+NAMED_T_DOMAIN = """
+(define (domain letters)
+  (:requirements :strips :typing)
+  (:types char slot)
+  (:predicates (t) (at ?s - slot ?c - char) (free ?s - slot))
+  (:action t :parameters (?s - slot) :precondition (and (free ?s) (t))
+     :effect (and (not (free ?s)) (at ?s t)))
+  (:action put :parameters (?s - slot ?c - char) :precondition (free ?s)
+     :effect (and (not (free ?s)) (at ?s ?c) (t))))
+"""
+NAMED_T_PROBLEM = """
+(define (problem letters-1) (:domain letters)
+  (:objects t o - char s1 s2 - slot)
+  (:init (free s1) (free s2))
+  (:goal (and (at s1 t) (at s2 o))))
+"""
+
+
+@pytest.mark.parametrize("backend", ["asp", "search"])
+def test_pddl_names_equal_to_the_step_parameter(tmp_path: Path, backend: str) -> None:
+    """An object, a predicate and an action named t, the program parts' parameter (flashfill-sat18 names a
+    character t): every backend finds the same plans, the asp backend's not read as another step's atoms."""
+    domain, problem = tmp_path / "domain.pddl", tmp_path / "p1.pddl"
+    domain.write_text(NAMED_T_DOMAIN)
+    problem.write_text(NAMED_T_PROBLEM)
+    expected = {seq("put s2 o", "t s1"), seq("put s1 t", "put s2 o"), seq("put s2 o", "put s1 t")}
+    if backend == "asp":
+        result, _, _ = run(domain, problem, [], plans=None, max_horizon=4)
+        assert result.status is Status.SOLVED and set(result.plans) == expected
+    else:
+        from attachplan.solving import load_backend
+
+        task = load_task(domain, problem)
+        kb = KnowledgeBase(task, bind_checks(task))
+        found = load_backend("search")(task, kb, SolveOptions(modes={}, plans=None), quiet, Deadline(120))
+        assert found.status is Status.SOLVED and set(found.plans) == expected
+        for plan in found.plans:
+            assert validate_plan(task, plan, kb).feasible
 
 
 BROKEN_DOMAIN = """

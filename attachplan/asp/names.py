@@ -19,7 +19,11 @@ import clingo
 from attachplan.errors import UsageError
 
 _BAD = re.compile(r"[^a-z0-9_]")
-_RESERVED = frozenset({"not"})
+_RESERVED = frozenset({"not", "t"})
+"""Identifiers a PDDL name must not become: clingo's keyword ``not``, and ``t``, the parameter of the program
+parts (``#program step(t)``, ``state(t)``, ``check(t)`` and the probe's): gringo replaces the constant ``t``
+by the step number throughout such a part, so an object named ``t`` in a precondition (flashfill-sat18's
+character t) read another atom, and a solvable problem was "proven" unsolvable.  They get a ``_``."""
 
 
 def sanitize(name: str) -> str:
