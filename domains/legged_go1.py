@@ -74,6 +74,10 @@ NEAR_BOX = 2
 """Every reachable foot is within this many cells of the CM cell in x and y."""
 BODY_ROTATION = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
 """The base frame in the world: the robot's x (forward) along world +y."""
+WALK_AXIS = (0, 1)
+"""The one grid direction the CM travels in, either way: the robot's forward axis, world y.  A sideways step of
+a cell (0.2 m) is beyond its legs' reach: from four random stances at c4_4 on an empty grid, the CM reaches
+every cell of its column and no other (3 078 states; experiments/generate_legged.py draws goals there)."""
 
 XY = tuple[float, float]
 

@@ -104,6 +104,9 @@ class Variant:
     """The domain's folder under pddl/ and its name."""
     box: int
     """Half side of the static ``near`` box: bounds every reachable foot offset."""
+    axis: Cell | None = None
+    """The one direction the CM can travel in (either way), if the robot cannot walk in every direction (the
+    check module's ``WALK_AXIS``): goals are drawn along it from the start."""
 
 
 def light_variant() -> Variant:
@@ -113,7 +116,7 @@ def light_variant() -> Variant:
 def robot_variant(module_name: str) -> Variant:
     """A real-robot check module with ``NEAR_BOX``; its domain is ``pddl/legged-<robot>/``."""
     module = importlib.import_module(module_name)
-    return Variant(module_name, module_name.replace("_", "-"), int(module.NEAR_BOX))
+    return Variant(module_name, module_name.replace("_", "-"), int(module.NEAR_BOX), getattr(module, "WALK_AXIS", None))
 
 
 @dataclass(frozen=True)
@@ -155,7 +158,7 @@ class Checks:
     """
 
     def __init__(self, variant: Variant):
-        self.box = variant.box
+        self.box, self.axis = variant.box, variant.axis
         template = Scenario("template", frozenset(), (4, 4), ((3, 5), (5, 5), (3, 3), (5, 3)), (5, 4))
         domain = ROOT / "pddl" / variant.domain / "domain.pddl"
         with tempfile.TemporaryDirectory() as tmp:
@@ -414,6 +417,14 @@ def stances(cm: Cell, occupied: frozenset[Cell], checks: Checks) -> list[tuple[C
     return result
 
 
+def along(axis: Cell | None, start: Cell, goal: Cell) -> bool:
+    """Whether the CM can travel from ``start`` towards ``goal``: on the robot's axis, or anywhere without one."""
+    if axis is None:
+        return True
+    dx, dy = goal[0] - start[0], goal[1] - start[1]
+    return dx * axis[1] == dy * axis[0]
+
+
 def make_scenario(
     rng: random.Random,
     name: str,
@@ -429,7 +440,8 @@ def make_scenario(
     while True:
         occupied = frozenset(rng.sample(cells, n_obstacles))
         cm = rng.choice([c for c in cells if 2 <= c[0] <= 7 and 2 <= c[1] <= 7 and c not in occupied])
-        goals = [c for c in cells if c not in occupied and abs(c[0] - cm[0]) + abs(c[1] - cm[1]) == distance]
+        goals = [c for c in cells if c not in occupied and abs(c[0] - cm[0]) + abs(c[1] - cm[1]) == distance
+                 and along(checks.axis, cm, c)]
         options = stances(cm, occupied, checks)
         if not goals or not options:
             continue

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parent.parent
 PDDL = ROOT / "pddl" / "manipulation-panda"
 DOMAIN = PDDL / "domain.pddl"
 PROBLEMS = sorted(PDDL.glob("p[0-9][0-9].pddl"))
-PAPER_SIZE = {"p05", "p06", "p07"}
+PAPER_SIZE = {"p05", "p06", "p07", "p08", "p09"}
 """Two rods, H* 14-15: past the slow tests' time (experiments/verify_instances.py checks them)."""
 sys.path.insert(0, str(ROOT / "domains"))
 
@@ -131,7 +131,7 @@ def test_batch_agrees_with_single_calls() -> None:
 # ---------------------------------------------------------------- instances
 
 
-def test_four_instances_and_three_paper_size_ones() -> None:
+def test_four_instances_and_five_paper_size_ones() -> None:
     assert [p.stem for p in PROBLEMS] == ["p01", "p02", "p03", "p04", *sorted(PAPER_SIZE)]
 
 
@@ -165,6 +165,17 @@ def test_instance_solved_on_asp(problem: Path, mode: str, tmp_path: Path) -> Non
     length, count = header_counts(problem)
     assert len(plans) == count
     assert all(len(p.steps) == length for p in plans)  # type: ignore[attr-defined]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("problem", [p for p in PROBLEMS if p.stem in PAPER_SIZE], ids=lambda p: p.stem)
+def test_paper_size_instance_at_int_on_both_backends(problem: Path, tmp_path: Path) -> None:
+    """Issue 31: the header's H* and count are what both backends' --plans all find at int, the same set."""
+    length, count = header_counts(problem)
+    asp = solve_all(DOMAIN, problem, ["int"], "asp", tmp_path / "asp")
+    search = solve_all(DOMAIN, problem, ["int"], "search", tmp_path / "search")
+    assert asp == search and len(asp) == count
+    assert all(len(p.steps) == length for p in asp)  # type: ignore[attr-defined]
 
 
 COMBOS = [
