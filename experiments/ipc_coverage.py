@@ -73,6 +73,15 @@ from experiments.instances import ipc_dir
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def shown(path: Path) -> Path:
+    """``path`` as the header prints it: relative to the repository when inside it (results files are
+    committed; an absolute path names one machine)."""
+    try:
+        return path.resolve().relative_to(ROOT)
+    except ValueError:
+        return path
+
+
 def first_problems(numbers: tuple[str, ...] = ("01",)) -> list[tuple[str, Path, Path]]:
     """(name, domain, problem) of problems ``pNN.pddl`` (NN in ``numbers``) of every domain folder; a problem
     with its own domain file ``dNN.pddl`` gets it, the others ``domain.pddl``; several numbers: name/pNN."""
@@ -336,11 +345,11 @@ def main() -> int:
     if args.collection:
         problems, left_out = collection_problems(args.collection, numbers, {d.name for d in ipc_dir().iterdir()})
         header = (f"classical-domains collection {args.collection}: problems {args.problems} (natural order of "
-                  f"api.py's problem files) of one variant per family not in {ipc_dir()} (-opt first, then not "
+                  f"api.py's problem files) of one variant per family not in {shown(ipc_dir())} (-opt first, then not "
                   f"adl, then by name): {{}}; families left out: {', '.join(left_out)}")
     else:
         problems = first_problems(numbers)
-        header = f"IPC problems p{args.problems} from {ipc_dir()}: {{}}"
+        header = f"IPC problems p{args.problems} from {shown(ipc_dir())}: {{}}"
     if args.domains:
         wanted = args.domains.split(",")
         problems = sorted((p for p in problems if p[0].split("/")[0] in wanted),
