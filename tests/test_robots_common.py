@@ -49,17 +49,33 @@ def cli(*args: str | Path, env: dict[str, str] | None = None, timeout: float = 9
     )
 
 
-def solve_all(domain: Path, problem: Path, modes: list[str], backend: str, out: Path) -> frozenset[object]:
-    """Every shortest feasible plan (``--plans all``), each re-validated by ``attachplan validate``."""
+def solve_all(domain: Path, problem: Path, modes: list[str], backend: str, out: Path,
+              validate_in_process: bool = False) -> frozenset[object]:
+    """Every shortest feasible plan (``--plans all``), each re-validated by ``attachplan validate``.
+
+    ``validate_in_process``: by attachplan's validator in this process instead (one task, its checks'
+    values cached across the plans), where a process per plan would cost minutes (810 plans, each starting
+    Pinocchio)."""
     out.mkdir(parents=True, exist_ok=True)
     flags = [f for m in modes for f in ("--mode", m)]
     run = cli("solve", domain, problem, "--backend", backend, *flags, "--plans", "all", "--out", out, "-q")
     assert run.returncode == 0, run.stderr
     plans = sorted(out.glob("plan.*"))
     assert plans, run.stderr
-    for plan in plans:
-        check = cli("validate", domain, problem, plan)
-        assert check.returncode == 0, (plan, check.stdout, check.stderr)
+    if validate_in_process:
+        from attachplan.attachments import KnowledgeBase, bind_checks
+        from attachplan.checker import load_task
+        from attachplan.validate import validate_plan
+
+        task = load_task(domain, problem)
+        kb = KnowledgeBase(task, bind_checks(task))
+        for plan in plans:
+            report = validate_plan(task, read_plan(plan), kb)
+            assert report.feasible, (plan, report.text())
+    else:
+        for plan in plans:
+            check = cli("validate", domain, problem, plan)
+            assert check.returncode == 0, (plan, check.stdout, check.stderr)
     return frozenset(read_plan(p) for p in plans)
 
 

@@ -210,8 +210,8 @@ def test_p01_int_on_asp(tmp_path: Path) -> None:
 def test_paper_size_instance_at_int_on_both_backends(problem: Path, tmp_path: Path) -> None:
     """Issue 31: the header's H* and count are what both backends' --plans all find at int, the same set."""
     length, count = header_counts(problem)
-    asp = solve_all(DOMAIN, problem, ["int"], "asp", tmp_path / "asp")
-    search = solve_all(DOMAIN, problem, ["int"], "search", tmp_path / "search")
+    asp = solve_all(DOMAIN, problem, ["int"], "asp", tmp_path / "asp", validate_in_process=True)
+    search = solve_all(DOMAIN, problem, ["int"], "search", tmp_path / "search", validate_in_process=True)
     assert asp == search and len(asp) == count
     assert all(len(p.steps) == length for p in asp)  # type: ignore[attr-defined]
 
