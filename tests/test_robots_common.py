@@ -112,3 +112,15 @@ def test_cli_without_the_extra_is_bad_input(domain: str, no_pinocchio: dict[str,
     assert run.returncode == 2, run.stderr
     assert HINT in run.stderr
     assert "Traceback" not in run.stderr
+
+
+def assert_both_backends_count_the_header(domain: Path, problem: Path, out: Path) -> None:
+    """Issue 31: the header's H* and count are what both backends' ``--plans all`` find at int, the same set
+    (every plan validated in process: a paper-size instance has up to 810 of them)."""
+    from conftest import header_counts
+
+    length, count = header_counts(problem)
+    asp = solve_all(domain, problem, ["int"], "asp", out / "asp", validate_in_process=True)
+    search = solve_all(domain, problem, ["int"], "search", out / "search", validate_in_process=True)
+    assert asp == search and len(asp) == count
+    assert all(len(p.steps) == length for p in asp)  # type: ignore[attr-defined]

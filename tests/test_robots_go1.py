@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import committed_plan_failure, header_counts
-from test_robots_common import HINT, cli, robots_installed, solve_all
+from test_robots_common import HINT, assert_both_backends_count_the_header, cli, robots_installed, solve_all
 
 from attachplan.testing import Checks
 
@@ -208,12 +208,7 @@ def test_p01_int_on_asp(tmp_path: Path) -> None:
 @pytest.mark.slow
 @pytest.mark.parametrize("problem", [p for p in PROBLEMS if p.stem in PAPER_SIZE], ids=lambda p: p.stem)
 def test_paper_size_instance_at_int_on_both_backends(problem: Path, tmp_path: Path) -> None:
-    """Issue 31: the header's H* and count are what both backends' --plans all find at int, the same set."""
-    length, count = header_counts(problem)
-    asp = solve_all(DOMAIN, problem, ["int"], "asp", tmp_path / "asp", validate_in_process=True)
-    search = solve_all(DOMAIN, problem, ["int"], "search", tmp_path / "search", validate_in_process=True)
-    assert asp == search and len(asp) == count
-    assert all(len(p.steps) == length for p in asp)  # type: ignore[attr-defined]
+    assert_both_backends_count_the_header(DOMAIN, problem, tmp_path)
 
 
 @pytest.mark.slow
