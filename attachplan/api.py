@@ -148,17 +148,17 @@ def solve(
     say = progress if progress is not None else _quiet
     run = _Run(args, Deadline(args.timeout), say)
     gc.collect()  # a solver left from an earlier run is freed now, not while a stop request raises in this one
-    with guard(run.deadline):  # the command line's limits: --timeout covers reading the files too
-        try:
+    try:  # (outside the guard too: a limit of microseconds may come while the guard starts its timer)
+        with guard(run.deadline):  # the command line's limits: --timeout covers reading the files too
             if isinstance(domain, Task):
                 run.task = domain
             else:
                 run.task = load_task(domain, problem)  # type: ignore[arg-type]
             return run.solve()
-        except RunStopped as exc:
-            stats = stopped_statistics(Status.LIMIT, exc.reason, run.deadline.elapsed(), run.task, run.kb,
-                                       run.options, args.backend)
-            return Outcome(Status.LIMIT, [], stats, errors.EXIT_LIMIT, exc.reason, run.warnings, run.deadline.signal)
+    except RunStopped as exc:
+        stats = stopped_statistics(Status.LIMIT, exc.reason, run.deadline.elapsed(), run.task, run.kb,
+                                   run.options, args.backend)
+        return Outcome(Status.LIMIT, [], stats, errors.EXIT_LIMIT, exc.reason, run.warnings, run.deadline.signal)
 
 
 def _quiet(message: str) -> None:

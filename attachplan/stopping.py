@@ -294,13 +294,13 @@ def guard(deadline: Deadline, grace: float = GRACE) -> Iterator[None]:
     old_fd = signal.set_wakeup_fd(write_fd, warn_on_full_buffer=False)
     _CHILD_RESET[:] = [(previous, old_fd, (read_fd, write_fd))]
     watcher = threading.Thread(target=watch, name="attachplan-signals", daemon=True)
-    watcher.start()
-    if deadline.seconds is not None:
-        limit = threading.Timer(deadline.remaining() or 0.0, on_time_limit)
-        limit.daemon = True
-        timers.append(limit)
-        limit.start()
-    try:
+    try:  # (the handlers are in place: a limit or signal may raise from here on, also while the threads start)
+        watcher.start()
+        if deadline.seconds is not None:
+            limit = threading.Timer(deadline.remaining() or 0.0, on_time_limit)
+            limit.daemon = True
+            timers.append(limit)
+            limit.start()
         yield
     finally:
         _CHILD_RESET.clear()
@@ -312,7 +312,8 @@ def guard(deadline: Deadline, grace: float = GRACE) -> Iterator[None]:
         for s, handler in previous.items():
             signal.signal(s, handler)
         os.close(write_fd)  # ends the watcher's read
-        watcher.join(timeout=1.0)
+        if watcher.ident is not None:
+            watcher.join(timeout=1.0)
         os.close(read_fd)
 
 
