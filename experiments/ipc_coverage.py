@@ -62,12 +62,12 @@ import ast
 import json
 import os
 import re
-import subprocess
 import sys
 from pathlib import Path
 from typing import Any
 
 from experiments.benchlock import run_json
+from experiments.checkout import describe
 from experiments.instances import ipc_dir
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -311,11 +311,8 @@ def cell(strategy: str, r: dict[str, object], brief: bool = False) -> str:
 
 def commit() -> str:
     """The checkout's commit, and whether attachplan/ or experiments/ differ from it (what was measured)."""
-    def git(*a: str) -> str:
-        return subprocess.run(["git", *a], capture_output=True, text=True, cwd=ROOT).stdout.strip()
-
-    dirty = git("diff", "HEAD", "--name-only", "--", "attachplan", "experiments").split()
-    return git("rev-parse", "--short", "HEAD") + (f" (uncommitted changes to {', '.join(dirty)})" if dirty else "")
+    head, dirty = describe("attachplan", "experiments")
+    return head + (f" (uncommitted changes to {', '.join(dirty)})" if dirty else "")
 
 
 def main() -> int:

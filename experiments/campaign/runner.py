@@ -47,6 +47,7 @@ from experiments.campaign.schedule import (
     plan_for,
 )
 from experiments.campaign.store import Record, Store
+from experiments.checkout import describe
 
 CLI_BOOT = "from attachplan.cli import run; run()"
 """What the ``attachplan`` console script does; run with this interpreter."""
@@ -181,16 +182,8 @@ def classify(exit_code: int | None, killed: bool, stats: dict[str, Any] | None, 
 
 def checkout_state() -> str:
     """``git describe``-like id of the checkout the runs use (``<commit>`` plus ``-dirty`` if modified)."""
-    import subprocess
-
-    try:
-        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
-                              timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", "attachplan", "domains",
-                                "pddl"], cwd=ROOT, capture_output=True, text=True, timeout=10).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    return (head or "unknown") + ("-dirty" if dirty else "")
+    head, dirty = describe("attachplan", "domains", "pddl")
+    return head + ("-dirty" if dirty else "")
 
 
 def execute(spec: RunSpec, limits: Limits, scratch: Path, commit: str = "",
