@@ -38,12 +38,9 @@ from typing import Any
 from attachplan.attachments import format_key
 from attachplan.errors import AttachmentFailure, Span
 from attachplan.refutation import Refuted
-from attachplan.stopping import RunStopped
+from attachplan.stopping import POLL_S, RunStopped
 
 Key = tuple[Any, ...]
-
-POLL_S = 0.05
-"""Seconds between two looks at the deadline while a check runs in a worker for a thread other than the main one."""
 
 SLACK_S = 1.0
 """Seconds past the limit a main thread without the command line's stop handlers waits for a worker's answer."""

@@ -53,6 +53,10 @@ from attachplan.solving import Deadline
 GRACE = 2.0
 """Seconds after a stop request until RunStopped is raised even inside native code."""
 
+POLL_S = 0.05
+"""Seconds a thread that waits for another (clasp's solve call, a worker's answer, SymK) waits at a time,
+so that it notices a stop request or its deadline."""
+
 RETRY_S = 0.1
 """Seconds until a forced stop is tried again when it found clingo's own code running (:func:`_in_clingo`)."""
 

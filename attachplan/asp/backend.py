@@ -54,7 +54,7 @@ from attachplan.errors import UsageError
 from attachplan.groups import Shortener, find_groups
 from attachplan.registry import BACKENDS
 from attachplan.solving import CandidateLog, Deadline, Level, Progress, SolveOptions, SolveResult, Status, quiet
-from attachplan.stopping import GRACE, RunStopped, abandon
+from attachplan.stopping import GRACE, POLL_S, RunStopped, abandon
 from attachplan.task import Task
 
 
@@ -427,8 +427,6 @@ class _Heartbeat:
 
 HEARTBEAT_S = 5.0
 """Seconds between two heartbeat lines during a long solve call (docs/cli.md: at least every 5 s)."""
-POLL_S = 0.1
-"""Seconds the main thread waits for clasp at a time (so it notices a stop request)."""
 
 
 class _Run:

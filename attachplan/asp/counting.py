@@ -15,8 +15,6 @@ from attachplan.analysis.counting import PAIRS_S, Bound, counting_bound
 from attachplan.asp.watch import Watcher
 from attachplan.task import Task
 
-__all__ = ["PAIRS_S", "Bound", "CountingBound", "counting_bound"]
-
 
 class CountingBound(Watcher):
     """:func:`counting_bound` in a background thread, after ``delay`` seconds (the provider's ``CountingConfig.after``).

@@ -25,11 +25,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from attachplan import model as m
-from attachplan.asp.counting import PAIRS_S, CountingBound
+from attachplan.analysis.counting import PAIRS_S
+from attachplan.asp.counting import CountingBound
 from attachplan.asp.horizon import Config, Decision, Loop, Proof, Provider, Session
 from attachplan.solving import Deadline
-
-POLL_S = 0.1
+from attachplan.stopping import POLL_S
 
 
 class Counting(Provider):
