@@ -108,6 +108,15 @@ class Variant:
     """The one direction the CM can travel in (either way), if the robot cannot walk in every direction (the
     check module's ``WALK_AXIS``): goals are drawn along it from the start."""
 
+    @property
+    def folder(self) -> Path:
+        """``pddl/<domain>/``: the instances' default folder."""
+        return ROOT / "pddl" / self.domain
+
+    @property
+    def domain_file(self) -> Path:
+        return self.folder / "domain.pddl"
+
 
 def light_variant() -> Variant:
     return Variant("legged", "legged", int(light.R_MAX))
@@ -160,7 +169,7 @@ class Checks:
     def __init__(self, variant: Variant):
         self.box, self.axis = variant.box, variant.axis
         template = Scenario("template", frozenset(), (4, 4), ((3, 5), (5, 5), (3, 3), (5, 3)), (5, 4))
-        domain = ROOT / "pddl" / variant.domain / "domain.pddl"
+        domain = variant.domain_file
         with tempfile.TemporaryDirectory() as tmp:
             problem = Path(tmp) / "template.pddl"
             problem.write_text(problem_text(template, "template", variant.domain, variant.box))
@@ -354,16 +363,12 @@ class Planner:
     timeout: float | None = 600.0
     """Seconds per candidate: a draw whose run hits the limit is dropped (printed), not written."""
 
-    @property
-    def domain(self) -> Path:
-        return ROOT / "pddl" / self.variant.domain / "domain.pddl"
-
     def run(self, sc: Scenario, max_length: int, backend: str | None = None) -> attachplan.Outcome:
         with tempfile.TemporaryDirectory(prefix="attachplan-generate-") as folder:
             path = Path(folder) / "problem.pddl"
             path.write_text(problem_text(sc, "a candidate", self.variant.domain, self.variant.box))
-            return attachplan.solve(self.domain, path, backend=backend or self.backend, modes="int", plans="all",
-                                    max_horizon=max_length, timeout=self.timeout)
+            return attachplan.solve(self.variant.domain_file, path, backend=backend or self.backend, modes="int",
+                                    plans="all", max_horizon=max_length, timeout=self.timeout)
 
     def solve(self, sc: Scenario, max_length: int) -> Solution[SearchState] | None:
         """H*, one shortest plan and the number of shortest plans, or None (no plan within ``max_length``)."""
@@ -522,17 +527,19 @@ def main(argv: list[str] | None = None) -> int:
     planner = Planner(variant, timeout=args.candidate_timeout) if args.search == "planner" else None
     if planner is not None and args.parallel:
         ap.error("--parallel needs the exact search (--search astar or bfs)")
-    out = args.out if args.out is not None else ROOT / "pddl" / variant.domain
+    out = args.out if args.out is not None else variant.folder
     rng = random.Random(args.seed)
     out.mkdir(parents=True, exist_ok=True)
-    domain = ROOT / "pddl" / variant.domain / "domain.pddl"
+    domain = variant.domain_file
     flag = "".join(
         f" --{key.replace('_', '-')} " + (" ".join(map(str, value)) if isinstance(value, list) else str(value))
         for key, value in vars(args).items()
         if key in DEFAULTS and value != DEFAULTS[key]
     ) + (" --parallel" if args.parallel else "")
     print(f"checks loaded in {time.perf_counter() - started:.1f} s", flush=True)
-    print("instance obstacles distance H* shortest-plans closed [parallel-H* plans closed] seconds")
+    # the exact search counts the states it closed; the planner, the candidates its run enumerated
+    effort = "candidates" if planner is not None else "closed"
+    print(f"instance obstacles distance H* shortest-plans {effort} [parallel-H* plans closed] seconds")
     lo, hi = args.obstacles
     for k in range(args.count):
         began = time.perf_counter()
