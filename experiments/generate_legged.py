@@ -450,11 +450,9 @@ def make_scenario(
         options = stances(cm, occupied, checks)
         if not goals or not options:
             continue
-        sc = Scenario(name, occupied, cm, rng.choice(options), rng.choice(goals))
+        sc = Scenario(name, occupied, cm, rng.choice(options), rng.choice(goals))  # (options: balanced stances)
         if sc.goal not in cm_distances(sc.cm, occupied) or not stances(sc.goal, occupied, checks):
             continue  # no plan: the CM cannot get there, or the robot cannot stand there
-        if planner is not None and not checks.balanced(sc.cm, tuple(sc.feet)):
-            continue
         sol = planner.solve(sc, lengths[1]) if planner is not None else solve(sc, checks, lengths[1], method=method)
         if sol is not None and sol.length >= lengths[0]:
             return sc, sol
