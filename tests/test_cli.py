@@ -205,6 +205,35 @@ def test_compiled_pddl_solved_by_fast_downward(pure: tuple[Path, Path], tmp_path
     assert lines == ["(hop c0 c4)", "(hop c4 c2)", "(hop c2 c3)"]  # the only feasible plan
 
 
+def test_validate_several_plans(pure: tuple[Path, Path], tmp_path: Path, run_cli: RunCli) -> None:
+    """Several plans, as VAL takes them: a report each, in order, a summary, exit 1 if any is infeasible;
+    each check instance evaluated once for all of them (-v)."""
+    good = write(tmp_path / "good.plan", "(hop c0 c4)\n(hop c4 c2)\n(hop c2 c3)\n")
+    cut = write(tmp_path / "cut.plan", "(hop c0 c1)\n(hop c1 c3)\n")  # classically valid, can-hop c0 c1 false
+    result = run_cli("validate", *pure, good, cut, good, "-v")
+    assert result.code == 1
+    reports = result.out.split("\n\n")
+    assert [r.splitlines()[0] for r in reports[:3]] == [f"Checking plan: {p}" for p in (good, cut, good)]
+    assert reports[0].splitlines()[-2:] == ["Plan valid", "Final value: 3 (unit cost)"]
+    assert reports[1].splitlines()[-1] == "Plan invalid" and "can-hop c0 c1" in reports[1]
+    assert reports[2] == reports[0]
+    assert reports[3].splitlines() == [f"2 of 3 plans valid; failed plans: {cut}",
+                                      "check can-hop: 4 distinct, 7 lookups, 1 false"]  # 3 + 1 + 3
+    both_good = run_cli("validate", *pure, good, good)
+    assert both_good.code == 0 and both_good.out.endswith("\n2 of 2 plans valid\n")
+
+
+def test_validate_reads_every_plan_before_it_runs_a_check(pure: tuple[Path, Path], tmp_path: Path,
+                                                          run_cli: RunCli) -> None:
+    """A malformed or missing plan among several is exit 2 with its position, and no report is printed."""
+    good = write(tmp_path / "good.plan", "(hop c0 c4)\n(hop c4 c2)\n(hop c2 c3)\n")
+    broken = write(tmp_path / "broken.plan", "(hop c0 c4)\n(((\n")
+    for other, where in ((broken, f"{broken}:2:2: error:"), (tmp_path / "absent.plan", "cannot read plan file")):
+        result = run_cli("validate", *pure, good, other)
+        assert (result.code, result.out) == (2, "")
+        assert where in result.err
+
+
 TARGETS = [("asp", "attachplan.asp.compile"), ("up", "attachplan.search.up_compile")]
 
 

@@ -49,33 +49,19 @@ def cli(*args: str | Path, env: dict[str, str] | None = None, timeout: float = 9
     )
 
 
-def solve_all(domain: Path, problem: Path, modes: list[str], backend: str, out: Path,
-              validate_in_process: bool = False) -> frozenset[object]:
-    """Every shortest feasible plan (``--plans all``), each re-validated by ``attachplan validate``.
-
-    ``validate_in_process``: by attachplan's validator in this process instead (one task, its checks'
-    values cached across the plans), where a process per plan would cost minutes (810 plans, each starting
-    Pinocchio)."""
+def solve_all(domain: Path, problem: Path, modes: list[str], backend: str, out: Path) -> frozenset[object]:
+    """Every shortest feasible plan (``--plans all``), all re-validated by one ``attachplan validate`` process
+    (several plans, as VAL takes them: each check instance evaluated once; a paper-size instance has up to
+    810 plans, and a process each, starting Pinocchio, took more than 30 minutes)."""
     out.mkdir(parents=True, exist_ok=True)
     flags = [f for m in modes for f in ("--mode", m)]
     run = cli("solve", domain, problem, "--backend", backend, *flags, "--plans", "all", "--out", out, "-q")
     assert run.returncode == 0, run.stderr
     plans = sorted(out.glob("plan.*"))
     assert plans, run.stderr
-    if validate_in_process:
-        from attachplan.attachments import KnowledgeBase, bind_checks
-        from attachplan.checker import load_task
-        from attachplan.validate import validate_plan
-
-        task = load_task(domain, problem)
-        kb = KnowledgeBase(task, bind_checks(task))
-        for plan in plans:
-            report = validate_plan(task, read_plan(plan), kb)
-            assert report.feasible, (plan, report.text())
-    else:
-        for plan in plans:
-            check = cli("validate", domain, problem, plan)
-            assert check.returncode == 0, (plan, check.stdout, check.stderr)
+    check = cli("validate", domain, problem, *plans)
+    assert check.returncode == 0, (check.stdout[-3000:], check.stderr)
+    assert check.stdout.count("\nPlan valid\n") == len(plans), check.stdout[-3000:]
     return frozenset(read_plan(p) for p in plans)
 
 
@@ -116,11 +102,11 @@ def test_cli_without_the_extra_is_bad_input(domain: str, no_pinocchio: dict[str,
 
 def assert_both_backends_count_the_header(domain: Path, problem: Path, out: Path) -> None:
     """Issue 31: the header's H* and count are what both backends' ``--plans all`` find at int, the same set
-    (every plan validated in process: a paper-size instance has up to 810 of them)."""
+    (every plan validated)."""
     from conftest import header_counts
 
     length, count = header_counts(problem)
-    asp = solve_all(domain, problem, ["int"], "asp", out / "asp", validate_in_process=True)
-    search = solve_all(domain, problem, ["int"], "search", out / "search", validate_in_process=True)
+    asp = solve_all(domain, problem, ["int"], "asp", out / "asp")
+    search = solve_all(domain, problem, ["int"], "search", out / "search")
     assert asp == search and len(asp) == count
     assert all(len(p.steps) == length for p in asp)  # type: ignore[attr-defined]
