@@ -1,11 +1,20 @@
-"""The campaign's paper-scale profiles (experiments/campaign/grid.py): ``paper`` and ``two-hours``."""
+"""The campaign's paper-scale profiles (experiments/campaign/grid.py): ``paper``, ``two-hours``, ``robots-paper``."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from experiments.campaign.grid import PAPER_LEGGED, PAPER_MANIPULATION, PROFILES, ROOT, build_grid
+from experiments.campaign.grid import (
+    PAPER_GO1,
+    PAPER_LEGGED,
+    PAPER_MANIPULATION,
+    PAPER_PANDA,
+    PROFILES,
+    ROOT,
+    build_grid,
+)
 from experiments.campaign.runner import Limits, solve_command
+from experiments.campaign.schedule import ladder_key
 from experiments.instances import header_counts, parallel_counts
 
 ROBOT_DOMAINS = {"legged-go1", "manipulation-panda"}
@@ -46,6 +55,28 @@ def test_two_hours_profile_fits_two_hours_on_two_cores_even_if_every_run_hits_it
     assert worst <= 2.2 * 3600, (len(grid.runs), worst)
     assert any(r.instance in PAPER_LEGGED for r in grid.runs if r.domain == "legged")
     assert any(r.instance in PAPER_MANIPULATION for r in grid.runs if r.domain == "manipulation")
+
+
+def test_robots_paper_profile_runs_every_method_on_the_paper_size_robot_instances() -> None:
+    """Issue 31: the real robots at the paper's length, every method on both backends, first and all plans;
+    censored after a ladder's first limit, it ends within about two hours on one worker even if the first
+    run of every ladder hits its limit."""
+    profile = PROFILES["robots-paper"]
+    grid = build_grid(profile)
+    instances = {(r.domain, r.instance) for r in grid.runs}
+    assert instances == {("legged-go1", s) for s in PAPER_GO1} | {("manipulation-panda", s) for s in PAPER_PANDA}
+    for domain, stem in instances:
+        length, count = header_counts(ROOT / "pddl" / domain / f"{stem}.pddl")  # type: ignore[misc]
+        assert 14 <= length <= 25 and count > 0
+    methods = {d: {r.method for r in grid.runs if r.domain == d} for d in ROBOT_DOMAINS}
+    assert methods == {d: {r.method for r in build_grid(PROFILES["two-hours"]).runs if r.domain == d}
+                       for d in ROBOT_DOMAINS}  # the methods of part 2's tables
+    assert {(r.backend, r.plan_mode) for r in grid.runs} == {(b, p) for b in ("asp", "search")
+                                                             for p in ("first", "all")}
+    ladders = {ladder_key(r) for r in grid.runs}
+    assert profile.censor_after == 1
+    worst = len(ladders) * (profile.timeout_s + Limits(profile.timeout_s, profile.memory_mb).grace_s)
+    assert worst <= 2.2 * 3600, (len(ladders), worst)
 
 
 def test_parallel_runs_pass_parallel_and_stay_on_the_asp_backend(tmp_path: Path) -> None:

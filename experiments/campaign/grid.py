@@ -178,6 +178,12 @@ PAPER_MANIPULATION = ("p11", "p12", "p13", "p14", "p15", "p16")
 """The paper-size manipulation instances (two rods, H* 14-20, hundreds of shortest plans)."""
 
 
+PAPER_GO1 = ("p05", "p06", "p07", "p08", "p09")
+"""The paper-size Go1 instances (H* 15-20, issue 31), counted by generate_legged --search planner."""
+PAPER_PANDA = ("p05", "p06", "p07", "p08", "p09")
+"""The paper-size two-Panda instances (H* 14-18, two rods)."""
+
+
 PROFILES: dict[str, Profile] = {
     "quick": Profile(
         "quick",
@@ -247,6 +253,21 @@ PROFILES: dict[str, Profile] = {
         description="a slice of the paper profile that finishes within about two hours on 2 cores: 288 runs, "
                     "45 s and 4 GB each (1.8 h if every run hit the limit), ladders censored after 2 "
                     "consecutive limits; light and real-robot checks, paper-size and parallel instances",
+    ),
+    "robots-paper": Profile(
+        "robots-paper",
+        (
+            _domain("legged-go1", "Legged Locomotion, Go1", PAPER_GO1),
+            _domain("manipulation-panda", "Robotic Manipulation, two Pandas", PAPER_PANDA),
+        ),
+        timeout_s=150.0,
+        memory_mb=6144,
+        peers=(),
+        censor_after=1,
+        description="the real-robot checks at the paper's length (issue 31): Go1 p05-p09 and Panda p05-p09, "
+                    "every method of the paper's tables, both backends, first plan and all plans; 150 s and "
+                    "6 GB per run (INT all plans needs up to 130 s), a ladder (in order of H*) censored after "
+                    "its first limit, so that it ends in about two hours on one worker",
     ),
     "smoke": Profile(
         "smoke",
