@@ -96,6 +96,8 @@ class _Session:
             p.on_session(self)
         if run.strategy.invariants:
             self.ctl.add("base", [], invariants.text(run.task, run.program.names))
+        if run.options.satisficing and satisficing.base_text(run.strategy.satisficing):
+            self.ctl.add("base", [], satisficing.base_text(run.strategy.satisficing))
         if run.options.satisficing and satisficing.heuristic_text(run.strategy.satisficing.heuristic):
             self.ctl.add("step", ["t"], satisficing.heuristic_text(run.strategy.satisficing.heuristic))
         if run.propagator is not None:

@@ -35,9 +35,19 @@ holds(F,t) :- add(F,t).
 holds(F,t) :- holds(F,t-1), not del(F,t).
 % forall-step parallelism: no action of a step changes what another one reads,
 % and no two actions of a step disagree on an effect.
-:- mode(par), addby(F,A,t), delby(F,B,t), A != B.
-:- mode(par), addby(F,A,t), reads(B,F,t), A != B.
-:- mode(par), delby(F,A,t), reads(B,F,t), A != B.
+:- mode(par), not mode(linear), addby(F,A,t), delby(F,B,t), A != B.
+:- mode(par), not mode(linear), addby(F,A,t), reads(B,F,t), A != B.
+:- mode(par), not mode(linear), delby(F,A,t), reads(B,F,t), A != B.
+% mode(linear) (the satisficing mode, attachplan/asp/satisficing.py): the same constraints, grounded in
+% size linear in the actions of a fluent instead of their pairs (millions of rules on nomystery p02).
+% With some adder and some deleter (or some changer and some reader) of F, a pair of two different
+% actions exists exactly when the union of those actions has two elements.
+readby(F,t) :- mode(par), mode(linear), reads(_,F,t).
+:- mode(par), mode(linear), add(F,t), del(F,t), #count{ A : addby(F,A,t) ; A : delby(F,A,t) } > 1.
+:- mode(par), mode(linear), add(F,t), readby(F,t),
+   #count{ A : addby(F,A,t) ; A : delby(F,A,t) ; A : reads(A,F,t) } > 1.
+:- mode(par), mode(linear), del(F,t), readby(F,t),
+   #count{ A : addby(F,A,t) ; A : delby(F,A,t) ; A : reads(A,F,t) } > 1.
 
 #program check(t).
 #external query(t).

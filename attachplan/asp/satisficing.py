@@ -94,6 +94,12 @@ class Schedule:
     """Remove actions the plan is feasible without (:func:`drop_redundant`)."""
     forall: bool = True
     """Sequential plans from ∀-step horizons, serialised, where :func:`serialisable` allows it."""
+    linear: bool = True
+    """The ∀-step interference constraints in their linear form (``mode(linear)`` in encoding.lp: one
+    count aggregate per fluent and step instead of a rule per pair of actions).  The pairs grounded to
+    2.4 million rules on organic-synthesis-split p01 at horizon 10 and 4.7 million on nomystery p02 at
+    horizon 9, whose grounding and clasp's preprocessing took most of a 25 s run
+    (docs/satisficing.md, "The ∀-step encoding's size")."""
 
 
 _SIGN = "#heuristic occurs(A,t) : poss(A,t). [1,false]\n"
@@ -125,6 +131,11 @@ def planning_variant(name: str) -> str | None:
 
 def heuristic_text(name: str) -> str:
     return HEURISTICS[name]
+
+
+def base_text(schedule: Schedule) -> str:
+    """The satisficing mode's facts of the ``base`` part (``mode(linear)``: see :attr:`Schedule.linear`)."""
+    return "mode(linear).\n" if schedule.linear else ""
 
 
 def clasp_options(schedule: Schedule) -> tuple[str, ...]:

@@ -1,0 +1,65 @@
+"""The satisficing mode's linear ∀-step interference constraints (``mode(linear)`` in encoding.lp).
+
+Oracle: the pairwise constraints of the default ``--parallel`` encoding.  At a fixed horizon, the
+∀-step plans (the ``occurs`` atoms of every model, enumerated) are the same with either form, on
+problems with several actions per fluent, conditional effects, and idle steps or none.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import clingo
+import pytest
+from conftest import DATA, ipc_files
+
+from attachplan.asp import satisficing
+from attachplan.asp.compile import CompileConfig, compile_program
+from attachplan.asp.satisficing import Schedule
+from attachplan.checker import load_task
+
+SMALL = DATA / "ipc_small"
+CASES = [
+    (ipc_files("ferry")[0], SMALL / "ferry-2.pddl", 3, False),  # one ferry, one car at a time: no two actions
+    (ipc_files("blocks")[0], SMALL / "blocks-3.pddl", 3, False),  # every action uses the hand
+    (*ipc_files("gripper"), 2, True),  # two grippers
+    (*ipc_files("miconic-simpleadl"), 3, False),  # conditional effects
+]
+"""(domain, problem, horizon, whether some step has two actions)."""
+
+
+def forall_runs(domain: Path, problem: Path, horizon: int, linear: bool, idle: bool) -> set[frozenset[str]]:
+    """Every ∀-step action sequence of ``horizon`` steps from the initial state (the goal not asked for:
+    query(h) stays false), as its set of ``occurs`` atoms."""
+    task = load_task(domain, problem)
+    program = compile_program(task, CompileConfig(parallel=True, idle_steps=idle))
+    ctl = clingo.Control(["--warn=none", "0"])
+    ctl.add("base", [], program.text())
+    ctl.add("base", [], satisficing.base_text(Schedule(linear=linear)))
+    for t in range(horizon + 1):
+        n = clingo.Number(t)
+        ctl.ground([("base", []) if t == 0 else ("step", [n]), ("state", [n]), ("check", [n])])
+    plans: set[frozenset[str]] = set()
+    with ctl.solve(yield_=True) as handle:
+        for model in handle:
+            plans.add(frozenset(str(s) for s in model.symbols(shown=True) if s.name == "occurs"))
+            assert len(plans) < 20000, "too many plans for a test"
+    return plans
+
+
+@pytest.mark.parametrize("idle", [False, True])
+@pytest.mark.parametrize(("domain", "problem", "horizon", "parallel"), CASES,
+                         ids=[f"{p.parent.name}-{p.stem}" for _, p, _, _ in CASES])
+def test_linear_interference_constraints_keep_the_runs(domain: Path, problem: Path, horizon: int,
+                                                       parallel: bool, idle: bool) -> None:
+    pairwise = forall_runs(domain, problem, horizon, linear=False, idle=idle)
+    linear = forall_runs(domain, problem, horizon, linear=True, idle=idle)
+    assert len(pairwise) > 1
+    assert linear == pairwise
+    steps = [[a for a in run if a.endswith(f",{t})")] for run in pairwise for t in range(1, horizon + 1)]
+    assert any(len(step) > 1 for step in steps) is parallel
+
+
+def test_base_text_only_when_linear() -> None:
+    assert satisficing.base_text(Schedule()) == "mode(linear).\n"
+    assert satisficing.base_text(Schedule(linear=False)) == ""
