@@ -105,7 +105,7 @@ class _Session:
             self.ctl.register_observer(run.propagator)
             self.ctl.register_propagator(run.propagator)
         if run.heuristic is not None:
-            self.ctl.register_propagator(run.heuristic)
+            run.heuristic.register(self.ctl)
         self.probe: PureProbe | None = None
         if run.program.probed:
             self.probe = PureProbe(run.kb, run.program.names)

@@ -24,13 +24,16 @@ exist: every plan set is the same with and without it.  The achievers (unconditi
 conditional add effects) and preconditions (top-level positive fluent literals) of the ground
 actions come from :func:`attachplan.asp.distance.ground_action`, for every ``occurs(A,t)`` atom the
 grounder produced; the solver literals of ``occurs``, ``holds`` and ``add`` are read in ``init``
-(once per solve call) into per-fluent and per-action arrays indexed by time.  ``add(F,t)`` is true
+(once per solve call) into per-fluent and per-action arrays indexed by time, decoding only the atoms
+grounded since the last call (:class:`_Scan`; :meth:`PlanningHeuristic.register` starts anew on a
+new control).  ``add(F,t)`` is true
 whenever an achiever of F occurs at t (the encoding derives it), so a step whose ``add`` atom is
 not true needs no scan of the achievers.
 """
 
 from __future__ import annotations
 
+import itertools
 import random
 import time
 from collections.abc import Callable
@@ -69,6 +72,28 @@ class _Tables:
     """Action -> its precondition fluents."""
 
 
+@dataclass
+class _Scan:
+    """What :meth:`PlanningHeuristic.init` read of one control's symbolic atoms (program literals, which a
+    control keeps), so that the next solve call reads only the atoms grounded since."""
+
+    read: dict[str, int] = field(default_factory=lambda: {"holds": 0, "add": 0, "occurs": 0})
+    """Per signature: how many of its atoms were read."""
+    fluents: dict[clingo.Symbol, int] = field(default_factory=dict)
+    holds: list[tuple[int, int, int]] = field(default_factory=list)
+    """(fluent, t, program literal) of the ``holds`` atoms."""
+    add: list[tuple[int, int, int]] = field(default_factory=list)
+    occ: list[tuple[int, int, int]] = field(default_factory=list)
+    """(action, s, program literal) of the ``occurs`` atoms."""
+    actions: dict[clingo.Symbol, int] = field(default_factory=dict)
+    pre: list[list[int]] = field(default_factory=list)
+    """Action -> its precondition fluents."""
+    achievers: list[list[int]] = field(default_factory=list)
+    """Fluent -> the actions adding it."""
+    pending: list[tuple[clingo.Symbol, int]] = field(default_factory=list)
+    """``occurs`` atoms of actions with a precondition fluent not read yet."""
+
+
 class PlanningHeuristic(clingo.Propagator):
     """Rintanen's heuristic; register it with ``register_propagator`` and set :attr:`horizon` before solving."""
 
@@ -79,6 +104,7 @@ class PlanningHeuristic(clingo.Propagator):
         self.horizon = 0
         """The queried horizon of the next solve call (the goal's state)."""
         self.tables = _Tables()
+        self._scan = _Scan()
         self._actions: dict[clingo.Symbol, tuple[list[clingo.Symbol], list[clingo.Symbol]] | None] = {}
         """Action term -> (precondition fluent terms, added fluent terms), computed once per action."""
         self._goal_terms = self._goals()
@@ -120,54 +146,83 @@ class PlanningHeuristic(clingo.Propagator):
             self.seconds["init"] += time.perf_counter() - started
             self.calls["init"] += 1
 
+    def register(self, ctl: clingo.Control) -> None:
+        """Register on a new control: what :meth:`init` read of another control's atoms is dropped."""
+        self._scan = _Scan()
+        ctl.register_propagator(self)
+
     def _init(self, init: clingo.PropagateInit) -> None:
         horizon = self.horizon
+        sc = self._scan
+        self._read(init.symbolic_atoms, sc)
         tb = _Tables(horizon)
-        sa = init.symbolic_atoms
         lit = init.solver_literal
-        fluent: dict[clingo.Symbol, int] = {}
-
-        def index(f: clingo.Symbol) -> int:
-            i = fluent.get(f)
-            if i is None:
-                i = fluent[f] = len(tb.holds)
-                tb.holds.append([0] * (horizon + 1))
-                tb.add.append([0] * (horizon + 1))
-                tb.achievers.append([])
-            return i
-
-        for atom in sa.by_signature("holds", 2):
-            f, ts = atom.symbol.arguments
-            t = ts.number
-            if t <= horizon and (atom.literal != 0 or atom.is_fact):
-                tb.holds[index(f)][t] = lit(atom.literal)
-        for atom in sa.by_signature("add", 2):
-            f, ts = atom.symbol.arguments
-            t = ts.number
-            if 0 < t <= horizon and (atom.literal != 0 or atom.is_fact) and f in fluent:
-                tb.add[fluent[f]][t] = lit(atom.literal)
-        action: dict[clingo.Symbol, int] = {}
-        for atom in sa.by_signature("occurs", 2):
-            a, ts = atom.symbol.arguments
-            t = ts.number
-            if not 0 < t <= horizon or (atom.literal == 0 and not atom.is_fact):
-                continue
-            i = action.get(a)
-            if i is None:
-                pre, adds = self._action(a)
-                if any(p not in fluent for p in pre):
-                    continue  # a precondition never holds: the action never occurs
-                i = action[a] = len(tb.occ)
-                tb.occ.append([0] * (horizon + 1))
-                tb.pre.append([fluent[p] for p in pre])
-                for f in adds:
-                    if f in fluent:
-                        tb.achievers[fluent[f]].append(i)
-            tb.occ[i][t] = lit(atom.literal)
-        tb.goals = [fluent[g] for g in self._goal_terms if g in fluent]
+        nf = len(sc.fluents)
+        tb.holds = [[0] * (horizon + 1) for _ in range(nf)]
+        tb.add = [[0] * (horizon + 1) for _ in range(nf)]
+        for f, t, pl in sc.holds:
+            if t <= horizon:
+                tb.holds[f][t] = lit(pl)
+        for f, t, pl in sc.add:
+            if 0 < t <= horizon:
+                tb.add[f][t] = lit(pl)
+        tb.occ = [[0] * (horizon + 1) for _ in sc.pre]
+        for a, t, pl in sc.occ:
+            if 0 < t <= horizon:
+                tb.occ[a][t] = lit(pl)
+        tb.pre = sc.pre
+        tb.achievers = sc.achievers
+        tb.goals = [sc.fluents[g] for g in self._goal_terms if g in sc.fluents]
         self.tables = tb
         n = init.number_of_threads
         self._rngs = [random.Random(self.seed + k) for k in range(n)]
+
+    def _read(self, sa: clingo.SymbolicAtoms, sc: _Scan) -> None:
+        """Read the ``holds``, ``add`` and ``occurs`` atoms grounded since the last call into ``sc``.
+
+        A signature's atoms come in the order they were grounded, the earlier ones first and unchanged
+        (a step's atoms are complete once it is grounded), so only the atoms after the ones already read
+        are decoded: on grid p01 (∀-step horizons 9 to 32) reading every atom again took 8.7 s of 25.
+        """
+        fluents = sc.fluents
+
+        def index(f: clingo.Symbol) -> int:
+            i = fluents.get(f)
+            if i is None:
+                i = fluents[f] = len(sc.achievers)
+                sc.achievers.append([])
+            return i
+
+        for atom in itertools.islice(sa.by_signature("holds", 2), sc.read["holds"], None):
+            sc.read["holds"] += 1
+            if atom.literal != 0 or atom.is_fact:
+                f, ts = atom.symbol.arguments
+                sc.holds.append((index(f), ts.number, atom.literal))
+        for atom in itertools.islice(sa.by_signature("add", 2), sc.read["add"], None):
+            sc.read["add"] += 1
+            if atom.literal != 0 or atom.is_fact:
+                f, ts = atom.symbol.arguments
+                if f in fluents:
+                    sc.add.append((fluents[f], ts.number, atom.literal))
+        pending, sc.pending = sc.pending, []
+        for atom in itertools.islice(sa.by_signature("occurs", 2), sc.read["occurs"], None):
+            sc.read["occurs"] += 1
+            if atom.literal != 0 or atom.is_fact:
+                pending.append((atom.symbol, atom.literal))
+        for sym, pl in pending:
+            a, ts = sym.arguments
+            i = sc.actions.get(a)
+            if i is None:
+                pre, adds = self._action(a)
+                if any(p not in fluents for p in pre):
+                    sc.pending.append((sym, pl))  # a precondition not grounded (yet): the action cannot occur
+                    continue
+                i = sc.actions[a] = len(sc.pre)
+                sc.pre.append([fluents[p] for p in pre])
+                for f in adds:
+                    if f in fluents:
+                        sc.achievers[fluents[f]].append(i)
+            sc.occ.append((i, ts.number, pl))
 
     # ---------------------------------------------------------------- search
     def decide(self, thread_id: int, assignment: clingo.Assignment, fallback: int) -> int:
