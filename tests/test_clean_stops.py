@@ -386,7 +386,8 @@ own threads do), so neither the timer's wake-up nor a signal interrupts its slee
 def test_a_check_stuck_in_native_code_does_not_outlive_the_timeout(tmp_path: Path, backend: str) -> None:
     domain = _domain(tmp_path, body=STUCK)
     out, stats = _previous_run(tmp_path, domain)
-    proc = _run(tmp_path, _argv(domain, "--out", out, "--stats", stats, "--timeout", "4", backend=backend),
+    limit = {"asp": "4", "search": "10"}[backend]  # past the search backend's import of unified-planning
+    proc = _run(tmp_path, _argv(domain, "--out", out, "--stats", stats, "--timeout", limit, backend=backend),
                 timeout=60)
     assert proc.returncode == 11, proc.stderr
     assert "stuck" in proc.stderr, "the limit came before the check ran: a slower machine needs a longer limit"

@@ -159,6 +159,12 @@ def _gone(pid: int) -> bool:
         return True
 
 
+LIMIT_WHILE_RUNNING_S = {"asp": "6", "search": "12"}
+"""--timeout of the runs whose limit must come while the hanging check runs: past the start of the check's
+worker and, on search, unified-planning's import (4 s was not enough for the search backend in a loaded CI run:
+the limit came before the check ran)."""
+
+
 @pytest.mark.parametrize(("which", "running"), [
     ("pure", "can-hop"),
     ("state", "check (safe) in state {(at c1)}"),  # on asp in clingo's propagator, a thread of its own
@@ -172,8 +178,9 @@ def test_isolate_a_limit_while_a_check_runs_is_a_stop_naming_it(tmp_path: Path, 
     name = "hang_" + os.urandom(4).hex()
     write(tmp_path / f"{name}.py", HANGING % {"pure": which == "pure"})
     domain = write(tmp_path / "domain.pddl", (HOP / "domain.pddl").read_text().replace('"hopchecks:', f'"{name}:'))
+    limit = LIMIT_WHILE_RUNNING_S[backend]
     argv = [sys.executable, "-m", "attachplan", "solve", str(domain), str(SOLVABLE), "--isolate", "--backend",
-            backend, "--stats", str(tmp_path / "stats.json"), *(["--timeout", "4"] if stop == "timeout" else [])]
+            backend, "--stats", str(tmp_path / "stats.json"), *(["--timeout", limit] if stop == "timeout" else [])]
     proc = subprocess.Popen(argv, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     if stop == "SIGTERM":
         for _ in range(1200):  # the check is running once its worker wrote its pid (never a timing assertion)
@@ -184,7 +191,7 @@ def test_isolate_a_limit_while_a_check_runs_is_a_stop_naming_it(tmp_path: Path, 
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 11, err
     assert "Traceback" not in err and "did not return" not in err
-    reason = "time limit of 4 s reached" if stop == "timeout" else "interrupted by SIGTERM"
+    reason = f"time limit of {limit} s reached" if stop == "timeout" else "interrupted by SIGTERM"
     data = json.loads((tmp_path / "stats.json").read_text())
     assert data["status"] == "limit" and data["message"].startswith(f"{reason} while ")
     assert running in data["message"] and f"{running}" in err, (data["message"], err)
