@@ -151,8 +151,8 @@ def test_traceback_is_printed_only_when_asked_for(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize(("backend", "timeout", "which", "running"), [
-    ("asp", "2", "clear", "check (clear depot cust)"),
-    ("asp", "2", "safe", "check (safe) in state {(at cust)}"),  # in clingo's propagator, another thread
+    ("asp", "4", "clear", "check (clear depot cust)"),  # (past the start on a loaded machine)
+    ("asp", "4", "safe", "check (safe) in state {(at cust)}"),  # in clingo's propagator, another thread
     ("search", "10", "clear", "check (clear depot cust)"),  # (unified-planning's import takes seconds)
 ])
 def test_a_limit_names_the_check_that_was_running(tmp_path: Path, backend: str, timeout: str, which: str,
