@@ -22,7 +22,9 @@ sat-no-projection (the default and the satisficing mode with the state-determine
 kept, attachplan/asp/projection.py); no-pairs (the default with the ground actions that need an
 unreachable pair of state-variable values kept, attachplan/asp/pairs.py); no-oracle (the default
 without SymK's length bound, attachplan/asp/oracle.py), jumpy-no-oracle, no-hint (the default with
-SymK's bound but without its plan as clasp's first decisions at that horizon); no-counting (the
+SymK's bound but without its plan as clasp's first decisions at that horizon), no-at-once (the default
+with SymK's feasible plan not returned at once, attachplan/asp/horizon.py's ``shortest``: the loop grounds
+the horizons up to its length and solves the last with the hint); no-counting (the
 default without the operator-counting bound, attachplan/asp/counting.py), no-probe (with it, but
 without the satisficing probe at that bound), no-h2 (with it, but without its landmarks of pairs of
 facts, attachplan/asp/h2.py).
@@ -239,6 +241,7 @@ def asp(task: Any, kb: Any, strategy: str, deadline: Any) -> dict[str, object]:
         "no-oracle": DEFAULT.without("symk"),
         "jumpy-no-oracle": DEFAULT.with_(clasp=("--configuration=jumpy",)).without("symk"),
         "no-hint": DEFAULT.tuned("symk", hint=False),
+        "no-at-once": DEFAULT.tuned("symk", at_once=False),
         "no-counting": DEFAULT.without("counting"),
         "no-probe": DEFAULT.tuned("counting", probe_s=0.0),
         "no-h2": DEFAULT.tuned("counting", pairs_s=0.0),

@@ -165,6 +165,8 @@ def test_a_solve_call_the_bound_interrupted_is_refuted() -> None:
 
 # ---------------------------------------------------------------- SymK's plan as clasp's first guess
 NO_HINT = WAIT.tuned("symk", hint=False)
+HINT_ONLY = WAIT.tuned("symk", at_once=False)
+"""SymK's feasible plan not taken at once (Provider.shortest) but given to clasp as the hint at its horizon."""
 
 
 def test_symks_plan_is_read_back_as_a_plan_of_the_task() -> None:
@@ -203,7 +205,7 @@ def test_one_plan_wanted_the_run_says_it_used_the_hint() -> None:
     kb = KnowledgeBase(task, bind_checks(task))
     lines: list[str] = []
     result = backend.solve_with(task, kb, SolveOptions(modes=parse_modes([], task), plans=1), lines.append,
-                                Deadline(None), WAIT)
+                                Deadline(None), HINT_ONLY)
     oracle = result.extra["length_oracle"]
     assert (result.status, result.horizon, oracle["length"], oracle["hinted"]) == (Status.SOLVED, 11, 11, True)
     assert "asp: horizon 11: SymK's plan of the task with checks optimistic is clasp's first guess" in lines
@@ -229,9 +231,12 @@ def test_with_all_plans_wanted_there_is_no_hint_and_the_plans_are_the_same() -> 
 
 def test_the_hinted_plan_is_one_of_the_feasible_plans() -> None:
     every = solve_validated(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl", [], OFF)
-    one = solve_one(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl", [], WAIT)
+    one = solve_one(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl", [], HINT_ONLY)
     assert one.extra["length_oracle"]["hinted"] is True
     assert one.horizon == every.horizon and one.plans[0] in every.plans
+    at_once = solve_one(GRIPPER / "domain.pddl", GRIPPER / "p01.pddl", [], WAIT)  # (the default)
+    assert at_once.extra["shortest_plan_from"] == "symk" and at_once.extra["length_oracle"]["hinted"] is False
+    assert at_once.horizon == every.horizon and at_once.plans[0] in every.plans
 
 
 def test_a_hint_at_an_empty_horizon_is_taken_back() -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from conftest import PDDL, asp_solve, ipc_files
+from conftest import HOP, PDDL, asp_solve, ipc_files
 
 from attachplan.asp.strategy import DEFAULT, NAIVE, ORDER
 from attachplan.checker import load_task
@@ -55,3 +55,40 @@ def test_a_new_bound_is_one_module_and_one_entry() -> None:
     assert [e["h"] for e in alone.extra["horizons"]] == list(range(4, 12))  # 0-3 refuted without solving
     assert [e["h"] for e in plain.extra["horizons"]] == list(range(0, 12))
     assert {p.actions for p in alone.plans} == {p.actions for p in plain.plans}
+
+
+SYMK_AT_ONCE = DEFAULT.tuned("symk", after=0.0, after_checked=0.0, wait=True)
+"""SymK's answer there before the first horizon (its bound and plan in every run, not only in slow ones)."""
+
+
+def test_a_providers_shortest_plan_ends_the_run_before_its_horizon_is_grounded() -> None:
+    """Gripper has no check: SymK's plan is a shortest feasible plan, returned before any horizon is solved."""
+    task = load_task(*ipc_files("gripper"))
+    every = asp_solve(task, NAIVE, plans=None)
+    one = asp_solve(task, SYMK_AT_ONCE, plans=1)
+    assert one.status is Status.SOLVED and one.extra["shortest_plan_from"] == "symk"
+    assert one.horizon == every.horizon == 11 and one.extra.get("horizons", []) == []
+    assert len(one.plans) == 1 and one.plans[0].actions in {p.actions for p in every.plans}
+
+
+DETOUR = """\
+(define (problem hop-detour) (:domain hop)
+  (:objects c0 c1 c2 c3 c4 c5 - cell)
+  (:init (at c0) (next c0 c1) (next c1 c2) (next c2 c3) (next c1 c4) (next c4 c5) (next c5 c3)
+         (= (pos c0) 0) (= (pos c1) 1) (= (pos c2) 2) (= (pos c3) 3) (= (pos c4) 4) (= (pos c5) 5))
+  (:goal (at c3)))
+"""
+"""The hop c1 -> c2 is forbidden (tests/data/hop/hopchecks.py): the 3-step way is cut, the detour has 4."""
+
+
+def test_a_providers_plan_that_the_checks_reject_is_not_returned(tmp_path: Path) -> None:
+    """SymK's plan of the task with the checks optimistic (3 steps) hops c1 -> c2: infeasible, it is not
+    returned, and the loop goes on to H* = 4."""
+    problem = tmp_path / "detour.pddl"
+    problem.write_text(DETOUR)
+    task = load_task(HOP / "domain.pddl", problem)
+    every = asp_solve(task, NAIVE, plans=None)
+    one = asp_solve(task, SYMK_AT_ONCE, plans=1)
+    assert one.extra["length_oracle"]["length"] == 3 and every.horizon == one.horizon == 4
+    assert "shortest_plan_from" not in one.extra
+    assert one.plans[0].actions in {p.actions for p in every.plans}

@@ -497,6 +497,8 @@ class _Run:
         self.names = self.program.names
         self.providers: list[hz.Provider] = []
         """The horizon loop's bound providers (horizon.py; none for --satisficing, which has its own schedule)."""
+        self.offered: set[m.Plan] = set()
+        """The providers' plans simulated by :meth:`_shortest` (each once)."""
         self.provider_report: dict[str, str] = {}
         """Per configured provider: ``on``, or why it is off (``extra.horizon_providers``)."""
         if not options.satisficing:
@@ -531,6 +533,10 @@ class _Run:
                         horizon = len(self.plans[0]) if self.plans else (session.horizon if session.horizon >= 0
                                                                          else None)
                     self.progress(f"asp: {message}")
+                    break
+                known = self._shortest()
+                if known is not None:
+                    horizon, status = known, Status.SOLVED
                     break
                 started = time.perf_counter()
                 session.extend(h)
@@ -584,6 +590,24 @@ class _Run:
         if proof is not None:
             self.result.extra["proof"] = proof.as_json()
         return self._finish(status, horizon, message)
+
+    def _shortest(self) -> int | None:
+        """One plan wanted: a provider's plan that no feasible plan undercuts (:meth:`horizon.Provider.shortest`),
+        simulated with the real checks; if it is feasible, it is the run's plan, and its length the horizon."""
+        if self.options.plan_cap != 1:
+            return None
+        for p in self.providers:
+            plan = p.shortest()
+            if plan is None or plan in self.offered:
+                continue
+            self.offered.add(plan)
+            self.consider(plan)
+            if self.plans:
+                self.result.extra["shortest_plan_from"] = p.name
+                self.progress(f"asp: the {p.name} provider's plan of {len(plan)} steps is feasible with the real "
+                              "checks, and no feasible plan is shorter: a shortest plan")
+                return len(plan)
+        return None
 
     def _beyond(self, proof: hz.Proof, last: int) -> str:
         """A proof that the shortest plan is longer than ``--max-horizon`` (``last``): the limit's message.

@@ -11,6 +11,11 @@ the order of :attr:`Strategy.providers <attachplan.asp.strategy.Strategy.provide
 - :meth:`Provider.proof` before a horizon: is it known that no horizon up to
   the last one has a feasible plan (the run ends: exit 10 when no horizon at
   all has one, else a limit, exit 11, with a known plan beyond the limit);
+- :meth:`Provider.shortest` before a horizon, one plan wanted: a plan whose
+  length no feasible plan undercuts (SymK's plan of the task with its checks
+  optimistic, the exhaustive search's first goal state); simulated with the
+  real checks and feasible, it is a shortest plan and the run ends with it,
+  without grounding the horizons up to its length;
 - :meth:`Provider.refutes` once the horizon is grounded: is it known empty
   (it is then not solved), and why;
 - :meth:`Provider.decide`: may it settle the horizon itself (a plan found,
@@ -139,6 +144,11 @@ class Provider:
 
     def proof(self, last: int) -> Proof | None:
         """Whether no horizon up to ``last`` (or none at all) has a feasible plan."""
+        return None
+
+    def shortest(self) -> m.Plan | None:
+        """A plan whose length is a lower bound on the length of every feasible plan (if the real checks find
+        it feasible, it is a shortest feasible plan); None: none known."""
         return None
 
     def refutes(self, h: int, session: Session) -> str | None:

@@ -10,7 +10,8 @@ check at its real value, up to ``max_states`` states.  What it proves:
   satisfies the goal: no horizon has a plan (the run ends, exit 10);
 - layer d is complete without a goal state: the horizons up to d are empty;
 - a goal state first generated at depth d: the horizons below d are empty,
-  and (one plan wanted) its plan, simulated again, is the run's plan at d.
+  and (one plan wanted) its plan, simulated again, is the run's plan
+  (:meth:`~attachplan.asp.horizon.Provider.shortest`: before the loop grounds horizon d).
 
 Its check values come from the run's K where K knows them; the others are
 evaluated through a knowledge base of its own, so that the run's figures
@@ -27,7 +28,7 @@ from typing import Any
 
 from attachplan import model as m
 from attachplan.analysis.exhaust import Exhaust, relaxed_reachable
-from attachplan.asp.horizon import Config, Decision, Loop, Proof, Provider, Session
+from attachplan.asp.horizon import Config, Loop, Proof, Provider, Session
 from attachplan.attachments import KnowledgeBase
 from attachplan.errors import AttachmentFailure
 from attachplan.grounding import MAX_ANALYSED_ACTIONS, GCheck, Grounding, GroundState, ground_within
@@ -170,15 +171,9 @@ class Exhaustive(Provider):
             return f"no state within {h} steps satisfies the goal (exhaustive search, real checks)"
         return None
 
-    def decide(self, h: int, session: Session) -> Decision | None:
+    def shortest(self) -> m.Plan | None:
         s = self.search
-        if s is None or s.plan is None or len(s.plan) != h or self.loop.options.plan_cap != 1:
-            return None
-        self.loop.consider(m.Plan.sequential(list(s.plan)))
-        if self.loop.plans:
-            self.loop.progress(f"asp: horizon {h}: the exhaustive search's plan is a shortest feasible plan")
-            return Decision.SOLVED
-        return None
+        return m.Plan.sequential(list(s.plan)) if s is not None and s.plan is not None else None
 
     def stats(self, extra: dict[str, Any]) -> None:
         s = self.search

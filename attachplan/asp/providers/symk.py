@@ -9,6 +9,12 @@ a bound above ``--max-horizon`` ends the run as a limit, and SymK's plan, if
 feasible with the real checks, is returned (a shortest plan: its length is
 the bound).
 
+**Its plan, at once.** With one plan wanted, SymK's plan is offered as
+:meth:`~attachplan.asp.horizon.Provider.shortest`: its length is a lower
+bound on H*, so if the real checks find it feasible it is a shortest plan,
+and the run ends with it before grounding the horizons up to its length
+(spider, H* 67: the loop had reached horizon 20 when SymK answered).
+
 **The hint.** With one plan wanted, at the horizon of SymK's plan length,
 clasp decides that plan's actions first (clasp's domain heuristic; backend.py,
 ``_Session.hint``).  Only the order of clasp's decisions changes, not the
@@ -54,6 +60,11 @@ class SymK(Provider):
                          plans=(m.Plan.sequential(plan),) if plan else ())
         return None
 
+    def shortest(self) -> m.Plan | None:
+        o = self.oracle
+        plan = o.outcome.plan if o.bound is not None and self.config.at_once else None
+        return m.Plan.sequential(list(plan)) if plan and len(plan) == o.bound else None
+
     def refutes(self, h: int, session: Session) -> str | None:
         return f"below SymK's bound {self.oracle.bound}" if self.oracle.refutes(h) else None
 
@@ -90,8 +101,12 @@ class SymKConfig(Config):
     """The same when a check is not at pre: the bound then ignores that check and can be far below H*
     (legged: 1-7 against 11-25), where SymK only slows the loop (legged p18: 11.5 s with it after 2 s, under
     10 s without); manipulation's is H*, and its long runs still get it (p16: horizons 18 and 19 skipped)."""
+    at_once: bool = True
+    """With one plan wanted, SymK's plan, feasible with the real checks, ends the run at once (a shortest plan);
+    off: the loop grounds the horizons up to its length and solves the last (with the hint)."""
     hint: bool = True
-    """With one plan wanted, SymK's plan as clasp's first decisions at the horizon of its length."""
+    """With one plan wanted, SymK's plan as clasp's first decisions at the horizon of its length (where it is
+    there: the plan was infeasible, or ``at_once`` is off)."""
     wait: bool = False
     """Wait for SymK's answer before the first horizon (tests and benchmarks of the bound itself)."""
 
