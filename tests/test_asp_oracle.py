@@ -266,3 +266,32 @@ def test_a_plan_with_a_step_the_program_does_not_have_is_no_hint() -> None:
     # the robot starts in rooma: the grounder has no pick in roomb at step 1
     assert not session.hint([m.PlanStep("pick", ("ball1", "roomb", "left"))] * 11)
     assert str(session.ctl.configuration.solver[0].heuristic) == before
+
+
+UNDER_A_MEMORY_LIMIT = """\
+import json, resource, sys
+limit = 6000 * 2**20
+resource.setrlimit(resource.RLIMIT_AS, (limit, limit))  # as a campaign's run or `ulimit -v` sets it
+from attachplan.asp.oracle import LengthOracle, memory_limit
+from attachplan.checker import load_task
+oracle = LengthOracle(load_task(sys.argv[1], sys.argv[2]), 0.0, lambda _: None)
+oracle.start()
+outcome = oracle.join(300)
+print(json.dumps({"limit": memory_limit(), "status": outcome.status, "length": outcome.length,
+                  "detail": outcome.detail}))
+"""
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="POSIX address-space limits")
+def test_symk_answers_under_an_address_space_limit_lower_than_its_own() -> None:
+    """The driver cannot raise the limit it inherits: with 8 GB asked under a 6000 MB limit it exited with
+    code 36 at once, so every memory-limited run (the campaign's, ipc_coverage --memory) went without SymK."""
+    import json
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-c", UNDER_A_MEMORY_LIMIT, str(GRIPPER / "domain.pddl"),
+                          str(GRIPPER / "p01.pddl")], capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    got = json.loads(run.stdout.splitlines()[-1])
+    assert got == {"limit": "6000M", "status": "plan", "length": 11, "detail": ""}, got

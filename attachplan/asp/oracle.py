@@ -56,8 +56,21 @@ UNSOLVABLE_CODES = (10, 11, 12)
 """Fast Downward's exit codes for a task proven unsolvable: 10 (translator), 11 (search) and 12, which
 Fast Downward's planner returns for every search that ends without a plan; for SymK's complete
 bidirectional search that means the state space is exhausted (limits are 22 and 23, memory and time)."""
-MEMORY_LIMIT = "8G"
+MEMORY_LIMIT_MB = 8192
 """The driver's ``--overall-memory-limit``: the oracle gives up instead of exhausting the machine."""
+
+
+def memory_limit() -> str:
+    """The driver's ``--overall-memory-limit``: :data:`MEMORY_LIMIT_MB`, or this process's address-space limit
+    where that is lower (``ulimit -v``, a campaign's or a cluster job's memory limit).  The driver sets the
+    limit with ``setrlimit`` and cannot raise it above the inherited one: it exited at once with code 36,
+    "Setting memory limit failed: not allowed to raise maximum limit", and the run had no SymK at all."""
+    try:
+        import resource
+    except ImportError:  # pragma: no cover - not POSIX
+        return f"{MEMORY_LIMIT_MB}M"
+    caps = [v for v in resource.getrlimit(resource.RLIMIT_AS) if v != resource.RLIM_INFINITY]
+    return f"{min([MEMORY_LIMIT_MB, *(v // 2**20 for v in caps)])}M"
 
 
 OracleStatus = Literal["not started", "running", "plan", "unsolvable", "failed"]
@@ -213,7 +226,7 @@ class LengthOracle(Watcher):
         # in this thread: a child process for it answered 2-4 s later and did not make the loop faster
         write_pddl(self.task, folder)
         plan = folder / "plan"
-        limits = ["--overall-memory-limit", MEMORY_LIMIT]
+        limits = ["--overall-memory-limit", memory_limit()]
         if self.limit is not None:
             limits += ["--overall-time-limit", f"{max(1, int(self.limit - self.delay) + 1)}s"]
         code, err = self._call([sys.executable, path, *limits, "--plan-file", str(plan), str(folder / "domain.pddl"),
