@@ -14,9 +14,12 @@ import pytest
 from conftest import DATA, ipc_files
 
 from attachplan.asp import satisficing
+from attachplan.asp.backend import solve_with
 from attachplan.asp.compile import CompileConfig, compile_program
-from attachplan.asp.satisficing import Schedule
+from attachplan.asp.strategy import DEFAULT
+from attachplan.attachments import KnowledgeBase, bind_checks
 from attachplan.checker import load_task
+from attachplan.solving import Deadline, SolveOptions, parse_modes, quiet
 
 SMALL = DATA / "ipc_small"
 CASES = [
@@ -35,7 +38,7 @@ def forall_runs(domain: Path, problem: Path, horizon: int, linear: bool, idle: b
     program = compile_program(task, CompileConfig(parallel=True, idle_steps=idle))
     ctl = clingo.Control(["--warn=none", "0"])
     ctl.add("base", [], program.text())
-    ctl.add("base", [], satisficing.base_text(Schedule(linear=linear)))
+    ctl.add("base", [], satisficing.base_text(linear))
     for t in range(horizon + 1):
         n = clingo.Number(t)
         ctl.ground([("base", []) if t == 0 else ("step", [n]), ("state", [n]), ("check", [n])])
@@ -61,5 +64,20 @@ def test_linear_interference_constraints_keep_the_runs(domain: Path, problem: Pa
 
 
 def test_base_text_only_when_linear() -> None:
-    assert satisficing.base_text(Schedule()) == "mode(linear).\n"
-    assert satisficing.base_text(Schedule(linear=False)) == ""
+    assert satisficing.base_text(True) == "mode(linear).\n"
+    assert satisficing.base_text(False) == ""
+
+
+def test_pairs_per_step_counts_each_pair_kind() -> None:
+    # 2 adders x 3 deleters, and (2 + 3) changers x 4 readers, over 2 steps; a fluent only read: none
+    assert satisficing.pairs_per_step([(2, 3, 4), (0, 0, 7)], 2) == (6 + 20) / 2
+    assert satisficing.pairs_per_step([], 0) == 0
+
+
+@pytest.mark.parametrize(("domain", "form"), [("blocks", "pairs"), ("childsnack-opt14-strips", "linear")])
+def test_the_run_names_the_form_it_chose(domain: str, form: str) -> None:
+    task = load_task(*ipc_files(domain, "p01"))
+    options = SolveOptions(modes=parse_modes([], task), plans=1, satisficing=True)
+    r = solve_with(task, KnowledgeBase(task, bind_checks(task)), options, quiet, Deadline(10), DEFAULT)
+    assert r.extra["satisficing"]["steps"] == "forall"
+    assert r.extra["satisficing"]["interference"] == form

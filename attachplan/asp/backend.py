@@ -96,8 +96,8 @@ class _Session:
             p.on_session(self)
         if run.strategy.invariants:
             self.ctl.add("base", [], invariants.text(run.task, run.program.names))
-        if run.options.satisficing and satisficing.base_text(run.strategy.satisficing):
-            self.ctl.add("base", [], satisficing.base_text(run.strategy.satisficing))
+        if run.options.satisficing and run.satisficing_linear:
+            self.ctl.add("base", [], satisficing.base_text(True))
         if run.options.satisficing and satisficing.heuristic_text(run.strategy.satisficing.heuristic):
             self.ctl.add("step", ["t"], satisficing.heuristic_text(run.strategy.satisficing.heuristic))
         if run.propagator is not None:
@@ -473,6 +473,8 @@ class _Run:
                        and satisficing.serialisable(task, not_pre)
                        is None)
         """--satisficing: sequential plans from ∀-step horizons, serialised (satisficing.py)."""
+        self.satisficing_linear = options.satisficing and strategy.satisficing.linear
+        """--satisficing: the ∀-step interference constraints in their linear form (``_Horizons`` may drop it)."""
         encoded = dataclasses.replace(options, parallel=True) if self.forall else options
         config = config_for(encodable, encoded, pre_true, probed, idle_steps=options.satisficing)
         use_projection = strategy.project_params and not any(c.reads_preconditions for c in strategy.providers)
@@ -725,6 +727,8 @@ class _Run:
             status = Status.LIMIT
             reason = stop.reason if isinstance(stop, RunStopped) else str(stop) or self.deadline.reason()
             message = reason + " before the first plan"
+        if self.forall or opts.parallel:
+            report.interference = "linear" if self.satisficing_linear else "pairs"
         plan = self.plans[0] if self.plans else None
         if plan is not None:
             report.found_length = len(plan)
@@ -926,10 +930,39 @@ class _Horizons:
     def __init__(self, run: _Run):
         self.run = run
         self.session = _Session(run)
+        self.chosen = False
+        """Whether the form of the ∀-step interference constraints is chosen (:meth:`_choose`)."""
 
     def reachable(self, h: int) -> bool:
         self.session.ground_to(h)
-        return self.session.goal_possible(h)
+        possible = self.session.goal_possible(h)
+        if possible and not self.chosen:
+            self.chosen = True
+            self._choose(h)
+        return possible
+
+    def _choose(self, h: int) -> None:
+        """At the relaxed bound ``h``, before any solve call: the pairwise interference constraints
+        instead of the linear ones where they are few (:data:`satisficing.PAIRS_PER_STEP`), on a new
+        control grounded to ``h``."""
+        run = self.run
+        if not run.satisficing_linear or not (run.forall or run.options.parallel):
+            return
+        counts: dict[tuple[clingo.Symbol, int], list[int]] = {}
+        read = 0
+        for k, (name, fluent) in enumerate((("addby", 0), ("delby", 0), ("reads", 1))):
+            for atom in self.session.ctl.symbolic_atoms.by_signature(name, 3):
+                read += 1
+                if read > satisficing.SCAN_ATOMS:
+                    return
+                args = atom.symbol.arguments
+                counts.setdefault((args[fluent], args[2].number), [0, 0, 0])[k] += 1
+        per_step = satisficing.pairs_per_step(counts.values(), h)
+        if per_step <= satisficing.PAIRS_PER_STEP:
+            run.progress(f"asp: satisficing: {per_step:.0f} interference pairs a step: the pairwise constraints")
+            run.satisficing_linear = False
+            self.session = _Session(run)
+            self.session.ground_to(h)
 
     def attempt(self, h: int, seconds: float | None) -> satisficing.Outcome:
         run = self.run

@@ -39,7 +39,7 @@ from __future__ import annotations
 import enum
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -96,7 +96,8 @@ class Schedule:
     """Sequential plans from ∀-step horizons, serialised, where :func:`serialisable` allows it."""
     linear: bool = True
     """The ∀-step interference constraints in their linear form (``mode(linear)`` in encoding.lp: one
-    count aggregate per fluent and step instead of a rule per pair of actions).  The pairs grounded to
+    count aggregate per fluent and step instead of a rule per pair of actions) where the pairs are many
+    (:data:`PAIRS_PER_STEP`; False: the pairs always).  The pairs grounded to
     2.4 million rules on organic-synthesis-split p01 at horizon 10 and 4.7 million on nomystery p02 at
     horizon 9, whose grounding and clasp's preprocessing took most of a 25 s run
     (docs/satisficing.md, "The ∀-step encoding's size")."""
@@ -133,9 +134,27 @@ def heuristic_text(name: str) -> str:
     return HEURISTICS[name]
 
 
-def base_text(schedule: Schedule) -> str:
+def base_text(linear: bool) -> str:
     """The satisficing mode's facts of the ``base`` part (``mode(linear)``: see :attr:`Schedule.linear`)."""
-    return "mode(linear).\n" if schedule.linear else ""
+    return "mode(linear).\n" if linear else ""
+
+
+PAIRS_PER_STEP = 20_000
+"""The pairwise ∀-step constraints are kept where a step has at most this many pairs (on average over the
+steps up to the relaxed bound; :func:`pairs_per_step`): their propagation is stronger.  Measured
+(docs/satisficing.md, "The ∀-step encoding's size"): blocks p01 (10 k pairs a step) found no plan in
+60 s with the linear form, and in 2 of 3 runs of 25 s with the pairs; grid p01 (28 k), nomystery p02
+(60 k) and mprime p02 (164 k) are runs the pairs stopped."""
+SCAN_ATOMS = 200_000
+"""More ``addby``/``delby``/``reads`` atoms than this up to the relaxed bound: the linear form, unread."""
+
+
+def pairs_per_step(counts: Iterable[Sequence[int]], steps: int) -> float:
+    """The pairwise form's constraints per step: ``counts`` has (adders, deleters, readers) per fluent
+    and step (their atoms, grounded up to ``steps``); an upper bound (an action both adding and reading
+    F counts once too often)."""
+    total = sum(a * d + (a + d) * r for a, d, r in counts)
+    return total / max(1, steps)
 
 
 def clasp_options(schedule: Schedule) -> tuple[str, ...]:
@@ -177,6 +196,8 @@ class Report:
     found_length: int | None = None
     """The plan's length before :func:`drop_redundant`."""
     dropped: int = 0
+    interference: str = ""
+    """∀-step horizons: ``linear`` or ``pairs``, the form of the interference constraints; '' otherwise."""
 
     def as_json(self, length: int | None) -> dict[str, object]:
         return {
@@ -186,6 +207,7 @@ class Report:
             "lower_bound": self.lower_bound,
             "found_length": self.found_length,
             "dropped_actions": self.dropped,
+            "interference": self.interference,
             "shortest": length is not None and length <= self.lower_bound,
             "tries": self.tries,
         }
