@@ -441,3 +441,31 @@ def test_fridge_is_solved_by_the_capped_probe_at_the_bound() -> None:
     probe = result.extra["counting_bound"]["probe"]
     assert result.status is Status.SOLVED and result.horizon == 120 and len(result.plans[0].actions) == 120
     assert probe["shortest"] and probe["length"] == 120
+
+
+def test_a_bound_still_computing_when_the_run_ends_is_left_behind(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The integer program's solver cannot be interrupted, and an interpreter that finalised around its
+    C++ threads aborted a solved run ('terminate called without an active exception', exit 134): at the
+    run's end a bound still computing is abandoned (attachplan.stopping), so the command line exits
+    with os._exit and a library user's interpreter waits for it."""
+    import threading
+
+    from attachplan import stopping
+    from attachplan.asp import counting
+
+    inside, release = threading.Event(), threading.Event()
+
+    def native(*_: object, **__: object) -> object:  # an uninterruptible solve, as HiGHS's
+        inside.set()
+        release.wait(60)
+        return counting.Bound(status="released")
+
+    monkeypatch.setattr(counting, "counting_bound", native)
+    task = load_task(*ipc_files("gripper"))
+    bound = CountingBound(task, 0.0, lambda _: None)
+    bound.start()
+    assert inside.wait(60)
+    bound.stop()
+    assert stopping.abandoned()
+    release.set()
+    assert bound.join(60) is not None and not stopping.abandoned()

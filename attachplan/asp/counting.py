@@ -13,6 +13,7 @@ from collections.abc import Callable
 
 from attachplan.analysis.counting import PAIRS_S, Bound, counting_bound
 from attachplan.asp.watch import Watcher
+from attachplan.stopping import abandon
 from attachplan.task import Task
 
 
@@ -42,8 +43,16 @@ class CountingBound(Watcher):
         return self.found
 
     def stop(self) -> None:
-        """The run is over: a bound computed from now on is not reported."""
+        """The run is over: a bound computed from now on is not reported.
+
+        A thread still computing is left behind (:func:`attachplan.stopping.abandon`): the integer program's
+        solver (HiGHS, C++ worker threads) cannot be interrupted, and an interpreter that finalised around
+        it aborted the process ("terminate called without an active exception", exit 134, after a solved
+        run had written its plans).  The command line then ends with ``os._exit``; a library user's
+        interpreter waits for it at exit."""
         self._stop.set()
+        if self._thread.is_alive():
+            abandon(self._thread)
 
     @property
     def bound(self) -> int | None:
