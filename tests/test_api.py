@@ -35,13 +35,19 @@ def cli_solve(domain: Path, problem: Path, *options: str, stats: Path) -> tuple[
     return proc.returncode, plans, json.loads(stats.read_text())
 
 
+TIMED = {".extra.lazy.counting_bound", ".extra.shortest_plan_from"}
+"""Keys present only when a run lasted long enough (docs/statistics.md: the lazy A*'s operator-counting bound
+after a second, SymK's plan after its start): two runs of the same problem may differ in them."""
+
+
 def same_shape(a: Any, b: Any, where: str = "") -> None:
     """Two statistics objects with the same keys everywhere (the values of timings and memory differ)."""
     assert type(a) is type(b) or None in (a, b) or {type(a), type(b)} <= {int, float}, where
     if isinstance(a, dict):
-        assert list(a) == list(b), where
+        assert [k for k in a if f"{where}.{k}" not in TIMED] == [k for k in b if f"{where}.{k}" not in TIMED], where
         for k in a:
-            same_shape(a[k], b[k], f"{where}.{k}")
+            if f"{where}.{k}" not in TIMED:
+                same_shape(a[k], b[k], f"{where}.{k}")
 
 
 DETERMINED = ("instance", "domain", "backend", "modes", "status", "horizon", "plans_found", "message")
