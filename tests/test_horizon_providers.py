@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from conftest import HOP, PDDL, asp_solve, ipc_files
+from conftest import DATA, HOP, PDDL, asp_solve, ipc_files
 
 from attachplan.asp.strategy import DEFAULT, NAIVE, ORDER
 from attachplan.checker import load_task
@@ -44,6 +44,37 @@ def test_the_plans_are_the_same_with_every_provider_and_with_none(files: tuple[P
     full = asp_solve(task, DEFAULT.plus("symmetry", "distance").tuned("exhaustive", after=0.0), plans=None)
     assert plain.status is full.status is Status.SOLVED
     assert (plain.horizon, {p.actions for p in plain.plans}) == (full.horizon, {p.actions for p in full.plans})
+
+
+LAYERS = DEFAULT.tuned("exhaustive", wait=True)
+"""The exhaustive search complete before the first horizon: its layers constrain the plan's horizon in every run."""
+
+
+@pytest.mark.parametrize("files", [ipc_files("gripper"), ipc_files("miconic"),
+                                   (PDDL / "legged" / "domain.pddl", PDDL / "legged" / "p01.pddl"),
+                                   (PDDL / "manipulation" / "domain.pddl", PDDL / "manipulation" / "p01.pddl"),
+                                   (DATA / "asp_when" / "domain.pddl", DATA / "asp_when" / "p01.pddl")])
+def test_the_exhaustive_layers_keep_every_shortest_plan(files: tuple[Path, Path]) -> None:
+    task = load_task(*files)
+    plain = asp_solve(task, NAIVE, plans=None)
+    layered = asp_solve(task, LAYERS, plans=None)
+    assert plain.status is layered.status is Status.SOLVED
+    assert (plain.horizon, {p.actions for p in plain.plans}) == (layered.horizon, {p.actions for p in layered.plans})
+    layers = layered.extra["exhaustive"]["layers"]
+    assert layers["horizon"] == plain.horizon and layers["forbidden"] > 0
+
+
+def test_the_exhaustive_search_leaves_the_candidates_of_filt_alone() -> None:
+    """At filt the candidates are the plans without the check, infeasible ones too: the exhaustive search's
+    real checks may cut none of them (no horizon refuted, no layer), only prove that there is no plan."""
+    task = load_task(PDDL / "legged" / "domain.pddl", PDDL / "legged" / "p01.pddl")
+    modes = [f"{c}=filt" for c in task.checks]
+    filt = asp_solve(task, LAYERS, modes, plans=None)
+    plain = asp_solve(task, DEFAULT.without("exhaustive"), modes, plans=None)
+    assert filt.extra["exhaustive"]["status"] == "plan" and filt.extra["exhaustive"]["layers"] is None
+    assert [e["h"] for e in filt.extra["horizons"]] == [e["h"] for e in plain.extra["horizons"]]
+    assert filt.infeasible_all == plain.infeasible_all > 0 and filt.candidates_all == plain.candidates_all
+    assert {p.actions for p in filt.plans} == {p.actions for p in plain.plans}
 
 
 def test_a_new_bound_is_one_module_and_one_entry() -> None:

@@ -96,6 +96,28 @@ def test_the_exhaustive_search_finds_the_shortest_feasible_length(problem: str) 
         assert validate_plan(task, m.Plan.sequential(list(search.plan)), kb).feasible
 
 
+@pytest.mark.parametrize("problem", ["p01", "p02", "p03"])
+def test_the_exhaustive_searchs_layers_hold_every_shortest_plan(problem: str) -> None:
+    """The paths through :meth:`Exhaust.on_path`'s layers, counted edge by edge, are the header's shortest plans
+    (the generator's exact count): none is lost, and every path is a plan (an edge is one action)."""
+    for domain in (LEGGED, MANIP):
+        task = load_task(domain / "domain.pddl", domain / f"{problem}.pddl")
+        kb = KnowledgeBase(task, bind_checks(task))
+        search = Exhaust(ground(task), task.fluent_init, _real(task, kb))  # type: ignore[arg-type]
+        for _ in search.steps():
+            pass
+        found = search.on_path()
+        assert found is not None and search.status == "plan"
+        states, ops = found
+        hstar, count = header_counts(domain / f"{problem}.pddl")
+        assert len(states) == hstar + 1 and len(ops) == hstar and states[0] == {task.fluent_init}
+        paths = {task.fluent_init: 1}
+        for t in range(1, hstar + 1):
+            paths = {s: sum(paths.get(parent, 0) for parent, _ in search._into[s]) for s in states[t]}
+        assert sum(paths.values()) == count
+        assert all(search._goal(s) for s in states[hstar])
+
+
 def test_the_exhaustive_search_stops_at_its_state_budget() -> None:
     task = load_task(LEGGED / "domain.pddl", LEGGED / "u01.pddl")
     kb = KnowledgeBase(task, bind_checks(task))

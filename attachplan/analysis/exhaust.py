@@ -15,8 +15,17 @@ backend):
    in it or above satisfies the goal, no plan has d steps or fewer
    (:attr:`Exhaust.complete`); when the next layer is empty, no plan exists
    (:attr:`Exhaust.no_plan`); a goal state first generated at depth d gives a
-   shortest feasible plan (:attr:`Exhaust.plan`).  It stops at ``max_states``
-   (``status`` ``too-large``).
+   shortest feasible plan (:attr:`Exhaust.plan`).  It then completes layer d:
+   :meth:`Exhaust.on_path` gives, per step, the states of *every* shortest
+   feasible plan.  It stops at ``max_states`` (``status`` ``too-large``).
+
+Why the layers hold every shortest plan: in a feasible plan of length d, the
+state after t steps is first generated at depth exactly t.  Not later (it is
+reached in t steps), and not earlier: from a state reached in fewer steps the
+plan's remaining d - t steps would make a feasible plan shorter than d (a
+check reads only its arguments and the current state, so the suffix stays
+feasible).  Each step of the plan is an edge between two consecutive layers,
+and every such edge is recorded.
 
 :meth:`Exhaust.steps` is a generator that yields every few expansions, so
 that a caller can run it in slices of its own thread's time (check functions
@@ -100,7 +109,7 @@ class Exhaust:
     max_states: int = 50_000
     status: str = "running"
     """``running``, ``no-plan`` (every reachable state seen, none a goal state), ``plan`` (a shortest feasible
-    plan found), ``too-large`` (``max_states`` reached first)."""
+    plan found and its layer complete), ``too-large`` (``max_states`` reached first)."""
     complete: int = -1
     """No feasible plan has this many steps or fewer (-1: nothing known yet)."""
     plan: tuple[m.PlanStep, ...] | None = None
@@ -109,7 +118,13 @@ class Exhaust:
     """States generated (distinct)."""
     depth: int = 0
     """The layer being expanded."""
+    goals: list[GroundState] = field(default_factory=list)
+    """The goal states of the plan's layer, once it is complete (status ``plan``)."""
     _parent: dict[GroundState, tuple[GroundState, GroundOperator] | None] = field(default_factory=dict)
+    _depth: dict[GroundState, int] = field(default_factory=dict)
+    """The depth of every generated state whose constraints hold."""
+    _into: dict[GroundState, list[tuple[GroundState, GroundOperator]]] = field(default_factory=dict)
+    """Per state of depth t > 0: every edge into it from depth t - 1."""
 
     @property
     def no_plan(self) -> bool:
@@ -138,37 +153,70 @@ class Exhaust:
         if not self._ok(init):
             self.status = "no-plan"
             return
+        self._depth[init] = 0
         if self._goal(init):
             self._found(init)
+            self.goals = [init]
+            self.status = "plan"
             return
         self.complete = 0
         frontier = [init]
         count = 0
         candidates = _Candidates(g.operators)
+        into, depth_of = self._into, self._depth
         while frontier:
             layer: list[GroundState] = []
+            below = self.depth + 1
             for state in frontier:
                 for op in candidates(state):
                     succ = op.successor(state, value)
-                    if succ is None or succ in self._parent:
+                    if succ is None:
+                        continue
+                    if succ in self._parent:
+                        if depth_of.get(succ) == below:  # another edge into the next layer
+                            into[succ].append((state, op.operator))
                         continue
                     self._parent[succ] = (state, op.operator)
                     self.states += 1
                     if self._ok(succ):  # (else a dead state, its constraints fail: remembered, never expanded)
+                        depth_of[succ] = below
+                        into[succ] = [(state, op.operator)]
                         if self._goal(succ):
-                            self._found(succ)
-                            return
-                        layer.append(succ)
+                            if self.plan is None:
+                                self._found(succ)
+                            self.goals.append(succ)
+                        else:
+                            layer.append(succ)
                     if self.states >= self.max_states:
                         self.status = "too-large"
                         return
                 count += 1
                 if count % YIELD_EVERY == 0:
                     yield
+            if self.goals:
+                self.status = "plan"
+                return
             self.depth += 1
             self.complete = self.depth
             frontier = layer
         self.status = "no-plan"
+
+    def on_path(self) -> tuple[list[set[GroundState]], list[set[GroundOperator]]] | None:
+        """Status ``plan`` (the goal layer complete): per step t = 0..d, the states after t steps of the
+        shortest feasible plans, and per step t = 1..d (index t - 1) the operators of their t-th step; every
+        shortest feasible plan passes through exactly these (see the module's docstring)."""
+        if self.status != "plan" or self.plan is None:
+            return None
+        d = len(self.plan)
+        states: list[set[GroundState]] = [set() for _ in range(d + 1)]
+        ops: list[set[GroundOperator]] = [set() for _ in range(d)]
+        states[d] = set(self.goals)
+        for t in range(d, 0, -1):
+            for s in states[t]:
+                for parent, op in self._into[s]:
+                    states[t - 1].add(parent)
+                    ops[t - 1].add(op)
+        return states, ops
 
     def _found(self, state: GroundState) -> None:
         steps: list[m.PlanStep] = []
@@ -178,7 +226,6 @@ class Exhaust:
             steps.append(m.PlanStep(op.action.name, op.action.args))
             link = self._parent[state]
         self.plan = tuple(reversed(steps))
-        self.status = "plan"
         self.complete = len(self.plan) - 1
 
 

@@ -11,7 +11,21 @@ check at its real value, up to ``max_states`` states.  What it proves:
 - layer d is complete without a goal state: the horizons up to d are empty;
 - a goal state first generated at depth d: the horizons below d are empty,
   and (one plan wanted) its plan, simulated again, is the run's plan
-  (:meth:`~attachplan.asp.horizon.Provider.shortest`: before the loop grounds horizon d).
+  (:meth:`~attachplan.asp.horizon.Provider.shortest`: before the loop grounds horizon d);
+- layer d complete (``layers``): the states after t steps of every shortest
+  feasible plan (:meth:`~attachplan.analysis.exhaust.Exhaust.on_path`).  When
+  the loop grounds horizon d, every ``holds(f,t)`` that no such state has is
+  forbidden, and every one that all of them have is required, on ``query(d)``
+  (``extra.exhaustive.layers``): the models at horizon d are still every
+  shortest feasible plan, and clasp no longer searches the rest of the state
+  space for them.  When the search
+  has just completed layer d - 1 as the loop reaches horizon d, it finishes
+  layer d first, for at most as long as it has run so far.
+
+With a check at filt or repl only the first of these: the levels' candidates
+are plans of the task without (some) checks, infeasible ones too, and the
+paper's figures count them (``candidates_*``, ``infeasible_*``); a horizon it
+refuted, its plan or its layers would leave some of them out.
 
 Its check values come from the run's K where K knows them; the others are
 evaluated through a knowledge base of its own, so that the run's figures
@@ -25,6 +39,8 @@ import threading
 import time
 from dataclasses import dataclass
 from typing import Any
+
+import clingo
 
 from attachplan import model as m
 from attachplan.analysis.exhaust import Exhaust, relaxed_reachable
@@ -56,6 +72,8 @@ class Exhaustive(Provider):
         self._failure = ""
         self.pure_only = all(d.reads is None for d in loop.task.checks.values())
         """Every check is pure (the relaxation then reads every check at its real value)."""
+        self.layers: dict[str, object] | None = None
+        """What the layers constrained at the plan's horizon (``extra.exhaustive.layers``)."""
 
     def start(self) -> None:
         self.started = self._mark = time.monotonic()
@@ -67,6 +85,12 @@ class Exhaustive(Provider):
         return known if known is not None else self.own.evaluate(key)
 
     def work(self) -> None:
+        if self.config.wait and self.status == "not started":
+            self._ground()
+            self._begin()
+            self._run(float("inf"))
+            self._report()
+            return
         now = time.monotonic()
         if self.status == "not started" and now - self.started >= self.config.after:
             self.status = "grounding"  # in a thread: it evaluates no check, and may take seconds (legged: ~1 s)
@@ -84,8 +108,16 @@ class Exhaustive(Provider):
         budget = self.config.share * (now - self._mark) * min(1.0, self.config.knee / max(states, 1))
         if budget < MIN_SLICE_S:
             return  # (between two models of a long enumeration: the loop's time adds up for a later slice)
+        self._run(budget)
+        self._report()
+
+    def _run(self, budget: float) -> None:
+        """Run the search for at most ``budget`` seconds (in this thread), or until it is done."""
+        if self._steps is None:
+            return
+        now = time.monotonic()
         try:
-            until = time.monotonic() + budget
+            until = now + budget
             for _ in self._steps:
                 if time.monotonic() >= until or self.loop.deadline.expired():
                     break
@@ -101,7 +133,52 @@ class Exhaustive(Provider):
             end = time.monotonic()
             self.seconds += end - now
             self._mark = end
-        self._report()
+
+    def on_query(self, session: Session, h: int) -> None:
+        s = self.search
+        if not self.config.layers or s is None or self.counts_candidates:
+            return
+        if self.status == "running" and not s.done and s.complete == h - 1:
+            self._run(max(1.0, self.seconds))  # (the goal may be in layer h: finish it before clasp searches)
+            self._report()
+        if s.status == "plan" and s.plan is not None and len(s.plan) == h:
+            self._restrict(session, h)
+
+    def _restrict(self, session: Session, h: int) -> None:
+        """Forbid, on ``query(h)``, every fluent value at a step that no shortest feasible plan has there."""
+        assert self.search is not None
+        found = self.search.on_path()
+        query = session.ctl.symbolic_atoms[clingo.Function("query", [clingo.Number(h)])]
+        if found is None or query is None:
+            return
+        started = time.perf_counter()
+        states, _ = found
+        some = [frozenset().union(*layer) for layer in states]
+        every = [frozenset.intersection(*layer) if layer else frozenset() for layer in states]
+        g = self.search.grounding
+        changed = {a[0] for op in g.operators for e in op.effects for a in e.adds | e.dels}
+        """The predicates the actions change (not a derived one, not a static one: the states do not hold them)."""
+        names = self.loop.names
+        forbidden = required = 0
+        with session.ctl.backend() as backend:
+            for atom in session.ctl.symbolic_atoms.by_signature("holds", 2):
+                t = atom.symbol.arguments[1].number
+                if atom.is_fact or atom.literal == 0 or not 0 < t <= h:
+                    continue
+                name, args = names.decode(atom.symbol.arguments[0])
+                if name not in changed:
+                    continue
+                fluent = (name, *args)
+                if fluent not in some[t]:
+                    backend.add_rule([], [query.literal, atom.literal])
+                    forbidden += 1
+                elif fluent in every[t]:
+                    backend.add_rule([], [query.literal, -atom.literal])
+                    required += 1
+        self.layers = {"horizon": h, "states": sum(len(layer) for layer in states), "forbidden": forbidden,
+                       "required": required, "seconds": round(time.perf_counter() - started, 4)}
+        self.loop.progress(f"asp: exhaustive: horizon {h}: the {self.layers['states']} states of every shortest "
+                           f"feasible plan forbid {forbidden} and require {required} fluent values")
 
     def _ground(self) -> None:
         try:
@@ -160,20 +237,28 @@ class Exhaustive(Provider):
         if s.no_plan:
             return Proof(self.name, f"no feasible plan at any horizon: none of the {s.states} reachable states "
                                     "satisfies the goal (exhaustive search, real checks)", everywhere=True)
-        if s.complete >= last:
+        if s.complete >= last and not self.counts_candidates:
             return Proof(self.name, f"no feasible plan up to horizon {last}: no state within {s.complete} steps "
                                     "satisfies the goal (exhaustive search, real checks)")
         return None
 
+    @property
+    def counts_candidates(self) -> bool:
+        """A check at filt or repl: the levels' candidates include infeasible plans, which its real checks would
+        leave out; so it only proves that no horizon has a plan (everything else it knows changes the figures)."""
+        return self.loop.options.post_level is not None
+
     def refutes(self, h: int, session: Session) -> str | None:
         s = self.search
-        if s is not None and s.complete >= h:
+        if s is not None and s.complete >= h and not self.counts_candidates:
             return f"no state within {h} steps satisfies the goal (exhaustive search, real checks)"
         return None
 
     def shortest(self) -> m.Plan | None:
         s = self.search
-        return m.Plan.sequential(list(s.plan)) if s is not None and s.plan is not None else None
+        if s is None or s.plan is None or self.counts_candidates:
+            return None
+        return m.Plan.sequential(list(s.plan))
 
     def stats(self, extra: dict[str, Any]) -> None:
         s = self.search
@@ -181,7 +266,7 @@ class Exhaustive(Provider):
             "status": self.status, "seconds": round(self.seconds, 4),
             "states": s.states if s is not None else 0,
             "complete": s.complete if s is not None else None,
-            "check_evaluations": self.evaluations(),
+            "check_evaluations": self.evaluations(), "layers": self.layers,
         }
 
 
@@ -205,6 +290,10 @@ class ExhaustiveConfig(Config):
     (analysis/exhaust.py's candidate index and compiled formulas; 44 s before them)."""
     max_states: int = 50_000
     """The search stops after this many states (status ``too-large``)."""
+    layers: bool = True
+    """At the plan's horizon, constrain the fluents to the layers of the shortest feasible plans."""
+    wait: bool = False
+    """Run the whole search before the first horizon (tests: its answers in every run, whatever the load)."""
 
     def build(self, loop: Loop) -> Provider:
         return Exhaustive(loop, self)
