@@ -447,6 +447,8 @@ class _Run:
         self.action_cap = action_cap
         """--satisficing in the counting provider's probe (providers/counting.py): at most this many actions."""
         self.unsat_s = 0.0
+        self.last_solve_s = 0.0
+        """Seconds of the newest horizon the loop solved (horizon.Loop)."""
         """Seconds spent on horizons that had no feasible plan."""
         self.horizon_log: list[dict[str, object]] = []
         """Per solved horizon: its number, seconds (grounding + solving), plans found, clingo figures."""
@@ -753,6 +755,7 @@ class _Run:
 
     def _log_horizon(self, session: _Session, h: int, started: float) -> None:
         seconds = time.perf_counter() - started
+        self.last_solve_s = seconds
         if not self.plans:
             self.unsat_s += seconds
         entry: dict[str, object] = {

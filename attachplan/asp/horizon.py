@@ -108,6 +108,8 @@ class Loop(Protocol):
     probed: frozenset[str]
     """The pure int checks the probe decides before grounding (probe.py): their values are real."""
     plans: list[m.Plan]
+    last_solve_s: float
+    """Seconds of the newest horizon the loop solved (grounding, solving and checks; 0: none yet)."""
     names: Any
     """The encoding's :class:`~attachplan.asp.names.NameMap`."""
 

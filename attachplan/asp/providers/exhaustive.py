@@ -20,7 +20,9 @@ check at its real value, up to ``max_states`` states.  What it proves:
   shortest feasible plan, and clasp no longer searches the rest of the state
   space for them.  When the search
   has just completed layer d - 1 as the loop reaches horizon d, it finishes
-  layer d first, for at most as long as it has run so far.
+  layer d first, for at most as long as it has run so far; and before any
+  horizon it has not refuted, it runs for as long as clasp took for the one
+  before (``race``).
 
 With a check at filt or repl only the first of these: the levels' candidates
 are plans of the task without (some) checks, infeasible ones too, and the
@@ -72,6 +74,11 @@ class Exhaustive(Provider):
         self._failure = ""
         self.pure_only = all(d.reads is None for d in loop.task.checks.values())
         """Every check is pure (the relaxation then reads every check at its real value)."""
+        self._reading = frozenset(n for n, d in loop.task.checks.items() if d.reads is not None)
+        self._values: dict[tuple[str, tuple[str, ...], GroundState | None], bool] = {}
+        """Every value it read, by check, arguments and (state-dependent checks) state: the search asks for the
+        same ones again and again (legged p21: 225 000 reads of 22 000 values), and K's lookup passes its
+        refutations each time."""
         self.layers: dict[str, object] | None = None
         """What the layers constrained at the plan's horizon (``extra.exhaustive.layers``)."""
 
@@ -79,10 +86,13 @@ class Exhaustive(Provider):
         self.started = self._mark = time.monotonic()
 
     def value(self, c: GCheck, state: GroundState) -> bool:
-        decl = self.loop.task.checks[c.name]
-        key = self.own.key(c.name, c.args, state if decl.reads is not None else None)
-        known = self.loop.kb.known(key)
-        return known if known is not None else self.own.evaluate(key)
+        at = (c.name, c.args, state if c.name in self._reading else None)
+        found = self._values.get(at)
+        if found is None:
+            key = self.own.key(c.name, c.args, at[2])
+            known = self.loop.kb.known(key)
+            found = self._values[at] = known if known is not None else self.own.evaluate(key)
+        return found
 
     def work(self) -> None:
         if self.config.wait and self.status == "not started":
@@ -138,11 +148,18 @@ class Exhaustive(Provider):
         s = self.search
         if not self.config.layers or s is None or self.counts_candidates:
             return
-        if self.status == "running" and not s.done and s.complete == h - 1:
-            self._run(max(1.0, self.seconds))  # (the goal may be in layer h: finish it before clasp searches)
+        if self.status == "running" and not s.done and s.complete < h:
+            self._run(self._race(s, h))
             self._report()
         if s.status == "plan" and s.plan is not None and len(s.plan) == h:
             self._restrict(session, h)
+
+    def _race(self, s: Exhaust, h: int) -> float:
+        """Seconds the search runs before clasp solves horizon ``h``: as long as clasp took for the horizon
+        before (``race``; past ``knee`` states in proportion less), and, when only layer ``h`` is missing (its
+        goal states may be there, then the layers), at least as long as it has run so far."""
+        budget = self.config.race * self.loop.last_solve_s * min(1.0, self.config.knee / max(s.states, 1))
+        return max(budget, self.seconds if s.complete == h - 1 else 0.0)
 
     def _restrict(self, session: Session, h: int) -> None:
         """Forbid, on ``query(h)``, every fluent value at a step that no shortest feasible plan has there."""
@@ -290,6 +307,10 @@ class ExhaustiveConfig(Config):
     (analysis/exhaust.py's candidate index and compiled formulas; 44 s before them)."""
     max_states: int = 50_000
     """The search stops after this many states (status ``too-large``)."""
+    race: float = 1.0
+    """Before clasp solves a horizon the search has not refuted, it runs for this share of the previous horizon's
+    time: from where clasp's horizons take longer than its layers, it refutes them first (legged p24: 14-67 s per
+    horizon from H 17 on for clasp, 3-8 s per layer for the search).  0: only the slices."""
     layers: bool = True
     """At the plan's horizon, constrain the fluents to the layers of the shortest feasible plans."""
     wait: bool = False
