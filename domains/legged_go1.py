@@ -34,10 +34,11 @@ ground at the centre of its cell.
   one foot radius: a sphere foot rolls, so its contact point is only known to
   within its radius.
 
-No results are cached between calls (only the model is loaded once per
-process): the one-by-one costs are the real ones.  ``reachable.batch`` uses
-that reachability depends only on the leg and the foot's offset from the CM
-cell (flat ground): one IK per distinct (leg, offset).
+The one-by-one functions cache nothing between calls (only the model is
+loaded once per process): their costs are the real ones.
+``reachable.batch`` uses that reachability depends only on the leg and the
+foot's offset from the CM cell (flat ground): one IK per distinct (leg,
+offset) in the process (:func:`reaches_offset`).
 """
 
 from __future__ import annotations
@@ -247,18 +248,21 @@ def reachable(world: World, leg: str, foot: str, cm: str) -> bool:
     return foot_reachable_at(leg, cell_xy(world, cm), cell_xy(world, foot))
 
 
+@cache
+def reaches_offset(leg: str, dx: float, dy: float) -> bool:
+    """Whether ``leg`` reaches the foot offset (dx, dy) from the CM cell, in grid units (one IK)."""
+    return foot_reachable_at(leg, (0.0, 0.0), (dx, dy))
+
+
 @reachable.batch
 def reachable_many(world: World, args: list[tuple[str, ...]]) -> list[bool]:
-    """One IK per distinct (leg, foot offset from the CM cell): flat ground, so
-    reachability is invariant under translation."""
-    memo: dict[tuple[str, float, float], bool] = {}
+    """One IK per distinct (leg, foot offset from the CM cell) in this process: flat ground, so reachability is
+    invariant under translation.  The asp backend's int asks in one batch per step (its probe): a memo per call
+    made every step pay the IKs of the offsets again (Go1 p05: 33 000 instances, 73 s of IK at int)."""
     out = []
     for leg, foot, cm in args:
         (fx, fy), (mx, my) = cell_xy(world, foot), cell_xy(world, cm)
-        key = (leg, fx - mx, fy - my)
-        if key not in memo:
-            memo[key] = foot_reachable_at(leg, (0.0, 0.0), (key[1], key[2]))
-        out.append(memo[key])
+        out.append(reaches_offset(leg, fx - mx, fy - my))
     return out
 
 

@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import random
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -105,6 +106,7 @@ def bench_go1(problem: Path, n_stances: int, rng: random.Random) -> dict[str, li
     single, per_call = one_by_one(kb1, keys)
     c_single = time.process_time() - cpu
     kb2 = KnowledgeBase(task, functions)
+    sys.modules["legged_go1"].reaches_offset.cache_clear()  # (the batch's IKs per offset, from cold)
     cpu = time.process_time()
     batch = kb2.evaluate_many(keys)
     c_batch = time.process_time() - cpu
