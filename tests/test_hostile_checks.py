@@ -342,6 +342,7 @@ def test_a_signal_during_a_check_is_still_a_stop(tmp_path: Path, name: str, back
 
 LIBRARY = """\
 import os, signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)  # as in a terminal (started in the background: ignored)
 from attachplan import KnowledgeBase, load_task
 from attachplan.attachments import bind_checks
 from attachplan.errors import AttachmentFailure
