@@ -28,12 +28,11 @@ from __future__ import annotations
 import argparse
 import random
 import statistics
-import sys
 import time
 from pathlib import Path
 
 from attachplan import KnowledgeBase, State, load_task
-from attachplan.attachments import CheckKey, bind_checks
+from attachplan.attachments import CheckKey, StateKey, bind_checks
 
 ROOT = Path(__file__).resolve().parent.parent
 PANDA = ROOT / "pddl" / "manipulation-panda"
@@ -106,7 +105,7 @@ def bench_go1(problem: Path, n_stances: int, rng: random.Random) -> dict[str, li
     single, per_call = one_by_one(kb1, keys)
     c_single = time.process_time() - cpu
     kb2 = KnowledgeBase(task, functions)
-    sys.modules["legged_go1"].reaches_offset.cache_clear()  # (the batch's IKs per offset, from cold)
+    functions["reachable"].func.__globals__["reaches_offset"].cache_clear()  # (the batch's IKs per offset, cold)
     cpu = time.process_time()
     batch = kb2.evaluate_many(keys)
     c_batch = time.process_time() - cpu
@@ -135,7 +134,7 @@ def bench_go1(problem: Path, n_stances: int, rng: random.Random) -> dict[str, li
         down = legs if rng.random() < 0.5 else rng.sample(list(legs), 3)
         atoms = {("cm-at", cm)} | {("leg-at", leg, c) for leg, c in zip(legs, feet) if leg in down}
         atoms |= {("on-ground", leg) for leg in down}
-        key: CheckKey = ("balanced", (), State.restrict(atoms, reads or ()))
+        key: CheckKey = StateKey("balanced", (), State.restrict(atoms, reads or ()))
         start = time.process_time()
         true += kb1.evaluate(key)
         times.append(time.process_time() - start)
