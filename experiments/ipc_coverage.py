@@ -24,7 +24,9 @@ unreachable pair of state-variable values kept, attachplan/asp/pairs.py); no-ora
 without SymK's length bound, attachplan/asp/oracle.py), jumpy-no-oracle, no-hint (the default with
 SymK's bound but without its plan as clasp's first decisions at that horizon), no-at-once (the default
 with SymK's feasible plan not returned at once, attachplan/asp/horizon.py's ``shortest``: the loop grounds
-the horizons up to its length and solves the last with the hint); no-counting (the
+the horizons up to its length and solves the last with the hint); no-race and no-layers (the default with the
+exhaustive search only in its slices, resp. without its layers at H*, attachplan/asp/providers/exhaustive.py);
+no-counting (the
 default without the operator-counting bound, attachplan/asp/counting.py), no-probe (with it, but
 without the satisficing probe at that bound), no-h2 (with it, but without its landmarks of pairs of
 facts, attachplan/asp/h2.py).
@@ -242,6 +244,8 @@ def asp(task: Any, kb: Any, strategy: str, deadline: Any) -> dict[str, object]:
         "jumpy-no-oracle": DEFAULT.with_(clasp=("--configuration=jumpy",)).without("symk"),
         "no-hint": DEFAULT.tuned("symk", hint=False),
         "no-at-once": DEFAULT.tuned("symk", at_once=False),
+        "no-race": DEFAULT.tuned("exhaustive", race=0.0),
+        "no-layers": DEFAULT.tuned("exhaustive", layers=False),
         "no-counting": DEFAULT.without("counting"),
         "no-probe": DEFAULT.tuned("counting", probe_s=0.0),
         "no-h2": DEFAULT.tuned("counting", pairs_s=0.0),
