@@ -447,9 +447,9 @@ class _Run:
         self.action_cap = action_cap
         """--satisficing in the counting provider's probe (providers/counting.py): at most this many actions."""
         self.unsat_s = 0.0
+        """Seconds spent on horizons that had no feasible plan."""
         self.last_solve_s = 0.0
         """Seconds of the newest horizon the loop solved (horizon.Loop)."""
-        """Seconds spent on horizons that had no feasible plan."""
         self.horizon_log: list[dict[str, object]] = []
         """Per solved horizon: its number, seconds (grounding + solving), plans found, clingo figures."""
         self.start = time.perf_counter()

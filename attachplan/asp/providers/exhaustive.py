@@ -18,11 +18,12 @@ check at its real value, up to ``max_states`` states.  What it proves:
   forbidden, and every one that all of them have is required, on ``query(d)``
   (``extra.exhaustive.layers``): the models at horizon d are still every
   shortest feasible plan, and clasp no longer searches the rest of the state
-  space for them.  When the search
-  has just completed layer d - 1 as the loop reaches horizon d, it finishes
-  layer d first, for at most as long as it has run so far; and before any
-  horizon it has not refuted, it runs for as long as clasp took for the one
-  before (``race``).
+  space for them.  When the search has just completed layer d - 1 as the
+  loop reaches horizon d, it finishes layer d first, for at most as long as
+  it has run so far.
+
+Before any horizon it has not refuted, the search also runs for as long as
+clasp took for the one before (``race``).
 
 With a check at filt or repl only the first of these: the levels' candidates
 are plans of the task without (some) checks, infeasible ones too, and the
@@ -146,20 +147,20 @@ class Exhaustive(Provider):
 
     def on_query(self, session: Session, h: int) -> None:
         s = self.search
-        if not self.config.layers or s is None or self.counts_candidates:
+        if s is None or self.counts_candidates:
             return
         if self.status == "running" and not s.done and s.complete < h:
             self._run(self._race(s, h))
             self._report()
-        if s.status == "plan" and s.plan is not None and len(s.plan) == h:
+        if self.config.layers and s.status == "plan" and s.plan is not None and len(s.plan) == h:
             self._restrict(session, h)
 
     def _race(self, s: Exhaust, h: int) -> float:
         """Seconds the search runs before clasp solves horizon ``h``: as long as clasp took for the horizon
-        before (``race``; past ``knee`` states in proportion less), and, when only layer ``h`` is missing (its
-        goal states may be there, then the layers), at least as long as it has run so far."""
+        before (``race``; past ``knee`` states in proportion less), and, with ``layers``, when only layer ``h``
+        is missing (its goal states may be there, then the layers), at least as long as it has run so far."""
         budget = self.config.race * self.loop.last_solve_s * min(1.0, self.config.knee / max(s.states, 1))
-        return max(budget, self.seconds if s.complete == h - 1 else 0.0)
+        return max(budget, self.seconds if self.config.layers and s.complete == h - 1 else 0.0)
 
     def _restrict(self, session: Session, h: int) -> None:
         """Forbid, on ``query(h)``, every fluent value at a step that no shortest feasible plan has there."""
@@ -173,8 +174,8 @@ class Exhaustive(Provider):
         some = [frozenset().union(*layer) for layer in states]
         every = [frozenset.intersection(*layer) if layer else frozenset() for layer in states]
         g = self.search.grounding
+        # the predicates the actions change (not a derived one, not a static one: the states do not hold them)
         changed = {a[0] for op in g.operators for e in op.effects for a in e.adds | e.dels}
-        """The predicates the actions change (not a derived one, not a static one: the states do not hold them)."""
         names = self.loop.names
         forbidden = required = 0
         with session.ctl.backend() as backend:
@@ -310,7 +311,8 @@ class ExhaustiveConfig(Config):
     race: float = 1.0
     """Before clasp solves a horizon the search has not refuted, it runs for this share of the previous horizon's
     time: from where clasp's horizons take longer than its layers, it refutes them first (legged p24: 14-67 s per
-    horizon from H 17 on for clasp, 3-8 s per layer for the search).  0: only the slices."""
+    horizon from H 17 on for clasp, 3-8 s per layer for the search).  0: only the slices (and, with ``layers``,
+    the goal layer's finish)."""
     layers: bool = True
     """At the plan's horizon, constrain the fluents to the layers of the shortest feasible plans."""
     wait: bool = False
