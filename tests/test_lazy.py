@@ -324,7 +324,7 @@ def test_legged_same_set_at_every_level() -> None:
 
 @pytest.mark.parametrize("domain", ["gripper", "blocks", "miconic-simpleadl", "briefcaseworld", "tidybot-opt11-strips"])
 def test_relaxed_planning_graph_h_max_equals_dijkstra(domain: str) -> None:
-    """The numpy RPG and the Dijkstra exploration give the same h_max; h_FF is finite where h_max is."""
+    """The numpy RPG and the Dijkstra exploration give the same h_max and fact costs; h_FF is finite where h_max is."""
     task, kb, g = _ipc(domain)
     search = LazySearch(task, kb, g, {})
     states = [search.comp.init]
@@ -336,10 +336,21 @@ def test_relaxed_planning_graph_h_max_equals_dijkstra(domain: str) -> None:
             if t not in seen:
                 seen.add(t)
                 states.append(t)
+    relax = search.relax
     for s in states:
-        h = search.relax.h_max(s)
-        assert search.relax.h_max_rpg(s) == h
-        assert (search.relax.h_ff_rpg(s)[0] == float("inf")) == (h == float("inf"))
+        h = relax.h_max(s)
+        assert relax.h_max_rpg(s) == h
+        assert (relax.h_ff_rpg(s)[0] == float("inf")) == (h == float("inf"))
+        # below the goal layer (everywhere at a dead end) every fact's layer is its Dijkstra h_max cost, and
+        # every relaxed operator's layer is the latest layer of its preconditions
+        fact_layer, op_layer, layer, _ = relax.layers(s)
+        top = layer if layer >= 0 else relax.n_atoms + 1
+        cost, _ = relax.costs(s, use_max=True)
+        exact = [a for a in range(relax.n_atoms) if cost[a] < top or fact_layer[a] < top]
+        assert [int(fact_layer[a]) for a in exact] == [cost[a] for a in exact]
+        below = [r for r, pre in enumerate(relax.pres) if all(fact_layer[a] < top for a in pre)]
+        assert [int(op_layer[r]) for r in below] == [max((int(fact_layer[a]) for a in relax.pres[r]), default=0)
+                                                     for r in below]
 
 
 def test_h_max_admissible_on_hop(hop2: tuple[Path, Path]) -> None:

@@ -259,6 +259,24 @@ def _minimal(clauses: list[frozenset[_Lit]]) -> list[frozenset[_Lit]]:
     return [c for c in uniq if not any(o < c for o in uniq)]
 
 
+def _rows(lists: list[list[int]] | list[tuple[int, ...]]) -> tuple[np.ndarray, np.ndarray]:
+    """Compressed rows of integer lists: row i is ``flat[ptr[i]:ptr[i + 1]]``."""
+    ptr = np.zeros(len(lists) + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum([len(x) for x in lists])
+    return ptr, np.fromiter((v for x in lists for v in x), dtype=np.int64, count=int(ptr[-1]))
+
+
+def _gather(ptr: np.ndarray, flat: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """The concatenated rows ``rows`` of compressed rows (:func:`_rows`)."""
+    starts = ptr[rows]
+    lens = ptr[rows + 1] - starts
+    total = int(lens.sum())
+    if total == 0:
+        return flat[:0]
+    ends = np.cumsum(lens)
+    return flat[np.repeat(starts - (ends - lens), lens) + np.arange(total)]
+
+
 class _Relaxation:
     """The delete relaxation over literals, with check literals true.
 
@@ -351,17 +369,12 @@ class _Relaxation:
         self._init_rpg()
 
     def _init_rpg(self) -> None:
-        """Arrays for the vectorised relaxed planning graph (see :meth:`layers`)."""
-        nonempty = [r for r, p in enumerate(self.pres) if p]
-        self._nonempty = np.array(nonempty, dtype=np.int64)
-        flat = [a for r in nonempty for a in self.pres[r]]
-        self._flat_pre = np.array(flat, dtype=np.int64)
-        lens = [len(self.pres[r]) for r in nonempty]
-        self._seg = np.array(np.cumsum([0, *lens[:-1]]) if lens else [], dtype=np.int64)
-        self._pre_len = np.array(lens, dtype=np.int64)
+        """Arrays for the relaxed planning graph (see :meth:`layers`): per fact the relaxed operators it
+        triggers, per relaxed operator its add facts, both in compressed rows."""
+        self._pre_count = np.array([len(p) for p in self.pres], dtype=np.int32)
         self._free_ops = np.array(self.free, dtype=np.int64)
-        self._add_op = np.array([r for r, a in enumerate(self.adds) for _ in a], dtype=np.int64)
-        self._add_fact = np.array([b for a in self.adds for b in a], dtype=np.int64)
+        self._trig_ptr, self._trig_ops = _rows(self.triggers)
+        self._add_ptr, self._add_facts = _rows(self.adds)
         self._goal_arrays = [np.array(g, dtype=np.int64) for g in self.goal]
         self.achievers: list[list[int]] = [[] for _ in range(self.n_atoms)]
         for r, a in enumerate(self.adds):
@@ -374,37 +387,44 @@ class _Relaxation:
         Returns (first layer of each fact, first layer each relaxed operator
         is applicable, the layer where a goal clause is first complete — or
         -1 —, and that clause's index).  With unit costs, a fact's layer is its
-        h_max value.
+        h_max value.  Only the facts new in a layer are followed: each counts
+        down the unmet preconditions of the operators it triggers, and an
+        operator whose count reaches 0 is new in that layer, so the whole graph
+        costs the triggers and adds of what it reaches once, not once per layer.
         """
         nf, nr = self.n_atoms, len(self.pres)
         never = np.iinfo(np.int32).max
         fact_layer = np.full(nf, never, dtype=np.int32)
         op_layer = np.full(nr, never, dtype=np.int32)
-        reached = np.zeros(nf, dtype=np.int64)
-        start = np.array(self.start(state), dtype=np.int64)
-        fact_layer[start] = 0
-        reached[start] = 1
+        unmet = self._pre_count.copy()
+        new_facts = np.unique(np.array(self.start(state), dtype=np.int64))
+        fact_layer[new_facts] = 0
         layer = 0
         while True:
             for i, g in enumerate(self._goal_arrays):
-                if g.size == 0 or reached[g].all():
+                if g.size == 0 or (fact_layer[g] <= layer).all():
                     return fact_layer, op_layer, layer, i
-            ready = np.zeros(nr, dtype=bool)
-            if self._flat_pre.size:
-                counts = np.add.reduceat(reached[self._flat_pre], self._seg)
-                ready[self._nonempty] = counts == self._pre_len
-            ready[self._free_ops] = True
-            new_ops = ready & (op_layer == never)
-            if not new_ops.any():
+            touched = _gather(self._trig_ptr, self._trig_ops, new_facts)
+            if touched.size * 16 < nr:  # few: count them sorted
+                ops, hits = np.unique(touched, return_counts=True)
+                unmet[ops] -= hits.astype(np.int32)
+                new_ops = ops[unmet[ops] == 0]
+            else:
+                hits = np.bincount(touched, minlength=nr)
+                unmet -= hits.astype(np.int32)
+                new_ops = np.flatnonzero((unmet == 0) & (hits > 0))
+            if layer == 0 and self._free_ops.size:
+                new_ops = np.concatenate((self._free_ops, new_ops))
+            if new_ops.size == 0:
                 return fact_layer, op_layer, -1, -1
             op_layer[new_ops] = layer
-            facts = self._add_fact[new_ops[self._add_op]]
-            facts = facts[fact_layer[facts] == never]
-            if facts.size == 0:
+            added = _gather(self._add_ptr, self._add_facts, new_ops)
+            added = added[fact_layer[added] == never]
+            if added.size == 0:
                 return fact_layer, op_layer, -1, -1
             layer += 1
-            fact_layer[facts] = layer
-            reached[facts] = 1
+            fact_layer[added] = layer
+            new_facts = np.flatnonzero(fact_layer == layer)
 
     def h_max_rpg(self, state: IState) -> float:
         _, _, layer, _ = self.layers(state)
