@@ -89,6 +89,13 @@ class Editor:
             return []
         return [found] if isinstance(found, t.Location) else list(found)  # type: ignore[arg-type]
 
+    async def declaration(self, uri: str, line: int, col: int) -> list[t.Location]:
+        found = await self.client.text_document_declaration_async(
+            t.DeclarationParams(t.TextDocumentIdentifier(uri), t.Position(line, col)))
+        if found is None:
+            return []
+        return [found] if isinstance(found, t.Location) else list(found)  # type: ignore[arg-type]
+
     async def completion(self, uri: str, line: int, col: int) -> list[t.CompletionItem]:
         found = await self.client.text_document_completion_async(
             t.CompletionParams(t.TextDocumentIdentifier(uri), t.Position(line, col)))
@@ -268,6 +275,8 @@ def test_hover_and_definition_on_the_bundled_legged_domain() -> None:
         line, col = _where(text, 'legged:balanced"')  # the :python string
         [loc] = await editor.definition(uri, line, col + 3)
         assert loc.range.start.line == balanced_line
+        [loc] = await editor.declaration(uri, line, col + 3)  # the check's declaration, not its Python
+        assert loc.uri == uri and loc.range.start == t.Position(*_where(text, "balanced", "(:check"))
         hover = await editor.hover(uri, line, col + 3)
         assert hover is not None and "state-dependent" in hover.contents.value  # type: ignore[union-attr]
         assert "`leg-at`, `on-ground`, `cm-at`" in hover.contents.value  # type: ignore[union-attr]

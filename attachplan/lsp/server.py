@@ -42,6 +42,12 @@ COMPLETION_KINDS = {
     "action": t.CompletionItemKind.Event, "keyword": t.CompletionItemKind.Keyword,
 }
 
+LOCATION_REQUESTS: dict[str, Callable[[Analysis, Position], list[features.Location]]] = {
+    t.TEXT_DOCUMENT_DEFINITION: features.definition,
+    t.TEXT_DOCUMENT_DECLARATION: features.declaration,
+}
+"""The requests answered with places in the documents, and what finds them at the cursor."""
+
 
 def uri_path(uri: str) -> str:
     """The file of a ``file:`` URI; another URI (``untitled:``) stands for itself."""
@@ -366,19 +372,19 @@ def build() -> AttachplanServer:
         return t.Hover(t.MarkupContent(t.MarkupKind.Markdown, found.markdown),
                        ls._range(lines, found.start, found.end))
 
-    @server.feature(t.TEXT_DOCUMENT_DEFINITION)
-    def definition(ls: AttachplanServer, params: t.DefinitionParams) -> list[t.Location]:
-        a = analysis(ls, params.text_document.uri)
-        if a is None:
-            return []
-        return [ls.location(loc) for loc in features.definition(a, ls._decode(a.outline.lines, params.position))]
+    def locations(find: Callable[[Analysis, Position], list[features.Location]]) -> Callable[..., list[t.Location]]:
+        """A handler of a request answered with places in the documents (``find`` at the cursor)."""
 
-    @server.feature(t.TEXT_DOCUMENT_DECLARATION)
-    def declaration(ls: AttachplanServer, params: t.DeclarationParams) -> list[t.Location]:
-        a = analysis(ls, params.text_document.uri)
-        if a is None:
-            return []
-        return [ls.location(loc) for loc in features.declaration(a, ls._decode(a.outline.lines, params.position))]
+        def handler(ls: AttachplanServer, params: t.TextDocumentPositionParams) -> list[t.Location]:
+            a = analysis(ls, params.text_document.uri)
+            if a is None:
+                return []
+            return [ls.location(loc) for loc in find(a, ls._decode(a.outline.lines, params.position))]
+
+        return handler
+
+    for request, find in LOCATION_REQUESTS.items():
+        server.feature(request)(locations(find))
 
     @server.feature(t.TEXT_DOCUMENT_COMPLETION, t.CompletionOptions(trigger_characters=["(", ":", "?", "-"]))
     def completion(ls: AttachplanServer, params: t.CompletionParams) -> t.CompletionList:
