@@ -7,7 +7,15 @@ import sys
 from typing import Any
 
 from attachplan import errors
-from attachplan.cli.common import _attachments_option, _bind, _Formatter, _load_task, _print_warnings, _seconds
+from attachplan.cli.common import (
+    _attachments_option,
+    _bind,
+    _command_parser,
+    _load_task,
+    _print_warnings,
+    _seconds,
+    _task_files,
+)
 from attachplan.errors import UsageError
 
 
@@ -87,17 +95,15 @@ def _cross_check(task: Any, functions: dict[str, Any]) -> None:
 
 def add_parser(sub: Any) -> None:
     """The ``check`` command's arguments."""
-    k = sub.add_parser(
-        "check",
+    k = _command_parser(
+        sub, "check", cmd_check,
         help="parse, type-check and bind attachments; report",
         description="Parse and type-check DOMAIN (and PROBLEM), bind every check to its Python function, and "
         "report what the domain declares. Warnings go to stderr.",
         epilog="exit codes: 0 fine, 2 bad input (syntax, types, binding), 3 a check failed (its .batch form "
         "disagrees with its function, or it raised)",
-        formatter_class=_Formatter,
     )
-    k.add_argument("domain", metavar="DOMAIN", help="the domain file")
-    k.add_argument("problem", metavar="PROBLEM", nargs="?", default=None, help="a problem file (optional)")
+    _task_files(k, problem=None)
     k.add_argument("--auto", action="store_true",
                    help="also print the level --mode auto would choose for each check, and why (measures the "
                    "checks on PROBLEM; default: off)")
@@ -107,4 +113,3 @@ def add_parser(sub: Any) -> None:
                    help="do not compare each pure check's .batch form with its function on a sample of PROBLEM's "
                    "instances (default: compared, exit 3 at the first disagreement; docs/api.md#batch-evaluation)")
     _attachments_option(k)
-    k.set_defaults(func=cmd_check)

@@ -159,6 +159,27 @@ class _Formatter(argparse.RawDescriptionHelpFormatter):
         return text
 
 
+def _command_parser(sub: Any, name: str, func: Callable[[argparse.Namespace], int], *, help: str,
+                   description: str, epilog: str) -> argparse.ArgumentParser:
+    """A command's parser as every command has it: its one-line help, description, exit codes (``epilog``) in
+    the common layout, and ``func`` to run it."""
+    parser: argparse.ArgumentParser = sub.add_parser(name, help=help, description=description, epilog=epilog,
+                                                     formatter_class=_Formatter)
+    parser.set_defaults(func=func)
+    return parser
+
+
+def _task_files(parser: argparse.ArgumentParser, domain: str = "the domain file",
+               problem: str | None = "the problem file") -> None:
+    """The DOMAIN and PROBLEM positionals (``problem=None``: an optional PROBLEM)."""
+    parser.add_argument("domain", metavar="DOMAIN", help=domain)
+    if problem is None:
+        parser.add_argument("problem", metavar="PROBLEM", nargs="?", default=None, help="a problem file (optional)")
+    else:
+        parser.add_argument("problem", metavar="PROBLEM", help=problem)
+
+
+
 def _attachments_option(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--attachments",

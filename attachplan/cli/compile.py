@@ -11,14 +11,15 @@ from attachplan import errors
 from attachplan.cli.common import (
     _attachments_option,
     _bind,
+    _command_parser,
     _err,
-    _Formatter,
     _import_target,
     _load_task,
     _mode_option,
     _module_files,
     _non_negative_int,
     _pre_scope_option,
+    _task_files,
 )
 from attachplan.errors import UsageError
 from attachplan.outputs import check_dir, check_file, write_file
@@ -85,18 +86,16 @@ def cmd_compile(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Any) -> None:
     """The ``compile`` command's arguments."""
-    c = sub.add_parser(
-        "compile",
+    c = _command_parser(
+        sub, "compile", cmd_compile,
         help="print the compiled planning problem (asp, up or classical pddl)",
         description="Print the problem as the backends see it: --to asp (the clingo program), --to up (the "
         "unified-planning problem), or --to pddl (pure checks precomputed into static predicates: a classical "
         "domain and problem any PDDL planner can solve; stdout carries the domain, then the problem).",
         epilog="exit codes: 0 compiled, 2 bad input or unsupported (state-dependent checks, constraints for "
         "pddl), 3 a check function failed",
-        formatter_class=_Formatter,
     )
-    c.add_argument("domain", metavar="DOMAIN", help="the domain file")
-    c.add_argument("problem", metavar="PROBLEM", help="the problem file")
+    _task_files(c)
     c.add_argument("--to", choices=(*compilers(), "pddl"), required=True, help="the target language (required)")
     _mode_option(c)
     _pre_scope_option(c)
@@ -111,4 +110,3 @@ def add_parser(sub: Any) -> None:
         "instead of stdout (default: stdout)",
     )
     _attachments_option(c)
-    c.set_defaults(func=cmd_compile)

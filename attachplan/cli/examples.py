@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from attachplan import errors
-from attachplan.cli.common import _err, _Formatter
+from attachplan.cli.common import _command_parser, _err
 from attachplan.errors import UsageError
 
 ROBOT_MODULE = "robot_models"
@@ -63,16 +63,14 @@ def cmd_examples(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Any) -> None:
     """The ``examples`` command's arguments."""
-    e = sub.add_parser(
-        "examples",
+    e = _command_parser(
+        sub, "examples", cmd_examples,
         help="list, locate or copy the bundled example domains",
         description="The robotics domains that ship with attachplan (PDDL files, instances with their "
         "generator-proven shortest plans; their check modules are found automatically). Without NAME: list "
         "them; with NAME: print its folder; with --copy DIR: copy the folder to DIR/NAME to run or edit.",
         epilog="example: attachplan examples legged --copy . && attachplan solve legged/domain.pddl "
         "legged/p01.pddl\nexit codes: 0 done, 2 unknown example or the target exists",
-        formatter_class=_Formatter,
     )
     e.add_argument("name", metavar="NAME", nargs="?", default=None, help="an example's name (default: list all)")
     e.add_argument("--copy", metavar="DIR", default=None, help="copy the example's folder into DIR (default: no copy)")
-    e.set_defaults(func=cmd_examples)

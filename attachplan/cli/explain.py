@@ -8,7 +8,7 @@ import sys
 from typing import Any
 
 from attachplan import errors
-from attachplan.cli.common import _attachments_option, _bind, _Formatter, _load_task, _positive_int
+from attachplan.cli.common import _attachments_option, _bind, _command_parser, _load_task, _positive_int, _task_files
 
 
 def cmd_explain(args: argparse.Namespace) -> int:
@@ -24,19 +24,16 @@ def cmd_explain(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Any) -> None:
     """The ``explain`` command's arguments."""
-    x = sub.add_parser(
-        "explain",
+    x = _command_parser(
+        sub, "explain", cmd_explain,
         help="why is there no plan: the classical part, the check instances that cut it",
         description="Explain why PROBLEM may have no feasible plan: whether the classical part is solvable "
         "(delete relaxation, then attachplan's lazy search with every check true, up to --max-horizon), and "
         "if it is, a small set of false pure check instances that cut every relaxed plan (docs/cli.md).",
         epilog="exit codes: 0 explained, 2 bad input, 3 a check function failed, 11 a limit",
-        formatter_class=_Formatter,
     )
-    x.add_argument("domain", metavar="DOMAIN", help="the domain file")
-    x.add_argument("problem", metavar="PROBLEM", help="the problem file")
+    _task_files(x)
     x.add_argument("--max-horizon", metavar="H", type=_positive_int, default=100,
                    help="the longest classical plan looked for (default: 100)")
     x.add_argument("--json", action="store_true", help="print the explanation as JSON (default: text)")
     _attachments_option(x)
-    x.set_defaults(func=cmd_explain)

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from attachplan import errors
-from attachplan.cli.common import _attachments_option, _Formatter
+from attachplan.cli.common import _attachments_option, _command_parser
 from attachplan.errors import UsageError
 
 INSTALL = 'pip install "attachplan[lsp]"'
@@ -34,14 +34,13 @@ def cmd_lsp(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Any) -> None:
     """The ``lsp`` command's arguments."""
-    p = sub.add_parser(
-        "lsp",
+    p = _command_parser(
+        sub, "lsp", cmd_lsp,
         help="the language server for editors (stdio; needs the lsp extra)",
         description="Run the language server of docs/editor.md on stdin/stdout: diagnostics as you type, hover, "
         "go to definition, completion, and the commands attachplan.solve and attachplan.validate. An editor "
         "starts it; settings sent by the editor override the options below.",
         epilog=f"exit codes: 0 the client ended the session, 2 bad usage or pygls missing ({INSTALL})",
-        formatter_class=_Formatter,
     )
     p.add_argument("--stdio", action="store_true",
                    help="talk over stdin/stdout (the only transport, and the default; accepted because many "
@@ -50,4 +49,3 @@ def add_parser(sub: Any) -> None:
                    help="the domain of problems that have no domain.pddl beside them (default: none; the "
                    "attachplan.domain setting)")
     _attachments_option(p)
-    p.set_defaults(func=cmd_lsp)

@@ -11,11 +11,12 @@ from attachplan import errors
 from attachplan.cli.common import (
     _attachments_option,
     _bind,
+    _command_parser,
     _err,
-    _Formatter,
     _import_target,
     _load_task,
     _module_files,
+    _task_files,
 )
 from attachplan.errors import UsageError
 from attachplan.outputs import atomic_path, check_file
@@ -50,16 +51,13 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Any) -> None:
     """The ``render`` command's arguments."""
-    r = sub.add_parser(
-        "render",
+    r = _command_parser(
+        sub, "render", cmd_render,
         help="draw a plan (.png: one panel per state, .gif: one frame per state)",
         description="Draw PLAN with the domain's render function (a module-level render() in the check module).",
         epilog="exit codes: 0 written, 2 bad input or no renderer, 3 a check or the render function failed",
-        formatter_class=_Formatter,
     )
-    r.add_argument("domain", metavar="DOMAIN", help="the domain file")
-    r.add_argument("problem", metavar="PROBLEM", help="the problem file")
+    _task_files(r)
     r.add_argument("plan", metavar="PLAN", help="the plan file")
     r.add_argument("-o", "--output", metavar="FILE", required=True, help="FILE.png or FILE.gif (required)")
     _attachments_option(r)
-    r.set_defaults(func=cmd_render)

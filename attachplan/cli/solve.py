@@ -17,8 +17,8 @@ from attachplan.cli.common import (
     EXIT_CODES,
     _attachments_option,
     _bind,
+    _command_parser,
     _err,
-    _Formatter,
     _int_option,
     _load_task,
     _mode_option,
@@ -27,6 +27,7 @@ from attachplan.cli.common import (
     _pre_scope_option,
     _seconds,
     _StderrProgress,
+    _task_files,
 )
 from attachplan.errors import UsageError
 from attachplan.outputs import (
@@ -278,8 +279,8 @@ def _solve_exit(result: Any, args: argparse.Namespace, texts: list[str], signum:
 
 def add_parser(sub: Any) -> None:
     """The ``solve`` command's arguments."""
-    s = sub.add_parser(
-        "solve",
+    s = _command_parser(
+        sub, "solve", cmd_solve,
         help="plan: print feasible plans",
         description="Find feasible plans: valid for the classical part, with every check atom evaluating as "
         "required. Plans go to stdout (or --out DIR), progress and diagnostics to stderr. The asp backend's "
@@ -287,10 +288,8 @@ def add_parser(sub: Any) -> None:
         "plan is satisficing (any length) unless --optimal. --plans all gives every feasible plan of the "
         "shortest feasible length on both backends.",
         epilog=EXIT_CODES,
-        formatter_class=_Formatter,
     )
-    s.add_argument("domain", metavar="DOMAIN", help="the domain file (PDDL with :attachments)")
-    s.add_argument("problem", metavar="PROBLEM", help="the problem file")
+    _task_files(s, domain="the domain file (PDDL with :attachments)")
     s.add_argument(
         "--backend", choices=tuple(BACKENDS), default=DEFAULT_BACKEND,
         help="; ".join(f"{b.name} = {b.summary}" for b in BACKENDS.values()) + f" (default: {DEFAULT_BACKEND})",
@@ -414,4 +413,3 @@ def add_parser(sub: Any) -> None:
         help="nothing on stderr for a successful run: no progress, no summary; warnings and errors are still "
         "printed (default: progress shown)",
     )
-    s.set_defaults(func=cmd_solve)

@@ -7,7 +7,7 @@ import sys
 from typing import Any
 
 from attachplan import errors
-from attachplan.cli.common import _attachments_option, _bind, _Formatter, _load_task
+from attachplan.cli.common import _attachments_option, _bind, _command_parser, _load_task, _task_files
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -36,8 +36,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Any) -> None:
     """The ``validate`` command's arguments."""
-    v = sub.add_parser(
-        "validate",
+    v = _command_parser(
+        sub, "validate", cmd_validate,
         help="check a plan: classical validity and every check",
         description="Simulate PLAN (IPC format, or STEP: (action ...) parallel format) and report the first "
         "inapplicable action, violated constraint, unmet goal or false check (VAL-like report on stdout). "
@@ -45,10 +45,8 @@ def add_parser(sub: Any) -> None:
         "for all of them.",
         epilog="exit codes: 0 feasible (every plan), 1 infeasible (at least one plan), 2 bad input, "
         "3 a check function failed",
-        formatter_class=_Formatter,
     )
-    v.add_argument("domain", metavar="DOMAIN", help="the domain file")
-    v.add_argument("problem", metavar="PROBLEM", help="the problem file")
+    _task_files(v)
     v.add_argument("plan", metavar="PLAN", nargs="+", help="the plan file (several: each in turn)")
     _attachments_option(v)
     v.add_argument(
@@ -58,4 +56,3 @@ def add_parser(sub: Any) -> None:
     v.add_argument(
         "-v", "--verbose", action="store_true", help="also print per-check evaluation counts (default: off)"
     )
-    v.set_defaults(func=cmd_validate)
