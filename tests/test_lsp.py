@@ -83,18 +83,12 @@ class Editor:
             t.HoverParams(t.TextDocumentIdentifier(uri), t.Position(line, col)))
 
     async def definition(self, uri: str, line: int, col: int) -> list[t.Location]:
-        found = await self.client.text_document_definition_async(
-            t.DefinitionParams(t.TextDocumentIdentifier(uri), t.Position(line, col)))
-        if found is None:
-            return []
-        return [found] if isinstance(found, t.Location) else list(found)  # type: ignore[arg-type]
+        return _locations(await self.client.text_document_definition_async(
+            t.DefinitionParams(t.TextDocumentIdentifier(uri), t.Position(line, col))))
 
     async def declaration(self, uri: str, line: int, col: int) -> list[t.Location]:
-        found = await self.client.text_document_declaration_async(
-            t.DeclarationParams(t.TextDocumentIdentifier(uri), t.Position(line, col)))
-        if found is None:
-            return []
-        return [found] if isinstance(found, t.Location) else list(found)  # type: ignore[arg-type]
+        return _locations(await self.client.text_document_declaration_async(
+            t.DeclarationParams(t.TextDocumentIdentifier(uri), t.Position(line, col))))
 
     async def completion(self, uri: str, line: int, col: int) -> list[t.CompletionItem]:
         found = await self.client.text_document_completion_async(
@@ -137,6 +131,13 @@ def session(scenario: Callable[[Editor], Awaitable[None]], cwd: Path = ROOT) -> 
             await asyncio.wait_for(client.stop(), CAP)
 
     asyncio.run(main())
+
+
+def _locations(found: Any) -> list[t.Location]:
+    """A definition or declaration answer (none, one location, or a list) as a list."""
+    if found is None:
+        return []
+    return [found] if isinstance(found, t.Location) else list(found)
 
 
 def _where(text: str, needle: str, after: str = "") -> tuple[int, int]:

@@ -371,7 +371,7 @@ class _Relaxation:
     def _init_rpg(self) -> None:
         """Arrays for the relaxed planning graph (see :meth:`layers`): per fact the relaxed operators it
         triggers, per relaxed operator its add facts, both in compressed rows."""
-        self._pre_count = np.array([len(p) for p in self.pres], dtype=np.int32)
+        self._pre_count = np.array(self.pre_len, dtype=np.int32)
         self._free_ops = np.array(self.free, dtype=np.int64)
         self._trig_ptr, self._trig_ops = _rows(self.triggers)
         self._add_ptr, self._add_facts = _rows(self.adds)
