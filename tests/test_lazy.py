@@ -409,3 +409,18 @@ def test_the_counting_bound_changes_no_plan_with_checks(hop2: tuple[Path, Path],
         lambda after: LazySearch(task, kb, g, {c: level for c in task.checks}, counting_after_s=after))
     assert (a.status, a.horizon, a.plans) == (b.status, b.horizon, b.plans) and a.plans
     assert a.counting is not None and a.counting["status"] == "ok"
+
+
+def test_relaxed_planning_graph_with_an_action_without_precondition(tmp_path: Path) -> None:
+    """An operator with no precondition is applicable in the first layer: a at layer 1, b at 2, the goal c at 3."""
+    (tmp_path / "d.pddl").write_text(
+        "(define (domain free) (:requirements :strips) (:predicates (a) (b) (c))\n"
+        "  (:action make-a :parameters () :effect (a))\n"
+        "  (:action a-to-b :parameters () :precondition (a) :effect (b))\n"
+        "  (:action b-to-c :parameters () :precondition (b) :effect (c)))\n")
+    (tmp_path / "p.pddl").write_text("(define (problem p) (:domain free) (:init) (:goal (c)))\n")
+    _, _, _, search = _setup(tmp_path / "d.pddl", tmp_path / "p.pddl")
+    relax = search.relax
+    assert relax.free
+    assert relax.h_max_rpg(search.comp.init) == relax.h_max(search.comp.init) == 3
+    assert relax.h_ff_rpg(search.comp.init)[0] == 3
