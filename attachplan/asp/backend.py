@@ -66,6 +66,14 @@ class _SliceOver(Exception):
     """--satisficing: the budget of one horizon's slice ran out (the run goes on)."""
 
 
+class _Proven(Exception):
+    """--satisficing: a provider proved that no horizon at all has a feasible plan."""
+
+    def __init__(self, proof: hz.Proof):
+        super().__init__(proof.message)
+        self.proof = proof
+
+
 class _Refuted(Exception):
     """A bound beside the loop refuted the horizon being solved (watch.py): the loop moves on."""
 
@@ -96,8 +104,8 @@ class _Session:
             p.on_session(self)
         if run.strategy.invariants:
             self.ctl.add("base", [], invariants.text(run.task, run.program.names))
-        if run.options.satisficing and run.satisficing_linear:
-            self.ctl.add("base", [], satisficing.base_text(True))
+        if run.options.satisficing and (run.satisficing_linear or run.exists):
+            self.ctl.add("base", [], satisficing.base_text(run.satisficing_linear, run.exists))
         if run.options.satisficing and satisficing.heuristic_text(run.strategy.satisficing.heuristic):
             self.ctl.add("step", ["t"], satisficing.heuristic_text(run.strategy.satisficing.heuristic))
         if run.propagator is not None:
@@ -475,6 +483,7 @@ class _Run:
                        and satisficing.serialisable(task, not_pre)
                        is None)
         """--satisficing: sequential plans from ∀-step horizons, serialised (satisficing.py)."""
+        self.exists = self.forall and strategy.satisficing.exists
         self.satisficing_linear = options.satisficing and strategy.satisficing.linear
         """--satisficing: the ∀-step interference constraints in their linear form (``_Horizons`` may drop it)."""
         encoded = dataclasses.replace(options, parallel=True) if self.forall else options
@@ -500,15 +509,16 @@ class _Run:
         self.probed = probed
         self.names = self.program.names
         self.providers: list[hz.Provider] = []
-        """The horizon loop's bound providers (horizon.py; none for --satisficing, which has its own schedule)."""
+        """The horizon loop's bound providers (horizon.py; with --satisficing, which has its own schedule, those
+        that serve it, :attr:`horizon.Config.serves_satisficing`)."""
         self.offered: set[m.Plan] = set()
         """The providers' plans simulated by :meth:`_shortest` (each once)."""
         self.provider_report: dict[str, str] = {}
         """Per configured provider: ``on``, or why it is off (``extra.horizon_providers``)."""
-        if not options.satisficing:
-            self.providers, self.provider_report = hz.build(strategy.providers, self)
-        self.watchers = [p.watcher for p in self.providers if p.watcher is not None]
-        """The bounds that may interrupt a solve call (watch.py)."""
+        self.providers, self.provider_report = hz.build(strategy.providers, self)
+        self.watchers = [p.watcher for p in self.providers if p.watcher is not None and not options.satisficing]
+        """The bounds that may interrupt a solve call (watch.py).  None with --satisficing: a bound on the
+        number of actions does not refute a horizon of ∀/∃-steps."""
 
     # ---------------------------------------------------------------- the horizon loop
     def execute(self) -> SolveResult:
@@ -711,7 +721,7 @@ class _Run:
             raise UsageError("--satisficing returns one plan of any length; --plans N/all and --horizon ask for "
                              "plans of one length (drop --satisficing)")
         schedule = self.strategy.satisficing
-        steps = "forall" if self.forall else "parallel" if opts.parallel else "sequential"
+        steps = "exists" if self.exists else "forall" if self.forall else "parallel" if opts.parallel else "sequential"
         report = satisficing.Report(schedule.kind, steps)
         horizons = _Horizons(self)
         status, message = Status.UNSOLVABLE, ""
@@ -721,20 +731,36 @@ class _Run:
             # are proven empty fast where no such plan exists, and gringo cannot be interrupted)
             last = min(last, self.action_cap)
         try:
+            for p in self.providers:
+                p.start()
             if satisficing.run(horizons, schedule, 0, last, self.deadline, self.progress, report):
                 status = Status.SOLVED
             else:
                 message = f"no feasible plan up to horizon {last}"
+        except _Proven as ended:
+            message = ended.proof.message
+            self.progress(f"asp: {message}")
+            self.result.extra["proof"] = ended.proof.as_json()
         except (_Interrupted, RunStopped, CandidateLimit) as stop:
             status = Status.LIMIT
             reason = stop.reason if isinstance(stop, RunStopped) else str(stop) or self.deadline.reason()
             message = reason + " before the first plan"
+        finally:
+            for p in self.providers:
+                p.stop()
+                p.stats(self.result.extra)
+        if self.provider_report:
+            self.result.extra["horizon_providers"] = self.provider_report
+        provided = "shortest_plan_from" in self.result.extra
+        if provided:  # its length is a lower bound: no feasible plan is shorter, nothing to drop
+            report.horizon = None
+            report.lower_bound = max(report.lower_bound, len(self.plans[0]))
         if self.forall or opts.parallel:
             report.interference = "linear" if self.satisficing_linear else "pairs"
         plan = self.plans[0] if self.plans else None
         if plan is not None:
             report.found_length = len(plan)
-            if schedule.drop_redundant:
+            if schedule.drop_redundant and not provided:
                 shorter = satisficing.drop_redundant(plan, self._feasible, self.deadline)
                 report.dropped = len(plan.actions) - len(shorter.actions)
                 if shorter != plan:
@@ -743,7 +769,8 @@ class _Run:
                     plan = shorter
         self.result.extra["satisficing"] = report.as_json(None if plan is None else len(plan))
         self.result.extra["shortest"] = bool(self.result.extra["satisficing"]["shortest"])
-        horizon = len(plan) if plan is not None else (last if status is Status.UNSOLVABLE else None)
+        proven = "proof" in self.result.extra  # no horizon at all: none is named
+        horizon = len(plan) if plan is not None else (last if status is Status.UNSOLVABLE and not proven else None)
         return self._finish(status, horizon, message)
 
     def _feasible(self, plan: m.Plan) -> bool:
@@ -802,7 +829,7 @@ class _Run:
     # ---------------------------------------------------------------- candidates
     def decode(self, model: clingo.Model) -> m.Plan:
         names = self.program.names
-        steps: dict[int, list[m.PlanStep]] = {}
+        steps: dict[int, list[tuple[clingo.Symbol, m.PlanStep]]] = {}
         for sym in model.symbols(shown=True):
             if sym.name == "occurs" and len(sym.arguments) == 2:
                 a, t = sym.arguments
@@ -810,9 +837,15 @@ class _Run:
                 if name in self.projection.dropped:
                     args = self.projection.restore(name, args, functools.partial(
                         _holds_in, model, names, clingo.Number(t.number - 1)))
-                steps.setdefault(t.number, []).append(m.PlanStep(name, args))
-        groups = tuple(tuple(sorted(steps[t], key=str)) for t in sorted(steps))
-        if self.forall:  # a ∀-step step's actions are independent: any order is a serialisation
+                steps.setdefault(t.number, []).append((a, m.PlanStep(name, args)))
+        # an ∃-step step runs in the order of its action terms (encoding.lp), a ∀-step or parallel one in any
+        for occurring in steps.values():
+            if self.exists:
+                occurring.sort(key=lambda x: x[0])
+            else:
+                occurring.sort(key=lambda x: str(x[1]))
+        groups = tuple(tuple(step for _, step in steps[t]) for t in sorted(steps))
+        if self.forall:  # ∀- or ∃-step horizons, serialised
             return m.Plan.sequential([a for group in groups for a in group])
         return m.Plan(groups, parallel=self.options.parallel)
 
@@ -938,6 +971,7 @@ class _Horizons:
 
     def reachable(self, h: int) -> bool:
         self.session.ground_to(h)
+        self._proven()
         possible = self.session.goal_possible(h)
         if possible and not self.chosen:
             self.chosen = True
@@ -968,16 +1002,43 @@ class _Horizons:
             self.session.ground_to(h)
 
     def attempt(self, h: int, seconds: float | None) -> satisficing.Outcome:
+        """Solve horizon ``h`` for ``seconds``; while a provider may still answer, in calls of at most
+        :data:`horizon.POLL_S`, its plan or proof asked for before each."""
         run = self.run
         self.session.select(h)
-        source = _Source(run, self.session, None if seconds is None else time.monotonic() + seconds)
-        try:
-            run.driver.round(source)
-        except _SliceOver:
-            return satisficing.Outcome.PLAN if run.plans else satisficing.Outcome.OPEN
-        finally:
-            self.session = source.session
-        return satisficing.Outcome.PLAN if run.plans else satisficing.Outcome.EMPTY
+        end = None if seconds is None else time.monotonic() + seconds
+        while not self._provided():
+            until = end
+            if any(p.pending for p in run.providers):
+                poll = time.monotonic() + hz.POLL_S
+                until = poll if end is None else min(end, poll)
+            source = _Source(run, self.session, until)
+            try:
+                run.driver.round(source)
+            except _SliceOver:
+                if run.plans or (end is not None and time.monotonic() >= end):
+                    return satisficing.Outcome.PLAN if run.plans else satisficing.Outcome.OPEN
+                continue
+            finally:
+                self.session = source.session
+            return satisficing.Outcome.PLAN if run.plans else satisficing.Outcome.EMPTY
+        return satisficing.Outcome.PLAN
+
+    def _provided(self) -> bool:
+        """Whether a provider's plan is the run's (:meth:`_Run._shortest`), after each provider's slice of
+        this thread's time (:meth:`horizon.Provider.work`)."""
+        for p in self.run.providers:
+            p.work()
+        self._proven()
+        return self.run._shortest() is not None
+
+    def _proven(self) -> None:
+        """Raise :class:`_Proven` when a provider proved that no horizon at all has a feasible plan (its other
+        proofs count sequential steps, not the schedule's)."""
+        for p in self.run.providers:
+            proof = p.proof(self.run.options.max_horizon)
+            if proof is not None and proof.everywhere:
+                raise _Proven(proof)
 
 
 def _set_heuristic(ctl: clingo.Control, values: list[str] | None) -> list[str]:

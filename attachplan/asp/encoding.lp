@@ -36,8 +36,13 @@ holds(F,t) :- holds(F,t-1), not del(F,t).
 % forall-step parallelism: no action of a step changes what another one reads,
 % and no two actions of a step disagree on an effect.
 :- mode(par), not mode(linear), addby(F,A,t), delby(F,B,t), A != B.
-:- mode(par), not mode(linear), addby(F,A,t), reads(B,F,t), A != B.
-:- mode(par), not mode(linear), delby(F,A,t), reads(B,F,t), A != B.
+:- mode(par), not mode(linear), not mode(exists), addby(F,A,t), reads(B,F,t), A != B.
+:- mode(par), not mode(linear), not mode(exists), delby(F,A,t), reads(B,F,t), A != B.
+% mode(exists) (the satisficing mode): exists-step parallelism in the fixed order of the action terms
+% (Rintanen, Heljanko, Niemela 2006): an action may change what an action later in that order reads,
+% never what an earlier one reads, so the step's actions run in that order see the state before the step.
+:- mode(par), not mode(linear), mode(exists), addby(F,A,t), reads(B,F,t), A < B.
+:- mode(par), not mode(linear), mode(exists), delby(F,A,t), reads(B,F,t), A < B.
 % mode(linear) (the satisficing mode, attachplan/asp/satisficing.py): the same constraints, grounded in
 % size linear in the actions of a fluent instead of their pairs (millions of rules on nomystery p02).
 % With some adder and some deleter (or some changer and some reader) of F, a pair of two different

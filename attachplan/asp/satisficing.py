@@ -94,6 +94,11 @@ class Schedule:
     """Remove actions the plan is feasible without (:func:`drop_redundant`)."""
     forall: bool = True
     """Sequential plans from ∀-step horizons, serialised, where :func:`serialisable` allows it."""
+    exists: bool = False
+    """Serialised horizons of ∃-steps (``mode(exists)`` in encoding.lp: an action may change what an action
+    later in the order of the action terms reads) instead of ∀-steps.  Off: on the 28 problems of the public
+    collection where the satisficing mode was weakest it solved 10, as the ∀-steps did, and the plans it found
+    took no fewer steps (docs/satisficing.md, "∃-steps")."""
     linear: bool = True
     """The ∀-step interference constraints in their linear form (``mode(linear)`` in encoding.lp: one
     count aggregate per fluent and step instead of a rule per pair of actions) where the pairs are many
@@ -134,9 +139,9 @@ def heuristic_text(name: str) -> str:
     return HEURISTICS[name]
 
 
-def base_text(linear: bool) -> str:
+def base_text(linear: bool, exists: bool = False) -> str:
     """The satisficing mode's facts of the ``base`` part (``mode(linear)``: see :attr:`Schedule.linear`)."""
-    return "mode(linear).\n" if linear else ""
+    return ("mode(linear).\n" if linear else "") + ("mode(exists).\n" if exists else "")
 
 
 PAIRS_PER_STEP = 20_000
@@ -186,7 +191,8 @@ class Report:
 
     schedule: str
     steps: str = "sequential"
-    """How the horizons count: ``sequential``, ``forall`` (serialised ∀-step) or ``parallel`` (--parallel)."""
+    """How the horizons count: ``sequential``, ``forall`` (serialised ∀-step), ``exists`` (serialised ∃-step)
+    or ``parallel`` (--parallel)."""
     tries: list[dict[str, object]] = field(default_factory=list)
     """Per solve call: horizon, budget (s), seconds, outcome."""
     lower_bound: int = 0
