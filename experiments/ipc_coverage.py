@@ -16,6 +16,8 @@ with / without the goal-distance constraints, attachplan/asp/distance.py), dista
 bound at t = 0, no per-state constraints); and the satisficing mode
 (``--satisficing``, docs/satisficing.md): satisficing (its default schedule), sat-interleaved
 (Rintanen's algorithm B), sat-sign (the sign heuristic), sat-keep (no redundant-action removal),
+sat-exists (∃-step horizons instead of ∀-step ones), sat-no-providers (without the horizon providers that
+serve the schedule: the relaxed fixpoint, SymK's plan and proof, the exhaustive search's),
 sat-rintanen, sat-rintanen-random, sat-rintanen-sign (Rintanen's planning heuristic,
 attachplan/asp/planning_heuristic.py), and rintanen (the shortest default with it); no-projection and
 sat-no-projection (the default and the satisficing mode with the state-determined action parameters
@@ -233,6 +235,8 @@ def asp(task: Any, kb: Any, strategy: str, deadline: Any) -> dict[str, object]:
         "sat-interleaved": DEFAULT.with_(satisficing=Schedule(kind="interleaved")),
         "sat-sign": DEFAULT.with_(satisficing=Schedule(heuristic="sign")),
         "sat-keep": DEFAULT.with_(satisficing=Schedule(drop_redundant=False)),
+        "sat-exists": DEFAULT.with_(satisficing=Schedule(exists=True)),
+        "sat-no-providers": DEFAULT.without("relaxed", "symk", "exhaustive"),
         "sat-rintanen": DEFAULT.with_(satisficing=Schedule(heuristic="rintanen")),
         "sat-rintanen-random": DEFAULT.with_(satisficing=Schedule(heuristic="rintanen-random")),
         "sat-rintanen-sign": DEFAULT.with_(satisficing=Schedule(heuristic="rintanen-sign")),
@@ -264,7 +268,8 @@ def asp(task: Any, kb: Any, strategy: str, deadline: Any) -> dict[str, object]:
            "oracle": r.extra.get("length_oracle"), "counting": r.extra.get("counting_bound")}
     if sat:
         figures = r.extra["satisficing"]
-        out.update(bound=figures["lower_bound"], shortest=figures["shortest"], found_at=figures["horizon"])
+        out.update(bound=figures["lower_bound"], shortest=figures["shortest"], found_at=figures["horizon"],
+                   provider=r.extra.get("shortest_plan_from"))
     if "planning_heuristic" in r.extra:
         out["heuristic"] = r.extra["planning_heuristic"]
     return out
@@ -289,7 +294,7 @@ def cell(strategy: str, r: dict[str, object], brief: bool = False) -> str:
     if strategy in SEARCH:
         return f"{'H' if SEARCH[strategy].get('optimal') else 'L'}={r['horizon']} {r['seconds']} s ({r.get('engine')})"
     if "shortest" in r:
-        proven = ", shortest" if r["shortest"] else ""
+        proven = (", shortest" if r["shortest"] else "") + (f", {r['provider']}'s plan" if r.get("provider") else "")
         if brief:
             return f"L={r['horizon']} {r['seconds']} s" + (f" ({proven[2:]})" if proven else "")
         text = f"L={r['horizon']} {r['seconds']} s (at h {r.get('found_at')}, bound {r.get('bound')}{proven})"

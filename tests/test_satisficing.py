@@ -12,14 +12,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from conftest import RunCli, ipc_files
+from conftest import RunCli, asp_solve, ipc_files
 from test_asp import BYPASS, BYPASS_PLANS, FEAT, FEAT_MODES, FEAT_P1, HOP, HOP_P1, LAMP, run
 
 from attachplan import model as m
 from attachplan.asp import satisficing
 from attachplan.asp.backend import solve_with
 from attachplan.asp.satisficing import Outcome, Schedule
-from attachplan.asp.strategy import DEFAULT
+from attachplan.asp.strategy import DEFAULT, NAIVE
 from attachplan.attachments import KnowledgeBase, bind_checks
 from attachplan.checker import load_task
 from attachplan.solving import Deadline, SolveOptions, SolveResult, Status, parse_modes, quiet
@@ -133,11 +133,18 @@ def test_hop_bypass_at_every_level() -> None:
         assert sat.extra["shortest"] is (sat.extra["satisficing"]["lower_bound"] == 2)
 
 
-def test_hop_p1_stays_unsolvable() -> None:
-    for modes in (["int"], ["can-hop=pre"], ["filt"], ["repl"]):
-        r, _, _ = run(HOP, HOP_P1, modes, plans=1, satisficing=True, max_horizon=6)
-        assert r.status is Status.UNSOLVABLE and not r.plans, modes
-        assert r.extra["satisficing"]["lower_bound"] == 7
+@pytest.mark.parametrize(("modes", "proof"), [(["int"], "relaxed"), (["can-hop=pre"], "relaxed"), (["filt"], None),
+                                             (["repl"], "relaxed")])
+def test_hop_p1_stays_unsolvable(modes: list[str], proof: str | None) -> None:
+    """Proven by the relaxed fixpoint at once where it sees the checks' values; with filt, whose encoding has
+    no check, by every horizon up to --max-horizon."""
+    r, _, _ = run(HOP, HOP_P1, modes, plans=1, satisficing=True, max_horizon=6)
+    assert r.status is Status.UNSOLVABLE and not r.plans
+    if proof is None:
+        assert "proof" not in r.extra and r.extra["satisficing"]["lower_bound"] == 7
+    else:
+        assert r.extra["proof"]["provider"] == proof and r.extra["proof"]["any_horizon"] is True
+        assert r.message == r.extra["proof"]["message"]
 
 
 @pytest.mark.parametrize("modes", FEAT_MODES, ids=lambda ms: ",".join(ms))
@@ -271,3 +278,43 @@ def test_legged_filt_repl() -> None:
     for modes in (["reachable=pre", "balanced=repl"], ["reachable=pre", "balanced=filt"]):
         best, sat = shortest_and_satisficing(LEGGED / "domain.pddl", LEGGED / "p01.pddl", modes)
         assert_consistent(best, sat)
+
+
+# ---------------------------------------------------------------- the providers that serve the schedule
+
+SYMK_FIRST = DEFAULT.tuned("symk", after=0.0, after_checked=0.0, wait=True)
+"""SymK's answer there before the first horizon (in every run, not only in slow ones)."""
+
+
+def test_the_providers_that_serve_the_schedule_are_on_and_the_others_off() -> None:
+    task = load_task(*ipc_files("gripper"))
+    sat = asp_solve(task, DEFAULT, plans=1, satisficing=True)
+    assert sat.extra["horizon_providers"] == {"relaxed": "on", "counting": "off: --satisficing", "symk": "on",
+                                              "exhaustive": "on"}
+    par = asp_solve(task, DEFAULT, plans=1, satisficing=True, parallel=True)
+    assert par.extra["horizon_providers"] == {"relaxed": "on", "counting": "off: --parallel",
+                                              "symk": "off: --parallel", "exhaustive": "off: --parallel"}
+
+
+def test_a_providers_shortest_plan_ends_the_schedule() -> None:
+    """Gripper has no check: SymK's plan is a shortest feasible plan, and the run's before any horizon is solved."""
+    task = load_task(*ipc_files("gripper"))
+    every = asp_solve(task, NAIVE, plans=None)
+    sat = asp_solve(task, SYMK_FIRST, plans=1, satisficing=True)
+    assert sat.status is Status.SOLVED and sat.extra["shortest_plan_from"] == "symk"
+    figures = sat.extra["satisficing"]
+    assert figures["horizon"] is None and figures["dropped_actions"] == 0
+    assert figures["lower_bound"] == every.horizon == sat.horizon == 11 and figures["shortest"] is True
+    assert sat.plans[0].actions in {p.actions for p in every.plans}
+
+
+def test_a_bound_on_actions_does_not_cut_the_forall_step_horizons() -> None:
+    """SymK's bound (11 actions) is known before the first horizon, its plan not used: the ∀-step horizons
+    below 11 (two grippers move two balls in one step) are still solved, not refuted."""
+    task = load_task(*ipc_files("gripper"))
+    sat = asp_solve(task, SYMK_FIRST.tuned("symk", at_once=False), plans=1, satisficing=True)
+    assert sat.status is Status.SOLVED and "shortest_plan_from" not in sat.extra
+    assert sat.extra["length_oracle"]["length"] == 11
+    figures = sat.extra["satisficing"]
+    assert figures["steps"] in ("forall", "exists") and figures["horizon"] < 11
+    assert len(sat.plans[0]) >= 11

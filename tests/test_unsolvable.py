@@ -58,6 +58,21 @@ def test_asp_proves_that_checks_cut_every_plan(domain: Path, mode: str, provider
     assert "horizons" not in extra or len(extra["horizons"]) < 200  # it did not walk to --max-horizon (1000)
 
 
+@pytest.mark.parametrize(("domain", "mode", "provider"), [(LEGGED, "int", "exhaustive"), (MANIP, "pre", "relaxed")])
+def test_satisficing_ends_with_the_same_proofs(domain: Path, mode: str, provider: str, tmp_path: Path) -> None:
+    """--satisficing's schedule asks the providers that serve it: the same proof, instead of every horizon up to
+    --max-horizon (it ran to its time limit before)."""
+    code, stats, err = _solve(domain / "domain.pddl", domain / "u01.pddl", tmp_path, "--backend", "asp",
+                              "--mode", mode, "--satisficing")
+    assert code == 10, err
+    assert stats["status"] == "unsolvable" and stats["horizon"] is None
+    extra = stats["extra"]
+    assert isinstance(extra, dict)
+    assert extra["proof"]["provider"] == provider and extra["proof"]["any_horizon"] is True
+    assert extra["proof"]["message"] in err
+    assert len(extra["satisficing"]["tries"]) < 20
+
+
 def test_the_search_backend_agrees_that_the_corridor_has_no_plan(tmp_path: Path) -> None:
     code, stats, err = _solve(LEGGED / "domain.pddl", LEGGED / "u01.pddl", tmp_path, "--backend", "search",
                               "--mode", "int")

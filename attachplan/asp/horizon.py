@@ -125,6 +125,11 @@ class Loop(Protocol):
         """``--satisficing``'s first feasible plan (at most ``cap`` actions) within ``deadline``."""
 
 
+POLL_S = 1.0
+"""``--satisficing``: the longest solve call while a provider is :attr:`Provider.pending` (its plan or proof
+ends the run between two calls)."""
+
+
 class Provider:
     """A provider for one run: every hook is optional (the defaults do nothing)."""
 
@@ -174,6 +179,12 @@ class Provider:
     def work(self) -> None:
         """Between two horizons: a slice of the loop's own thread (a provider keeps its own share)."""
 
+    @property
+    def pending(self) -> bool:
+        """Whether a plan or a proof may still come from a background thread (``--satisficing`` then asks
+        between short solve calls, :data:`POLL_S`)."""
+        return False
+
     def figures(self, session: Session, h: int) -> dict[str, object]:
         """This provider's figures for horizon ``h``'s entry in ``extra.horizons``."""
         return {}
@@ -197,6 +208,10 @@ class Config:
     """Off with ``--horizon`` (it bounds which horizon has the shortest plan)."""
     needs_sequential: ClassVar[bool] = False
     """Off with ``--parallel``."""
+    serves_satisficing: ClassVar[bool] = False
+    """On with ``--satisficing`` too.  Its schedule counts its horizons in ∀/∃-steps and has its own solve
+    calls, so only a provider whose plans and whose proof that no horizon at all has a plan do not depend
+    on the horizons serves it (backend.py, ``_Run._satisficing``)."""
 
     def reason_off(self, loop: Loop) -> str | None:
         """Why this provider does not apply to the run (None: it does)."""
@@ -204,6 +219,8 @@ class Config:
             return "--horizon"
         if self.needs_sequential and loop.options.parallel:
             return "--parallel"
+        if loop.options.satisficing and not self.serves_satisficing:
+            return "--satisficing"
         return None
 
     def build(self, loop: Loop) -> Provider:

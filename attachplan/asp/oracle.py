@@ -182,6 +182,11 @@ class LengthOracle(Watcher):
         return self.outcome.status in ("plan", "unsolvable")
 
     @property
+    def working(self) -> bool:
+        """SymK may still answer: it has not been stopped, and its thread waits to start it or runs it."""
+        return self._thread.is_alive() and not self._stop.is_set()
+
+    @property
     def unsolvable(self) -> bool:
         """SymK proved that the task has no plan even with every check optimistic."""
         return self.outcome.status == "unsolvable"

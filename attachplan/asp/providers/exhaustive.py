@@ -86,6 +86,10 @@ class Exhaustive(Provider):
     def start(self) -> None:
         self.started = self._mark = time.monotonic()
 
+    @property
+    def pending(self) -> bool:
+        return self.status in ("not started", "grounding") or self._steps is not None
+
     def value(self, c: GCheck, state: GroundState) -> bool:
         at = (c.name, c.args, state if c.name in self._reading else None)
         found = self._values.get(at)
@@ -295,6 +299,9 @@ class ExhaustiveConfig(Config):
     name = "exhaustive"
     needs_free_horizon = True
     needs_sequential = True
+    serves_satisficing = True
+    """Its first goal state's plan is a shortest feasible plan, and its proofs that no horizon has one hold
+    whatever the horizons count; with ``--satisficing`` only those are used (not its horizons or layers)."""
     after: float = 5.0
     """Seconds the loop runs alone before the search starts.  Its grounding (in a thread, but the loop's
     propagator holds the interpreter too: legged p20 +2.6 s of CPU while it grounds 6 000 actions) costs the

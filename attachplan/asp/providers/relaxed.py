@@ -111,6 +111,9 @@ class RelaxedConfig(Config):
     """Refute the horizons below the goal's relaxed level; with ``fixpoint``, end the run at the fixpoint."""
 
     name = "relaxed"
+    serves_satisficing = True
+    """Its fixpoint proves that no horizon has a plan in the ∀/∃-step encodings too: their steps read the state
+    before them only through ``holds`` as well (the interference constraints ground nothing new)."""
     fixpoint: bool = True
 
     def build(self, loop: Loop) -> Provider:

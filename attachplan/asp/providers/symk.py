@@ -48,6 +48,10 @@ class SymK(Provider):
         if self.config.wait:
             self.oracle.join(self.loop.deadline.remaining())
 
+    @property
+    def pending(self) -> bool:
+        return self.oracle.working
+
     def proof(self, last: int) -> Proof | None:
         o = self.oracle
         if o.unsolvable:
@@ -93,6 +97,10 @@ class SymKConfig(Config):
     name = "symk"
     needs_free_horizon = True
     needs_sequential = True
+    serves_satisficing = True
+    """Its plan is a shortest plan of the task and its proof of no plan holds at every horizon, whatever
+    the horizons count: with ``--satisficing`` (sequential plans), a feasible plan of SymK's ends the run
+    as it does the shortest loop's (spider p01 and p02: plans of 67 and 108 steps)."""
     after: float = 2.0
     """Seconds the loop runs alone before SymK starts.  SymK competes with the loop for this machine's two
     cores (legged p14, where its bound is useless: 2.2 s alone, 4.0 s with the oracle started after 1 s), so
