@@ -39,8 +39,9 @@ holds(F,t) :- holds(F,t-1), not del(F,t).
 :- mode(par), not mode(linear), not mode(exists), addby(F,A,t), reads(B,F,t), A != B.
 :- mode(par), not mode(linear), not mode(exists), delby(F,A,t), reads(B,F,t), A != B.
 % mode(exists) (the satisficing mode): exists-step parallelism in the fixed order of the action terms
-% (Rintanen, Heljanko, Niemela 2006): an action may change what an action later in that order reads,
-% never what an earlier one reads, so the step's actions run in that order see the state before the step.
+% (Rintanen, Heljanko, Niemela 2006): an action may change what an action earlier in that order reads
+% (that one has run), never what a later one reads, so the step's actions, run in that order, each see
+% the state before the step.
 :- mode(par), not mode(linear), mode(exists), addby(F,A,t), reads(B,F,t), A < B.
 :- mode(par), not mode(linear), mode(exists), delby(F,A,t), reads(B,F,t), A < B.
 % mode(linear) (the satisficing mode, attachplan/asp/satisficing.py): the same constraints, grounded in

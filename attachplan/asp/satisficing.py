@@ -96,9 +96,9 @@ class Schedule:
     """Sequential plans from ∀-step horizons, serialised, where :func:`serialisable` allows it."""
     exists: bool = False
     """Serialised horizons of ∃-steps (``mode(exists)`` in encoding.lp: an action may change what an action
-    later in the order of the action terms reads) instead of ∀-steps.  Off: on the 28 problems of the public
-    collection where the satisficing mode was weakest it solved 10, as the ∀-steps did, and the plans it found
-    took no fewer steps (docs/satisficing.md, "∃-steps")."""
+    earlier in the order of the action terms reads, not what a later one reads) instead of ∀-steps.  Off: on
+    the 28 problems of the public collection where the satisficing mode was weakest it solved 10, as the
+    ∀-steps did (docs/satisficing.md, "∃-steps")."""
     linear: bool = True
     """The ∀-step interference constraints in their linear form (``mode(linear)`` in encoding.lp: one
     count aggregate per fluent and step instead of a rule per pair of actions) where the pairs are many
