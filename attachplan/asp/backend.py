@@ -1003,14 +1003,14 @@ class _Horizons:
 
     def attempt(self, h: int, seconds: float | None) -> satisficing.Outcome:
         """Solve horizon ``h`` for ``seconds``; while a provider may still answer, in calls of at most
-        :data:`horizon.POLL_S`, its plan or proof asked for before each."""
+        :data:`horizon.SATISFICING_CALL_S`, its plan or proof asked for before each."""
         run = self.run
         self.session.select(h)
         end = None if seconds is None else time.monotonic() + seconds
         while not self._provided():
             until = end
             if any(p.pending for p in run.providers):
-                poll = time.monotonic() + hz.POLL_S
+                poll = time.monotonic() + hz.SATISFICING_CALL_S
                 until = poll if end is None else min(end, poll)
             source = _Source(run, self.session, until)
             try:

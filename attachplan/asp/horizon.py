@@ -125,7 +125,7 @@ class Loop(Protocol):
         """``--satisficing``'s first feasible plan (at most ``cap`` actions) within ``deadline``."""
 
 
-POLL_S = 1.0
+SATISFICING_CALL_S = 1.0
 """``--satisficing``: the longest solve call while a provider is :attr:`Provider.pending` (its plan or proof
 ends the run between two calls)."""
 
@@ -182,7 +182,7 @@ class Provider:
     @property
     def pending(self) -> bool:
         """Whether a plan or a proof may still come from a background thread (``--satisficing`` then asks
-        between short solve calls, :data:`POLL_S`)."""
+        between short solve calls, :data:`SATISFICING_CALL_S`)."""
         return False
 
     def figures(self, session: Session, h: int) -> dict[str, object]:
