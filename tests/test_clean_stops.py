@@ -17,11 +17,13 @@ there, and the test sends the signal then.  Families:
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -479,3 +481,61 @@ def test_a_second_signal_changes_nothing(tmp_path: Path, window: str) -> None:
     # both may be pending when the handler runs: the lower-numbered one is delivered first, and the first one counts
     assert data["status"] == "limit" and data["message"] in ("interrupted by SIGTERM", "interrupted by SIGINT")
     assert data["plans_found"] == (1 if window == "format" else 0)
+
+
+CYCLE = """\
+(define (problem cycle) (:domain blocks)
+  (:objects b0 b1 b2 b3 b4 b5 b6 b7 b8)
+  (:init (handempty) (clear b0) (clear b1) (clear b2) (clear b3) (clear b4) (clear b5) (clear b6) (clear b7)
+         (clear b8) (ontable b0) (ontable b1) (ontable b2) (ontable b3) (ontable b4) (ontable b5) (ontable b6)
+         (ontable b7) (ontable b8))
+  (:goal (and (on b0 b1) (on b1 b0))))
+"""
+"""Unsolvable, but each goal atom is reachable in the relaxation: Fast Downward's search runs through the
+reachable states for minutes."""
+
+
+def _marked(mark: str) -> list[tuple[int, str]]:
+    """The processes whose environment carries ``mark`` (the run's and everything it started), with their
+    command lines."""
+    found = []
+    for env in Path("/proc").glob("[0-9]*/environ"):
+        try:
+            if mark.encode() in env.read_bytes():
+                found.append((int(env.parent.name), (env.parent / "cmdline").read_bytes().replace(b"\0", b" ")
+                              .decode(errors="replace")))
+        except OSError:  # ended meanwhile, or not ours
+            continue
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc/self/environ").exists(), reason="reads the processes' environments in /proc")
+@pytest.mark.parametrize("stop", ["timeout", "SIGTERM"])
+def test_no_engine_process_outlives_the_run(tmp_path: Path, stop: str) -> None:
+    """unified-planning runs Fast Downward in a session of its own and kills it only at its own timeout; a stop
+    of ours that came first (the time limit, a signal) left it running after attachplan had exited."""
+    problem = write(tmp_path / "cycle.pddl", CYCLE)
+    mark = f"attachplan-test-{os.getpid()}-{stop}"
+    domain = ROOT / "tests" / "data" / "ipc" / "blocks" / "domain.pddl"
+    argv = [sys.executable, "-m", "attachplan", "solve", str(domain), str(problem), "--backend", "search",
+            "--timeout", "60" if stop == "SIGTERM" else "8"]
+    proc = subprocess.Popen(argv, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, ATTACHPLAN_TEST_RUN=mark))
+    try:
+        for _ in range(600):  # Fast Downward's search must run when the stop comes, or the test proves nothing
+            if any("downward" in cmd and pid != proc.pid for pid, cmd in _marked(mark)) or proc.poll() is not None:
+                break
+            time.sleep(0.05)
+        assert proc.poll() is None, "the run ended before Fast Downward started"
+        if stop == "SIGTERM":
+            proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == 11 and "Traceback" not in err, err
+        time.sleep(0.5)
+        assert _marked(mark) == []
+    finally:
+        for pid, _ in _marked(mark):
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+        if proc.poll() is None:
+            proc.kill()

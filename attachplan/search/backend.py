@@ -40,7 +40,9 @@ engine subprocess on timeout and when an enumeration generator is closed.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import time
 import warnings
 from collections.abc import Collection, Iterator, Sequence
@@ -164,6 +166,27 @@ def plan_from_str(problem: Any, plan_str: str, get_item_named: Any) -> Any:
         args = tuple(em.ObjectExp(get_item_named(a.lower())) for a in parts[1:])
         actions.append(ActionInstance(action, args))
     return SequentialPlan(actions, problem.environment)
+
+
+@contextlib.contextmanager
+def reaping(planner: Any) -> Iterator[None]:
+    """End the engine's process when the call ends, however it ends.
+
+    unified-planning's PDDL engines run the planner (Fast Downward's driver and its search, SymK) in a session
+    of their own (``start_new_session``) and kill it only at their own timeout.  A stop that ends the call first
+    (the time limit's RunStopped, SIGINT, SIGTERM) left it running after attachplan had exited: Fast Downward's
+    search went on for minutes on cavediving.  The process group is the planner's session, so the driver and
+    the search it started end together.
+    """
+    try:
+        yield
+    finally:
+        process = getattr(planner, "_process", None)
+        pid = getattr(process, "pid", None)
+        running = process is not None and (process.poll() if hasattr(process, "poll") else process.returncode) is None
+        if pid is not None and running:
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.killpg(pid, signal.SIGKILL)
 
 
 def fast_plan_parsing(engine: Any) -> Any:
@@ -347,7 +370,8 @@ class _Run:
         self.solver_calls += 1
         self._engine_log = ""
         try:
-            with OneshotPlanner(name=name, params=params or None) as planner, warnings.catch_warnings():
+            with OneshotPlanner(name=name, params=params or None) as planner, warnings.catch_warnings(), \
+                    reaping(planner):
                 # UP warns "cannot establish whether Fast Downward can solve this problem" on
                 # static-fluent action costs, which FD handles; the result status is what counts.
                 warnings.simplefilter("ignore", UserWarning)
@@ -378,7 +402,7 @@ class _Run:
         t = time.perf_counter()
         params = {"number_of_plans": SYMK_PLANS, "plan_cost_bound": bound, **SYMK_KEEP}
         try:
-            with AnytimePlanner(name=ENUMERATOR, params=params) as planner:
+            with AnytimePlanner(name=ENUMERATOR, params=params) as planner, reaping(planner):
                 fast_plan_parsing(planner)
                 gen = planner.get_solutions(compiled.problem, timeout=self.timeout())
                 try:
