@@ -596,14 +596,18 @@ class _Run:
                 f" with {len(self.plans)} plans found" if self.plans else " before the first plan"
             )
         finally:
-            for p in self.providers:
-                p.stop()
-                p.stats(self.result.extra)
-        if self.provider_report:
-            self.result.extra["horizon_providers"] = self.provider_report
+            self._close_providers()
         if proof is not None:
             self.result.extra["proof"] = proof.as_json()
         return self._finish(status, horizon, message)
+
+    def _close_providers(self) -> None:
+        """The run ended: stop the providers, and write their statistics and which were on."""
+        for p in self.providers:
+            p.stop()
+            p.stats(self.result.extra)
+        if self.provider_report:
+            self.result.extra["horizon_providers"] = self.provider_report
 
     def _shortest(self) -> int | None:
         """One plan wanted: a provider's plan that no feasible plan undercuts (:meth:`horizon.Provider.shortest`),
@@ -746,11 +750,7 @@ class _Run:
             reason = stop.reason if isinstance(stop, RunStopped) else str(stop) or self.deadline.reason()
             message = reason + " before the first plan"
         finally:
-            for p in self.providers:
-                p.stop()
-                p.stats(self.result.extra)
-        if self.provider_report:
-            self.result.extra["horizon_providers"] = self.provider_report
+            self._close_providers()
         provided = "shortest_plan_from" in self.result.extra
         if provided:  # its length is a lower bound: no feasible plan is shorter, nothing to drop
             report.horizon = None
