@@ -35,7 +35,8 @@ simulated by :class:`attachplan.semantics.Semantics` with the real check values.
   mixed with int are checked on its results with the same simulation.
 
 Engines get the remaining time of the run as their ``timeout``; UP kills its
-engine subprocess on timeout and when an enumeration generator is closed.
+engine subprocess on timeout and when an enumeration generator is closed, and
+:func:`reaping` kills it when the call ends another way (our own stop).
 """
 
 from __future__ import annotations
